@@ -1,0 +1,1 @@
+//! HTTP boundary: routes, DTOs (serde + utoipa), problem+json errors, OpenAPI. Only this module knows HTTP/JSON.

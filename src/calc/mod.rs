@@ -1,0 +1,1 @@
+//! The evaluator: grids, observers, windows, quantities per point, metrics, TI, EIR.

@@ -1,0 +1,13 @@
+//! roadlux — road-lighting calculations per EN 13201 / CIE 140, as a library and an HTTP service.
+//!
+//! Engine (plain synchronous Rust, no HTTP/JSON/tokio): `photometry`, `surface`, `scheme`,
+//! `calc`, `compliance`. Shell: `jobs` (rayon pool, job store), `api` (axum, serde, utoipa).
+//! See ARCHITECTURE.md for the code map and invariants.
+
+pub mod api;
+pub mod calc;
+pub mod compliance;
+pub mod jobs;
+pub mod photometry;
+pub mod scheme;
+pub mod surface;

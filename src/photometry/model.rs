@@ -1,0 +1,338 @@
+//! The one intensity model that both readers (IES LM-63, EULUMDAT) produce.
+//!
+//! Conventions (STANDARDS.md §1.2): photometric type C; C is the azimuth of the half-plane,
+//! counter-clockwise seen from above, in degrees, unfolded to the full circle [0°, 360°] with a
+//! closing plane at 360° equal to the 0° plane; γ is the angle from the luminaire's downward axis
+//! (nadir), in degrees, 0°..=180°. Intensities are in candela for the luminaire *as rated*
+//! (EULUMDAT cd/klm already multiplied by the lamp flux in klm; IES values already multiplied
+//! by the candela multiplier).
+
+/// A full C/γ intensity table, cd.
+///
+/// Invariants (enforced by [`IntensityTable::new`]):
+/// * `c` strictly ascending, `c[0] == 0`, last == 360 (the closing plane is a copy of C = 0);
+///   a table with a single C-plane (rotational symmetry) is stored as two planes 0 and 360.
+/// * `gamma` strictly ascending inside [0, 180], at least one value.
+/// * `cd` is C-major: `cd[ic * gamma.len() + ig]`, every value finite and ≥ 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IntensityTable {
+    c: Vec<f64>,
+    gamma: Vec<f64>,
+    cd: Vec<f64>,
+    /// Some(step) when the C angles are equidistant (fast path: index by division).
+    c_step: Option<f64>,
+    /// Some(step) when the γ angles are equidistant and start at 0.
+    gamma_step: Option<f64>,
+}
+
+/// Why a table could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TableError(pub String);
+
+impl std::fmt::Display for TableError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for TableError {}
+
+fn uniform_step(v: &[f64]) -> Option<f64> {
+    if v.len() < 2 {
+        return None;
+    }
+    let step = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
+    if step <= 0.0 {
+        return None;
+    }
+    let ok = v
+        .iter()
+        .enumerate()
+        .all(|(i, &x)| (x - (v[0] + step * i as f64)).abs() <= 1e-9 * step.max(1.0));
+    ok.then_some(step)
+}
+
+impl IntensityTable {
+    /// Build a table from C angles already unfolded to the full circle.
+    ///
+    /// `c` must start at 0 and be strictly ascending below 360; if it does not end at 360 the
+    /// closing plane (copy of C = 0) is appended, so the seam 360°/0° is continuous. A single
+    /// C-plane means rotational symmetry.
+    pub fn new(c: Vec<f64>, gamma: Vec<f64>, cd: Vec<f64>) -> Result<Self, TableError> {
+        let ng = gamma.len();
+        if ng == 0 {
+            return Err(TableError("no γ angles".into()));
+        }
+        if c.is_empty() {
+            return Err(TableError("no C angles".into()));
+        }
+        if cd.len() != c.len() * ng {
+            return Err(TableError(format!(
+                "expected {} × {} = {} intensities, found {}",
+                c.len(),
+                ng,
+                c.len() * ng,
+                cd.len()
+            )));
+        }
+        if gamma
+            .iter()
+            .any(|g| !g.is_finite() || *g < 0.0 || *g > 180.0)
+        {
+            return Err(TableError("γ angles must lie in [0°, 180°]".into()));
+        }
+        if gamma.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(TableError("γ angles must be strictly ascending".into()));
+        }
+        if c.iter().any(|x| !x.is_finite()) || c[0].abs() > 1e-9 {
+            return Err(TableError("C angles must start at 0°".into()));
+        }
+        if c.windows(2).any(|w| w[1] <= w[0]) || *c.last().unwrap() > 360.0 + 1e-9 {
+            return Err(TableError(
+                "C angles must be strictly ascending within [0°, 360°]".into(),
+            ));
+        }
+        if cd.iter().any(|v| !v.is_finite() || *v < 0.0) {
+            return Err(TableError("intensities must be finite and ≥ 0".into()));
+        }
+        let (mut c, mut cd) = (c, cd);
+        if c.len() == 1 {
+            c.push(360.0);
+            let first: Vec<f64> = cd[..ng].to_vec();
+            cd.extend_from_slice(&first);
+        } else if (c[c.len() - 1] - 360.0).abs() > 1e-9 {
+            c.push(360.0);
+            let first: Vec<f64> = cd[..ng].to_vec();
+            cd.extend_from_slice(&first);
+        } else {
+            // closing plane given: force it to be exactly 360 and equal to C = 0 for continuity
+            let last = c.len() - 1;
+            c[last] = 360.0;
+        }
+        let c_step = uniform_step(&c);
+        let gamma_step = if gamma[0] == 0.0 {
+            uniform_step(&gamma)
+        } else {
+            None
+        };
+        Ok(Self {
+            c,
+            gamma,
+            cd,
+            c_step,
+            gamma_step,
+        })
+    }
+
+    /// A table sampled from an analytic distribution `f(C°, γ°) -> cd` on a regular grid
+    /// (steps in degrees). Used for analytic test emitters (isotropic, cosine, cone).
+    pub fn from_fn(c_step: f64, gamma_step: f64, f: impl Fn(f64, f64) -> f64) -> Self {
+        let nc = (360.0 / c_step).round() as usize;
+        let ng = (180.0 / gamma_step).round() as usize + 1;
+        let c: Vec<f64> = (0..=nc).map(|i| i as f64 * 360.0 / nc as f64).collect();
+        let gamma: Vec<f64> = (0..ng)
+            .map(|i| i as f64 * 180.0 / (ng - 1) as f64)
+            .collect();
+        let mut cd = Vec::with_capacity(c.len() * ng);
+        for &cc in &c {
+            for &g in &gamma {
+                cd.push(f(cc % 360.0, g).max(0.0));
+            }
+        }
+        Self::new(c, gamma, cd).expect("regular analytic table is valid")
+    }
+
+    /// C angles, degrees, 0..=360.
+    pub fn c_angles(&self) -> &[f64] {
+        &self.c
+    }
+    /// γ angles, degrees.
+    pub fn gamma_angles(&self) -> &[f64] {
+        &self.gamma
+    }
+    /// All intensities, cd, C-major.
+    pub fn values(&self) -> &[f64] {
+        &self.cd
+    }
+    /// Intensity at the node (ic, ig), cd.
+    #[inline]
+    pub fn at(&self, ic: usize, ig: usize) -> f64 {
+        self.cd[ic * self.gamma.len() + ig]
+    }
+
+    /// The same table with every intensity multiplied by `k` (≥ 0).
+    pub fn scaled(&self, k: f64) -> Self {
+        let mut t = self.clone();
+        for v in &mut t.cd {
+            *v *= k;
+        }
+        t
+    }
+
+    /// Bilinear interpolation I(C, γ) in cd (STANDARDS.md §3.2: linear interpolation is
+    /// accepted by CIE 140:2019 for I-tables).
+    ///
+    /// * Exact at nodes.
+    /// * C is wrapped into [0°, 360°); the closing plane makes the seam continuous.
+    /// * γ outside the measured range (below the first or beyond the last γ) gives 0
+    ///   (STANDARDS.md §3.3); between measured γ values, however far apart (e.g. a gap
+    ///   130.5° → 180°), the value is linear between the two neighbours.
+    /// * No allocation; O(1) on equidistant axes, O(log n) otherwise.
+    #[inline]
+    pub fn intensity(&self, c_deg: f64, gamma_deg: f64) -> f64 {
+        let ng = self.gamma.len();
+        let g0 = self.gamma[0];
+        let g_last = self.gamma[ng - 1];
+        if !(gamma_deg >= g0 - 1e-9 && gamma_deg <= g_last + 1e-9) {
+            return 0.0;
+        }
+        let gamma_deg = gamma_deg.clamp(g0, g_last);
+        let mut c = c_deg % 360.0;
+        if c < 0.0 {
+            c += 360.0;
+        }
+        if !c.is_finite() {
+            return 0.0;
+        }
+        let (ic, tc) = locate(&self.c, self.c_step, c);
+        if ng == 1 {
+            let a = self.cd[ic];
+            let b = self.cd[ic + 1];
+            return a + (b - a) * tc;
+        }
+        let (ig, tg) = locate(&self.gamma, self.gamma_step, gamma_deg);
+        let base0 = ic * ng + ig;
+        let base1 = base0 + ng;
+        let i00 = self.cd[base0];
+        let i01 = self.cd[base0 + 1];
+        let i10 = self.cd[base1];
+        let i11 = self.cd[base1 + 1];
+        let a = i00 + (i01 - i00) * tg;
+        let b = i10 + (i11 - i10) * tg;
+        a + (b - a) * tc
+    }
+}
+
+/// Find the cell `i` with `axis[i] <= x <= axis[i+1]` and the fraction `t` in it.
+/// `axis` has at least 2 values and `x` lies in [axis[0], axis[last]].
+#[inline]
+fn locate(axis: &[f64], step: Option<f64>, x: f64) -> (usize, f64) {
+    let n = axis.len();
+    let i = match step {
+        Some(s) => (((x - axis[0]) / s) as usize).min(n - 2),
+        None => axis
+            .partition_point(|&a| a <= x)
+            .saturating_sub(1)
+            .min(n - 2),
+    };
+    let (a, b) = (axis[i], axis[i + 1]);
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    (i, t)
+}
+
+/// File format a photometry was read from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceFormat {
+    /// IES LM-63 (any edition; see `Metadata::ies_version`).
+    Ies,
+    /// EULUMDAT (.ldt).
+    Eulumdat,
+    /// Built in code (analytic test emitters).
+    Analytic,
+}
+
+/// Symmetry found in (declared by) the source file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Symmetry {
+    /// No symmetry: full 0–360 data.
+    None,
+    /// Rotational symmetry about the vertical axis (one C-plane).
+    Rotational,
+    /// Symmetric about the C0–C180 plane (data C 0–180).
+    C0C180,
+    /// Symmetric about the C90–C270 plane (data C 90–270).
+    C90C270,
+    /// Symmetric about both planes (data C 0–90).
+    Quadrant,
+}
+
+/// Descriptive data of a luminaire photometry.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Metadata {
+    pub manufacturer: String,
+    pub luminaire: String,
+    /// Rated lamp flux in lm (sum over lamps), if the file states it (not for absolute photometry).
+    pub lamp_flux_lm: Option<f64>,
+    /// Input (system) power in W, if stated.
+    pub input_watts: Option<f64>,
+    /// Luminaire dimensions (length, width, height) in m, if stated.
+    pub dimensions_m: Option<[f64; 3]>,
+    /// Tilt of the luminaire during measurement, degrees (EULUMDAT header field; 0 for IES).
+    pub tilt_during_measurement_deg: f64,
+    /// Light output ratio declared by the file (EULUMDAT LORL), fraction 0..1.
+    pub declared_lor: Option<f64>,
+    /// Keywords / free header lines kept verbatim (IES keywords, LDT text fields).
+    pub keywords: Vec<(String, String)>,
+}
+
+/// A luminaire photometry: intensity table plus metadata.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Photometry {
+    pub table: IntensityTable,
+    pub format: SourceFormat,
+    pub symmetry: Symmetry,
+    pub meta: Metadata,
+}
+
+impl Photometry {
+    /// An analytic photometry (no file): `f(C°, γ°) -> cd` sampled on a 1° × 0.5° grid.
+    pub fn analytic(name: &str, f: impl Fn(f64, f64) -> f64) -> Self {
+        Self {
+            table: IntensityTable::from_fn(1.0, 0.5, f),
+            format: SourceFormat::Analytic,
+            symmetry: Symmetry::None,
+            meta: Metadata {
+                luminaire: name.to_string(),
+                ..Metadata::default()
+            },
+        }
+    }
+
+    /// I(C, γ) in cd for the luminaire as rated. See [`IntensityTable::intensity`].
+    #[inline]
+    pub fn intensity(&self, c_deg: f64, gamma_deg: f64) -> f64 {
+        self.table.intensity(c_deg, gamma_deg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nodes_are_exact_and_seam_is_continuous() {
+        let c = vec![0.0, 90.0, 180.0, 270.0];
+        let g = vec![0.0, 45.0, 90.0];
+        let cd: Vec<f64> = (0..12).map(|i| i as f64 * 10.0).collect();
+        let t = IntensityTable::new(c, g, cd).unwrap();
+        assert_eq!(t.intensity(90.0, 45.0), 40.0);
+        assert_eq!(t.intensity(270.0, 90.0), 110.0);
+        // 360 == 0
+        assert_eq!(t.intensity(360.0, 45.0), t.intensity(0.0, 45.0));
+        assert!((t.intensity(359.999, 0.0) - t.intensity(0.0, 0.0)).abs() < 0.01);
+        assert_eq!(t.intensity(0.0, 90.5), 0.0);
+    }
+
+    #[test]
+    fn gamma_gap_is_linear() {
+        let t = IntensityTable::new(vec![0.0], vec![0.0, 130.5, 180.0], vec![100.0, 50.0, 0.0])
+            .unwrap();
+        assert!((t.intensity(10.0, 155.25) - 25.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_tables_are_refused() {
+        assert!(IntensityTable::new(vec![0.0, 10.0], vec![0.0], vec![1.0]).is_err());
+        assert!(IntensityTable::new(vec![0.0], vec![10.0, 5.0], vec![1.0, 1.0]).is_err());
+        assert!(IntensityTable::new(vec![0.0], vec![0.0], vec![f64::NAN]).is_err());
+    }
+}

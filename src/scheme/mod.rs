@@ -1,0 +1,1 @@
+//! Road schemes: cross-section strips, luminaire rows and arrangements, validated engine types.

@@ -1,1 +1,23 @@
 //! EN 13201-2 / CIE 115 / RP-8 compliance (standards as data) and EN 13201-5 energy indicators.
+//!
+//! * [`standards`] / [`find_class`]: the built-in class tables (`tables/standards/*.tsv`,
+//!   STANDARDS.md §6), parsed once; [`parse_criteria_set`] / [`Standard::from_parts`] for
+//!   user-posted criteria sets.
+//! * [`check`]: computed [`MetricValues`] of one area against one [`Class`].
+//! * [`energy`]: EN 13201-5 D_P, D_E, W/km, poles/km (STANDARDS §7).
+
+pub mod check;
+pub mod energy;
+pub mod standards;
+
+pub use check::{ClassCheck, CriterionCheck, MetricValue, MetricValues, check, margin};
+pub use energy::{
+    AreaEnergy, ArrangementEnergy, ArrangementEnergyInput, EnergyError, EnergyInput, EnergyReport,
+    EnergyTotals, LitArea, OperatingProfile, Period, energy,
+};
+pub use standards::{
+    Class, ClassError, ClassParts, Confidence, CriteriaError, CriteriaSet, CriteriaSetParts,
+    Criterion, CriterionKind, CriterionParts, DEFAULT_STANDARD, Family, Metric, Op, Problem,
+    Standard, StripKind, builtin_load_errors, find_class, find_class_for_strip, find_class_in,
+    find_standard, parse_criteria_set, standards,
+};

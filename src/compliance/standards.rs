@@ -476,6 +476,45 @@ impl fmt::Display for CriteriaError {
 
 impl std::error::Error for CriteriaError {}
 
+impl Standard {
+    /// Writes the set in the line-based format [`parse_criteria_set`] reads (round-trips).
+    pub fn to_text(&self) -> String {
+        let clean = |s: &str| s.replace(['\t', '\n', '\r'], " ");
+        let mut out = format!("@id\t{}\n@title\t{}\n", clean(&self.id), clean(&self.title));
+        for s in &self.sources {
+            out += &format!("@source\t{}\n", clean(s));
+        }
+        for n in &self.notes {
+            out += &format!("@note\t{}\n", clean(n));
+        }
+        for c in &self.classes {
+            if !c.performance_determined {
+                out += &format!(
+                    "{}\t{}\t-\t-\t-\t-\tH\t-\t{}\n",
+                    c.name,
+                    c.family,
+                    clean(&c.note)
+                );
+            }
+            for k in &c.criteria {
+                out += &format!(
+                    "{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n",
+                    c.name,
+                    c.family,
+                    k.metric.symbol(),
+                    k.metric.unit(),
+                    k.op.symbol(),
+                    k.value,
+                    k.confidence.as_str(),
+                    k.kind.as_str(),
+                    clean(&k.note)
+                );
+            }
+        }
+        out
+    }
+}
+
 /// Plain values of one criterion (what a JSON body carries). Defaults: `unit` = the metric's
 /// unit (when given it must match), `confidence` = `M` (a user's table is one source, not a
 /// confirmed transcription), `kind` = `req`.
@@ -848,6 +887,7 @@ pub fn parse_criteria_set(text: &str) -> Result<Standard, CriteriaError> {
     }
     let first_lines: Vec<usize> = classes.iter().map(|(_, l, _)| *l).collect();
     let id_line = id.as_ref().map_or(1, |(_, l)| *l);
+    let last_line = text.lines().count().max(1);
     let title_line = title.as_ref().map_or(1, |(_, l)| *l);
     let parts = CriteriaSetParts {
         id: id.map(|(s, _)| s).unwrap_or_default(),
@@ -860,6 +900,7 @@ pub fn parse_criteria_set(text: &str) -> Result<Standard, CriteriaError> {
     let directive_line = |path: &str| match path {
         "id" => Some(format!("line {id_line}, @id")),
         "title" => Some(format!("line {title_line}, @title")),
+        "classes" => Some(format!("line {last_line}")),
         _ => None,
     };
     match Standard::from_parts(parts) {

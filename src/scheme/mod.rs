@@ -1,1 +1,808 @@
 //! Road schemes: cross-section strips, luminaire rows and arrangements, validated engine types.
+//!
+//! A [`SchemeSpec`] is plain data as the user gives it; [`Scheme::new`] checks every field and
+//! either returns a ready-to-evaluate [`Scheme`] or the complete list of problems, each with a
+//! JSON-style path ("profile[1].width", "rows[0].height") — nothing half-built.
+//! Conventions (frame, angles, rotation, tilt): `crate::calc::frame`.
+
+pub mod profile;
+pub mod rows;
+pub mod rules;
+
+use std::fmt;
+
+pub use profile::{Direction, Strip, StripKind, StripSpec, SurfaceRef, Traffic};
+pub use rows::{
+    Arrangement, ArrangementKind, Orientation, RowSpec, Side, default_street_side_c, rotation_for,
+};
+pub use rules::{ObserverSpec, Rules, Screening, State, TiRules, TwoWayObservers};
+
+use crate::surface::Surface;
+
+/// One problem of a scheme: where (JSON-style path) and what.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SchemeError {
+    pub path: String,
+    pub message: String,
+}
+
+impl fmt::Display for SchemeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path, self.message)
+    }
+}
+impl std::error::Error for SchemeError {}
+
+/// Size limits checked before any work starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Maximum number of calculation points × observers (luminance) plus illuminance points.
+    pub max_points: usize,
+    /// Maximum number of luminaires that can contribute.
+    pub max_luminaires: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_points: 2_000_000,
+            max_luminaires: 100_000,
+        }
+    }
+}
+
+/// A road scheme as given (unvalidated).
+#[derive(Debug, Clone, Default)]
+pub struct SchemeSpec {
+    /// Strips from y = 0 across.
+    pub profile: Vec<StripSpec>,
+    /// Explicit luminaire rows.
+    pub rows: Vec<RowSpec>,
+    /// Arrangements expanding to more rows (appended after `rows`).
+    pub arrangements: Vec<Arrangement>,
+    pub rules: Rules,
+}
+
+/// A validated luminaire row with the orientation actually used.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub spec: RowSpec,
+    /// Rotation ψ used, degrees (C0 direction from +x, counter-clockwise from above).
+    pub rotation_deg: f64,
+    /// Street-side C used when the orientation was given by facing side.
+    pub street_side_c_deg: Option<f64>,
+    /// Tilt applied to the I-table: tilt in application − tilt during measurement, degrees.
+    pub tilt_delta_deg: f64,
+    /// Where the row came from ("rows[0]" or "arrangements[1]").
+    pub origin: String,
+}
+
+/// The calculation field along the road (STANDARDS.md §4.1–§4.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Field {
+    /// Field start, m (luminaire k = 0 of the reference row).
+    pub x0: f64,
+    /// Field length, m (one spacing by default).
+    pub length: f64,
+    /// Number of longitudinal points N and their spacing D = length / N, m.
+    pub n: usize,
+    pub d: f64,
+}
+
+impl Field {
+    /// Field end, m.
+    pub fn x1(&self) -> f64 {
+        self.x0 + self.length
+    }
+    /// x of longitudinal point i (first at D/2).
+    pub fn x(&self, i: usize) -> f64 {
+        self.x0 + (i as f64 + 0.5) * self.d
+    }
+}
+
+/// A validated, ready-to-evaluate scheme.
+#[derive(Debug, Clone)]
+pub struct Scheme {
+    pub strips: Vec<Strip>,
+    pub rows: Vec<Row>,
+    pub rules: Rules,
+    pub limits: Limits,
+    pub field: Field,
+    /// Non-fatal remarks (ambiguous street side …), reported with every result.
+    pub warnings: Vec<String>,
+}
+
+/// Number of longitudinal points for a field of length `s` (STANDARDS.md §4.2 [H]):
+/// N = `n_default` (10) if s ≤ threshold (30 m), otherwise the smallest N with s/N ≤ d_max (3 m).
+pub fn longitudinal_n(s: f64, rules: &Rules) -> usize {
+    if let Some(n) = rules.n {
+        return n;
+    }
+    if let Some(d) = rules.d_m {
+        return ((s / d) - 1e-9).ceil().max(1.0) as usize;
+    }
+    if s <= rules.n_threshold_m + 1e-12 {
+        rules.n_default
+    } else {
+        ((s / rules.d_max_m) - 1e-9).ceil().max(1.0) as usize
+    }
+}
+
+/// Illuminance points across a strip of width `w` (STANDARDS.md §4.3 [M]):
+/// n = max(n_min, ceil(w / d_max)), outer points d/2 from the edges.
+pub fn illuminance_n_across(w: f64, rules: &Rules) -> usize {
+    if let Some(n) = rules.illum_points_across {
+        return n;
+    }
+    rules
+        .illum_n_min
+        .max(((w / rules.illum_d_max_m) - 1e-9).ceil() as usize)
+}
+
+/// Centred points across [y0, y0 + w]: y_j = y0 + (j + ½)·w/n.
+pub fn centred_points(y0: f64, w: f64, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|j| y0 + (j as f64 + 0.5) * w / n as f64)
+        .collect()
+}
+
+fn positive(v: f64) -> bool {
+    v.is_finite() && v > 0.0
+}
+
+fn err(errors: &mut Vec<SchemeError>, path: String, message: impl Into<String>) {
+    errors.push(SchemeError {
+        path,
+        message: message.into(),
+    });
+}
+
+fn finite(errors: &mut Vec<SchemeError>, path: &str, v: f64) -> bool {
+    if !v.is_finite() {
+        err(
+            errors,
+            path.to_string(),
+            format!("must be a finite number, got {v}"),
+        );
+        false
+    } else {
+        true
+    }
+}
+
+impl Scheme {
+    /// Validate with the default limits and no surface resolver (named surfaces are refused).
+    pub fn new(spec: SchemeSpec) -> Result<Scheme, Vec<SchemeError>> {
+        Self::new_with(spec, Limits::default(), &|_| None)
+    }
+
+    /// Validate `spec`: every problem is listed (path + message). `resolve` turns a surface
+    /// name into a [`Surface`] (the caller owns the catalogue of tables).
+    pub fn new_with(
+        spec: SchemeSpec,
+        limits: Limits,
+        resolve: &dyn Fn(&str) -> Option<Surface>,
+    ) -> Result<Scheme, Vec<SchemeError>> {
+        let mut errors = Vec::new();
+        let mut warnings = Vec::new();
+        let rules = spec.rules.clone();
+
+        // ---- profile
+        if spec.profile.is_empty() {
+            err(
+                &mut errors,
+                "profile".into(),
+                "at least one strip is needed",
+            );
+        }
+        let mut strips = Vec::with_capacity(spec.profile.len());
+        let mut y = 0.0;
+        for (i, s) in spec.profile.iter().enumerate() {
+            let p = format!("profile[{i}]");
+            if s.id.trim().is_empty() {
+                err(&mut errors, format!("{p}.id"), "must not be empty");
+            } else if spec.profile[..i].iter().any(|o| o.id == s.id) {
+                err(
+                    &mut errors,
+                    format!("{p}.id"),
+                    format!("duplicate strip id \"{}\"", s.id),
+                );
+            }
+            let w_ok = finite(&mut errors, &format!("{p}.width"), s.width_m);
+            if w_ok && s.width_m <= 0.0 {
+                err(
+                    &mut errors,
+                    format!("{p}.width"),
+                    format!("must be > 0 m, got {}", s.width_m),
+                );
+            }
+            let mut surface = None;
+            if s.kind == StripKind::Carriageway {
+                if s.lanes == 0 {
+                    err(
+                        &mut errors,
+                        format!("{p}.lanes"),
+                        "a carriageway needs at least 1 lane",
+                    );
+                }
+                if let Traffic::PerLane(v) = &s.traffic
+                    && v.len() != s.lanes
+                {
+                    err(
+                        &mut errors,
+                        format!("{p}.traffic"),
+                        format!("{} lane directions given for {} lanes", v.len(), s.lanes),
+                    );
+                }
+                if matches!(s.surface, SurfaceRef::None) {
+                    err(
+                        &mut errors,
+                        format!("{p}.surface"),
+                        "a carriageway needs a road surface (r-table name or table)",
+                    );
+                }
+            }
+            let resolved = match &s.surface {
+                SurfaceRef::None => None,
+                SurfaceRef::Resolved { name, surface } => Some((name.clone(), surface.clone())),
+                SurfaceRef::Named(n) => match resolve(n) {
+                    Some(sf) => Some((n.clone(), sf)),
+                    None => {
+                        err(
+                            &mut errors,
+                            format!("{p}.surface"),
+                            format!("unknown surface \"{n}\""),
+                        );
+                        None
+                    }
+                },
+            };
+            if let Some((name, sf)) = resolved {
+                let sf = match (s.q0, &sf) {
+                    (None, _) => Some(sf),
+                    (Some(q0), _) if !(q0.is_finite() && q0 > 0.0) => {
+                        err(
+                            &mut errors,
+                            format!("{p}.q0"),
+                            format!("must be > 0, got {q0}"),
+                        );
+                        None
+                    }
+                    (Some(q0), Surface::Table(t)) => match t.q0_nominal {
+                        Some(nom) if nom > 0.0 => {
+                            // STANDARDS.md §8.1: r_used = r_table × Q0_actual / Q0_standard
+                            Some(Surface::Table(std::sync::Arc::new(t.scaled(q0 / nom))))
+                        }
+                        _ => {
+                            err(
+                                &mut errors,
+                                format!("{p}.q0"),
+                                format!("table \"{}\" has no nominal Q0 to scale from", t.name),
+                            );
+                            None
+                        }
+                    },
+                    (Some(q0), Surface::Lambertian { .. }) => Some(Surface::Lambertian { q: q0 }),
+                };
+                if let Some(sf) = sf {
+                    surface = Some((name, sf));
+                }
+            }
+            let w = if w_ok && s.width_m > 0.0 {
+                s.width_m
+            } else {
+                0.0
+            };
+            strips.push(Strip {
+                id: s.id.clone(),
+                kind: s.kind,
+                y0: y,
+                y1: y + w,
+                lanes: s.lanes,
+                traffic: s.traffic.clone(),
+                surface,
+                class: s.class.clone(),
+            });
+            y += w;
+        }
+        let total_width = y;
+
+        // ---- rows (explicit, then arrangements)
+        let mut rows: Vec<Row> = Vec::new();
+        for (i, r) in spec.rows.iter().enumerate() {
+            let p = format!("rows[{i}]");
+            if let Some(row) = check_row(r, &p, total_width, &mut errors, &mut warnings) {
+                rows.push(row);
+            }
+        }
+        for (i, a) in spec.arrangements.iter().enumerate() {
+            let p = format!("arrangements[{i}]");
+            for r in expand(a, &strips, &p, &mut errors) {
+                if let Some(row) = check_row(&r, &p, total_width, &mut errors, &mut warnings) {
+                    rows.push(row);
+                }
+            }
+        }
+        if spec.rows.is_empty() && spec.arrangements.is_empty() {
+            err(
+                &mut errors,
+                "rows".into(),
+                "at least one luminaire row (or arrangement) is needed",
+            );
+        }
+
+        // ---- rules
+        let mut field = Field {
+            x0: 0.0,
+            length: 0.0,
+            n: 1,
+            d: 0.0,
+        };
+        let rp = "rules";
+        if !rows.is_empty() && rules.reference_row >= rows.len() {
+            err(
+                &mut errors,
+                format!("{rp}.reference_row"),
+                format!(
+                    "row {} does not exist ({} rows)",
+                    rules.reference_row,
+                    rows.len()
+                ),
+            );
+        }
+        if let Some(n) = rules.n
+            && n == 0
+        {
+            err(&mut errors, format!("{rp}.n"), "N must be ≥ 1");
+        }
+        if let Some(d) = rules.d_m
+            && !(d.is_finite() && d > 0.0)
+        {
+            err(
+                &mut errors,
+                format!("{rp}.d"),
+                format!("D must be > 0 m, got {d}"),
+            );
+        }
+        if let Some(l) = rules.field_length_m
+            && !(l.is_finite() && l > 0.0)
+        {
+            err(
+                &mut errors,
+                format!("{rp}.field_length"),
+                format!("must be > 0 m, got {l}"),
+            );
+        }
+        if rules.points_per_lane == 0 {
+            err(&mut errors, format!("{rp}.points_per_lane"), "must be ≥ 1");
+        }
+        if rules.illum_points_across == Some(0) {
+            err(
+                &mut errors,
+                format!("{rp}.illuminance_points_across"),
+                "must be ≥ 1",
+            );
+        }
+        if !positive(rules.illum_d_max_m) || !positive(rules.d_max_m) {
+            err(
+                &mut errors,
+                format!("{rp}.d_max"),
+                "grid spacings must be > 0 m",
+            );
+        }
+        if !positive(rules.eye_height_m) {
+            err(&mut errors, format!("{rp}.eye_height"), "must be > 0 m");
+        }
+        for (name, v) in [
+            ("window_towards", rules.window_towards_h),
+            ("window_beyond", rules.window_beyond_h),
+            ("illuminance_window", rules.illum_window_h),
+            ("eir_max_width", rules.eir_max_width_m),
+            ("ti.max_distance", rules.ti.max_distance_m),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                err(
+                    &mut errors,
+                    format!("{rp}.{name}"),
+                    format!("must be > 0, got {v}"),
+                );
+            }
+        }
+        if !(rules.ti.theta_min_deg >= 0.0
+            && rules.ti.theta_max_deg > rules.ti.theta_min_deg
+            && rules.ti.theta_max_deg <= 90.0)
+        {
+            err(
+                &mut errors,
+                format!("{rp}.ti.theta"),
+                "need 0 ≤ θ_min < θ_max ≤ 90°",
+            );
+        }
+        if rules.ti.positions == Some(0) {
+            err(&mut errors, format!("{rp}.ti.positions"), "must be ≥ 1");
+        }
+        if let Some(s) = rules.ti.step_m
+            && !(s.is_finite() && s > 0.0)
+        {
+            err(
+                &mut errors,
+                format!("{rp}.ti.step"),
+                format!("must be > 0 m, got {s}"),
+            );
+        }
+        for (id, obs) in &rules.observers {
+            match strips.iter().find(|s| &s.id == id) {
+                None => err(
+                    &mut errors,
+                    format!("{rp}.observers.{id}"),
+                    format!("no strip with id \"{id}\""),
+                ),
+                Some(s) if s.kind != StripKind::Carriageway => err(
+                    &mut errors,
+                    format!("{rp}.observers.{id}"),
+                    "observers belong to a carriageway",
+                ),
+                _ => {}
+            }
+            for (k, o) in obs.iter().enumerate() {
+                if !(o.x.is_finite() && o.y.is_finite() && o.z.is_finite() && o.z > 0.0) {
+                    err(
+                        &mut errors,
+                        format!("{rp}.observers.{id}[{k}]"),
+                        "observer position must be finite with eye height > 0",
+                    );
+                }
+            }
+        }
+        if let Some(r) = rows.get(rules.reference_row) {
+            let length = rules.field_length_m.unwrap_or(r.spec.spacing_m);
+            if length.is_finite() && length > 0.0 {
+                let n = longitudinal_n(length, &rules).max(1);
+                field = Field {
+                    x0: r.spec.x_offset_m,
+                    length,
+                    n,
+                    d: length / n as f64,
+                };
+            }
+        }
+
+        // ---- limits (before any work)
+        if errors.is_empty() {
+            let n_obs_of = |s: &Strip| -> usize {
+                rules
+                    .observers
+                    .iter()
+                    .find(|(id, _)| *id == s.id)
+                    .map(|(_, v)| v.len())
+                    .unwrap_or(s.lanes)
+            };
+            let mut points = 0usize;
+            for s in &strips {
+                let across = illuminance_n_across(s.width(), &rules);
+                points = points.saturating_add(field.n.saturating_mul(across));
+                if s.kind == StripKind::Carriageway {
+                    let lum = field.n.saturating_mul(s.lanes * rules.points_per_lane);
+                    points = points.saturating_add(lum.saturating_mul(n_obs_of(s).max(1)));
+                    let eir_w = rules.eir_max_width_m.min(s.width() / 2.0);
+                    points = points.saturating_add(
+                        4usize
+                            .saturating_mul(field.n)
+                            .saturating_mul(illuminance_n_across(eir_w, &rules)),
+                    );
+                }
+            }
+            if points > limits.max_points {
+                err(
+                    &mut errors,
+                    "rules".into(),
+                    format!(
+                        "{points} calculation points exceed the limit of {}",
+                        limits.max_points
+                    ),
+                );
+            }
+            let mut lum = 0usize;
+            for r in &rows {
+                let reach = (rules
+                    .window_beyond_h
+                    .max(rules.window_towards_h)
+                    .max(rules.illum_window_h)
+                    * r.spec.height_m)
+                    .max(if rules.ti.enabled {
+                        rules.ti.max_distance_m + rules.observer_distance_m
+                    } else {
+                        0.0
+                    });
+                let lo = field.x0 - reach;
+                let hi = field.x1() + reach;
+                let (k0, k1) = k_span(&r.spec, lo, hi);
+                if k1 >= k0 {
+                    lum = lum.saturating_add((k1 - k0 + 1) as usize);
+                }
+            }
+            if lum > limits.max_luminaires {
+                err(
+                    &mut errors,
+                    "rows".into(),
+                    format!(
+                        "{lum} luminaires in reach exceed the limit of {}",
+                        limits.max_luminaires
+                    ),
+                );
+            }
+        }
+
+        if !errors.is_empty() {
+            return Err(errors);
+        }
+        Ok(Scheme {
+            strips,
+            rows,
+            rules,
+            limits,
+            field,
+            warnings,
+        })
+    }
+
+    /// Carriageway strips (index into `strips`).
+    pub fn carriageways(&self) -> impl Iterator<Item = (usize, &Strip)> {
+        self.strips
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.kind == StripKind::Carriageway)
+    }
+}
+
+/// Index range k0..=k1 of the luminaires of `r` with x in [lo, hi] (index arithmetic, no scan).
+pub fn k_span(r: &RowSpec, lo: f64, hi: f64) -> (i64, i64) {
+    let s = r.spacing_m;
+    let mut k0 = ((lo - r.x_offset_m) / s).ceil();
+    let mut k1 = ((hi - r.x_offset_m) / s).floor();
+    if let Some((a, b)) = r.k_range {
+        k0 = k0.max(a as f64);
+        k1 = k1.min(b as f64);
+    }
+    // clamp to a sane range so that casts cannot overflow
+    let k0 = k0.clamp(-1e15, 1e15) as i64;
+    let k1 = k1.clamp(-1e15, 1e15) as i64;
+    (k0, k1)
+}
+
+fn check_row(
+    r: &RowSpec,
+    p: &str,
+    total_width: f64,
+    errors: &mut Vec<SchemeError>,
+    warnings: &mut Vec<String>,
+) -> Option<Row> {
+    let before = errors.len();
+    let y_ok = finite(errors, &format!("{p}.y"), r.y_m);
+    finite(errors, &format!("{p}.x_offset"), r.x_offset_m);
+    if finite(errors, &format!("{p}.spacing"), r.spacing_m) && r.spacing_m <= 0.0 {
+        err(
+            errors,
+            format!("{p}.spacing"),
+            format!("must be > 0 m, got {}", r.spacing_m),
+        );
+    }
+    let h_ok = finite(errors, &format!("{p}.height"), r.height_m);
+    if h_ok && r.height_m <= 1.5 {
+        err(
+            errors,
+            format!("{p}.height"),
+            format!("must be above the 1.5 m eye height, got {} m", r.height_m),
+        );
+    }
+    if finite(errors, &format!("{p}.tilt"), r.tilt_deg) && r.tilt_deg.abs() >= 90.0 {
+        err(
+            errors,
+            format!("{p}.tilt"),
+            format!("must lie within ±90°, got {}", r.tilt_deg),
+        );
+    }
+    let tm = r
+        .tilt_during_measurement_deg
+        .unwrap_or(r.photometry.meta.tilt_during_measurement_deg);
+    if !tm.is_finite() || tm.abs() >= 90.0 {
+        err(
+            errors,
+            format!("{p}.tilt_during_measurement"),
+            format!("must lie within ±90°, got {tm}"),
+        );
+    }
+    if !(r.flux_factor.is_finite() && r.flux_factor >= 0.0) {
+        err(
+            errors,
+            format!("{p}.flux_factor"),
+            format!("must be ≥ 0, got {}", r.flux_factor),
+        );
+    }
+    if !(r.maintenance_factor.is_finite()
+        && r.maintenance_factor > 0.0
+        && r.maintenance_factor <= 1.0)
+    {
+        err(
+            errors,
+            format!("{p}.maintenance_factor"),
+            format!("must lie in (0, 1], got {}", r.maintenance_factor),
+        );
+    }
+    if !(r.power_w.is_finite() && r.power_w >= 0.0) {
+        err(
+            errors,
+            format!("{p}.power"),
+            format!("must be ≥ 0 W, got {}", r.power_w),
+        );
+    }
+    if let Some((a, b)) = r.k_range
+        && b < a
+    {
+        err(
+            errors,
+            format!("{p}.k_range"),
+            format!("last index {b} before first {a}"),
+        );
+    }
+    if y_ok {
+        // a luminaire further than max(10 m, H) outside the cross-section lights nothing of it
+        let margin = 10f64.max(if h_ok { r.height_m } else { 0.0 });
+        if r.y_m < -margin || r.y_m > total_width + margin {
+            err(
+                errors,
+                format!("{p}.y"),
+                format!(
+                    "row at y = {} m lies outside any plausible position (profile 0…{} m, allowed margin {} m)",
+                    r.y_m, total_width, margin
+                ),
+            );
+        }
+    }
+    let (rotation_deg, street_side_c_deg) = match r.orientation {
+        Orientation::Rotation(psi) => {
+            if !psi.is_finite() {
+                err(
+                    errors,
+                    format!("{p}.orientation.rotation"),
+                    "must be finite",
+                );
+            }
+            (psi.rem_euclid(360.0), None)
+        }
+        Orientation::Facing {
+            side,
+            street_side_c,
+        } => {
+            let c = match street_side_c {
+                Some(c) if c.is_finite() => c,
+                Some(c) => {
+                    err(
+                        errors,
+                        format!("{p}.orientation.street_side_c"),
+                        format!("must be finite, got {c}"),
+                    );
+                    90.0
+                }
+                None => {
+                    let (c, w) = default_street_side_c(&r.photometry);
+                    if let Some(w) = w {
+                        warnings.push(format!("{p}: {w}"));
+                    }
+                    c
+                }
+            };
+            (rotation_for(side, c), Some(c))
+        }
+    };
+    if errors.len() > before {
+        return None;
+    }
+    Some(Row {
+        spec: r.clone(),
+        rotation_deg,
+        street_side_c_deg,
+        tilt_delta_deg: r.tilt_deg - tm,
+        origin: p.to_string(),
+    })
+}
+
+fn expand(
+    a: &Arrangement,
+    strips: &[Strip],
+    p: &str,
+    errors: &mut Vec<SchemeError>,
+) -> Vec<RowSpec> {
+    let find = |id: &str, path: String, errors: &mut Vec<SchemeError>| -> Option<Strip> {
+        match strips.iter().find(|s| s.id == id) {
+            Some(s) if s.kind == StripKind::Carriageway => Some(s.clone()),
+            Some(_) => {
+                err(errors, path, format!("strip \"{id}\" is not a carriageway"));
+                None
+            }
+            None => {
+                err(errors, path, format!("no strip with id \"{id}\""));
+                None
+            }
+        }
+    };
+    if !a.overhang_m.is_finite() {
+        err(errors, format!("{p}.overhang"), "must be finite");
+        return vec![];
+    }
+    let Some(c) = find(&a.carriageway, format!("{p}.carriageway"), errors) else {
+        return vec![];
+    };
+    let facing = |side: Side, r: &RowSpec| -> Orientation {
+        match r.orientation {
+            Orientation::Facing { street_side_c, .. } => Orientation::Facing {
+                side,
+                street_side_c,
+            },
+            Orientation::Rotation(psi) => match side {
+                Side::PosY => Orientation::Rotation(psi),
+                Side::NegY => Orientation::Rotation(psi + 180.0),
+            },
+        }
+    };
+    let left = |y: f64| RowSpec {
+        y_m: y,
+        orientation: facing(Side::PosY, &a.row),
+        ..a.row.clone()
+    };
+    let right = |y: f64, shift: f64| RowSpec {
+        y_m: y,
+        x_offset_m: a.row.x_offset_m + shift,
+        orientation: facing(Side::NegY, &a.row),
+        ..a.row.clone()
+    };
+    let s = a.row.spacing_m;
+    match a.kind {
+        ArrangementKind::SingleLeft => vec![left(c.y0 + a.overhang_m)],
+        ArrangementKind::SingleRight => vec![right(c.y1 - a.overhang_m, 0.0)],
+        ArrangementKind::Opposite => {
+            vec![left(c.y0 + a.overhang_m), right(c.y1 - a.overhang_m, 0.0)]
+        }
+        ArrangementKind::Staggered => vec![
+            left(c.y0 + a.overhang_m),
+            right(c.y1 - a.overhang_m, s / 2.0),
+        ],
+        ArrangementKind::TwinCentral | ArrangementKind::TwinCentralOpposite => {
+            let Some(id2) = &a.second_carriageway else {
+                err(
+                    errors,
+                    format!("{p}.second_carriageway"),
+                    "twin central needs the second carriageway",
+                );
+                return vec![];
+            };
+            let Some(c2) = find(id2, format!("{p}.second_carriageway"), errors) else {
+                return vec![];
+            };
+            if c2.y0 < c.y1 {
+                err(
+                    errors,
+                    format!("{p}.second_carriageway"),
+                    "must lie at higher y than the first carriageway",
+                );
+                return vec![];
+            }
+            if !(a.arm_m.is_finite() && a.arm_m >= 0.0) {
+                err(
+                    errors,
+                    format!("{p}.arm"),
+                    format!("must be ≥ 0 m, got {}", a.arm_m),
+                );
+                return vec![];
+            }
+            let pole = a.pole_y_m.unwrap_or((c.y1 + c2.y0) / 2.0);
+            // the arm towards the first carriageway faces −y, the other +y
+            let mut v = vec![right(pole - a.arm_m, 0.0), left(pole + a.arm_m)];
+            if a.kind == ArrangementKind::TwinCentralOpposite {
+                v.push(left(c.y0 + a.overhang_m));
+                v.push(right(c2.y1 - a.overhang_m, 0.0));
+            }
+            v
+        }
+    }
+}

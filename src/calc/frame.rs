@@ -1,0 +1,120 @@
+//! Conventions of the whole engine, stated once (issue 4 §1; STANDARDS.md §1):
+//!
+//! * World frame: x along the road in the observers' viewing direction, y across the road,
+//!   z up, road surface z = 0, y = 0 at the first strip's outer edge. Lengths in m.
+//! * Photometric frame (type C): C = 0° along +x and C = 90° towards +y for an unrotated,
+//!   untilted luminaire; C counter-clockwise seen from above; γ from nadir (0° straight down).
+//! * `rotation` ψ turns the luminaire counter-clockwise seen from above: the C0 direction points
+//!   at azimuth ψ from +x. A row "facing" +y/−y gets ψ = 90° − C_street / 270° − C_street.
+//! * Tilt δ (= tilt in application − tilt during measurement) turns the luminaire about its
+//!   C0–C180 axis; positive δ raises the C90 side (the beam moves across the road towards C90).
+//! * Angle recipe (STANDARDS.md §1.2): e_C0 = (cos ψ, sin ψ, 0),
+//!   e_C90 = (−sin ψ cos δ, cos ψ cos δ, sin δ), n = (−sin ψ sin δ, cos ψ sin δ, −cos δ);
+//!   for v = P − L: γ = ∠(v, n), C = atan2(v·e_C90, v·e_C0) mod 360°.
+//! * Road-surface angles (STANDARDS.md §1.3): tan ε = horizontal distance luminaire foot →
+//!   point / H; β = plan angle between observer → point and point → luminaire foot
+//!   (β = 0 when the luminaire is straight beyond the point), folded into [0°, 180°].
+
+/// The conventions as one text, carried in every result.
+pub const CONVENTIONS: &str = "x along the road in the observers' viewing direction, y across, z up, \
+road z = 0, y = 0 at the first strip's outer edge; photometric C = 0° along +x, C = 90° towards +y, \
+counter-clockwise seen from above, γ from nadir; rotation ψ turns the luminaire counter-clockwise \
+seen from above (C0 at azimuth ψ); positive tilt raises the C90 side; tilt used = tilt in \
+application − tilt during measurement; tan ε = horizontal distance / H; β = plan angle between \
+observer→point and point→luminaire foot (0° = luminaire beyond the point), folded to 0…180°; \
+r-table at α = 1° unless stated 'informative real α'";
+
+/// The attitude of one luminaire row as three unit vectors (STANDARDS.md §1.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Attitude {
+    /// C0 direction (horizontal).
+    pub e0: [f64; 3],
+    /// C90 direction.
+    pub e90: [f64; 3],
+    /// Downward axis (nadir).
+    pub n: [f64; 3],
+}
+
+impl Attitude {
+    /// Attitude for rotation ψ and tilt δ, both in degrees.
+    pub fn new(rotation_deg: f64, tilt_deg: f64) -> Self {
+        let (sp, cp) = rotation_deg.to_radians().sin_cos();
+        let (sd, cd) = tilt_deg.to_radians().sin_cos();
+        Self {
+            e0: [cp, sp, 0.0],
+            e90: [-sp * cd, cp * cd, sd],
+            n: [-sp * sd, cp * sd, -cd],
+        }
+    }
+
+    /// Photometric (C, γ) in degrees of the direction v = P − L (any length > 0).
+    /// A zero vector gives (0, 0): never NaN.
+    #[inline]
+    pub fn c_gamma(&self, v: [f64; 3]) -> (f64, f64) {
+        let a = v[0] * self.e0[0] + v[1] * self.e0[1] + v[2] * self.e0[2];
+        let b = v[0] * self.e90[0] + v[1] * self.e90[1] + v[2] * self.e90[2];
+        let down = v[0] * self.n[0] + v[1] * self.n[1] + v[2] * self.n[2];
+        let horiz = (a * a + b * b).sqrt();
+        // atan2 form of ∠(v, n): exact near 0° and 180° where acos loses digits
+        let gamma = horiz.atan2(down).to_degrees();
+        let mut c = b.atan2(a).to_degrees();
+        if c < 0.0 {
+            c += 360.0;
+        }
+        (c, gamma)
+    }
+}
+
+/// β in degrees, in [0°, 180°]: plan angle between `a` = observer → point and
+/// `b` = point → luminaire foot (STANDARDS.md §1.3). Zero vectors give 0.
+#[inline]
+pub fn beta_deg(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let cross = a[0] * b[1] - a[1] * b[0];
+    let dot = a[0] * b[0] + a[1] * b[1];
+    cross.abs().atan2(dot).to_degrees()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn untilted_unrotated_frame() {
+        let a = Attitude::new(0.0, 0.0);
+        let (c, g) = a.c_gamma([1.0, 0.0, -1.0]);
+        assert!((c - 0.0).abs() < 1e-12 && (g - 45.0).abs() < 1e-12);
+        let (c, g) = a.c_gamma([0.0, 1.0, -1.0]);
+        assert!((c - 90.0).abs() < 1e-12 && (g - 45.0).abs() < 1e-12);
+        let (c, _) = a.c_gamma([0.0, -1.0, -1.0]);
+        assert!((c - 270.0).abs() < 1e-12);
+        assert_eq!(a.c_gamma([0.0, 0.0, 0.0]), (0.0, 0.0));
+    }
+
+    #[test]
+    fn rotation_turns_c0_counter_clockwise() {
+        // ψ = 90°: C0 now points to +y, so a point at +y is seen at C = 0
+        let a = Attitude::new(90.0, 0.0);
+        let (c, _) = a.c_gamma([0.0, 5.0, -10.0]);
+        assert!(c.abs() < 1e-9 || (c - 360.0).abs() < 1e-9);
+        // ψ = 180°: a point at −y is on the C90 side
+        let a = Attitude::new(180.0, 0.0);
+        let (c, _) = a.c_gamma([0.0, -5.0, -10.0]);
+        assert!((c - 90.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn positive_tilt_raises_c90_side() {
+        // a point across the road at +y is closer to the tilted nadir → smaller γ
+        let a = Attitude::new(0.0, 15.0);
+        let (_, g) = a.c_gamma([0.0, 10.0 * 15f64.to_radians().tan(), -10.0]);
+        assert!(g.abs() < 1e-9);
+    }
+
+    #[test]
+    fn beta_cases() {
+        assert!((beta_deg([50.0, 0.0], [10.0, 0.0])).abs() < 1e-12);
+        assert!((beta_deg([50.0, 0.0], [-10.0, 0.0]) - 180.0).abs() < 1e-12);
+        assert!((beta_deg([60.0, 0.0], [0.0, -10.0]) - 90.0).abs() < 1e-12);
+        assert_eq!(beta_deg([1.0, 0.0], [0.0, 0.0]), 0.0);
+    }
+}

@@ -1,0 +1,142 @@
+//! Quality characteristics from grids (STANDARDS.md §5). Sequential reductions in a fixed
+//! order, so results are bit-identical whatever the thread count.
+
+/// A grid of values: `values[i][j]` at (x[i], y[j]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Grid {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub values: Vec<Vec<f64>>,
+}
+
+impl Grid {
+    /// Arithmetic mean over all points (0 for an empty grid).
+    pub fn mean(&self) -> f64 {
+        let (mut s, mut n) = (0.0, 0usize);
+        for row in &self.values {
+            for v in row {
+                s += v;
+                n += 1;
+            }
+        }
+        if n == 0 { 0.0 } else { s / n as f64 }
+    }
+    /// Minimum (0 for an empty grid).
+    pub fn min(&self) -> f64 {
+        let m = self
+            .values
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        if m.is_finite() { m } else { 0.0 }
+    }
+    pub fn max(&self) -> f64 {
+        self.values.iter().flatten().copied().fold(0.0, f64::max)
+    }
+    /// Column j (all x at y[j]).
+    pub fn column(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
+        self.values.iter().map(move |r| r[j])
+    }
+}
+
+/// min / mean, 0 when the mean is 0 (no light, no NaN).
+pub fn ratio(num: f64, den: f64) -> f64 {
+    if den > 0.0 { num / den } else { 0.0 }
+}
+
+/// Luminance figures of one observer (STANDARDS.md §5): L̄, Uo = L_min/L̄ over the carriageway,
+/// Ul = L_min/L_max along the centre line of the observer's lane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LuminanceMetrics {
+    pub lav: f64,
+    pub lmin: f64,
+    pub lmax: f64,
+    pub uo: f64,
+    /// None when the observer stands in no lane of this carriageway.
+    pub ul: Option<f64>,
+}
+
+impl LuminanceMetrics {
+    /// `ul_column`: index of the lane-centre column of the observer's lane.
+    pub fn of(g: &Grid, ul_column: Option<usize>) -> Self {
+        let lav = g.mean();
+        let lmin = g.min();
+        let lmax = g.max();
+        let ul = ul_column.map(|j| {
+            let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
+            for v in g.column(j) {
+                mn = mn.min(v);
+                mx = mx.max(v);
+            }
+            ratio(if mn.is_finite() { mn } else { 0.0 }, mx)
+        });
+        Self {
+            lav,
+            lmin,
+            lmax,
+            uo: ratio(lmin, lav),
+            ul,
+        }
+    }
+}
+
+/// Illuminance figures of one strip (STANDARDS.md §5).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct IlluminanceMetrics {
+    pub eav: f64,
+    pub emin: f64,
+    pub emax: f64,
+    /// Emin / Ē.
+    pub uo: f64,
+    pub ehs_av: f64,
+    pub ehs_min: f64,
+    pub ehs_uo: f64,
+    /// Minimum E_sc with the curved face towards +x, towards −x, and of both.
+    pub esc_min_facing_pos_x: f64,
+    pub esc_min_facing_neg_x: f64,
+    pub esc_min: f64,
+    /// Minimum E_v on planes facing +x, −x, and of both.
+    pub ev_min_facing_pos_x: f64,
+    pub ev_min_facing_neg_x: f64,
+    pub ev_min: f64,
+}
+
+/// Grids of all illuminances of one strip in one state.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct IlluminanceGrids {
+    pub eh: Grid,
+    pub ehs: Grid,
+    pub esc_facing_pos_x: Grid,
+    pub esc_facing_neg_x: Grid,
+    pub ev_facing_pos_x: Grid,
+    pub ev_facing_neg_x: Grid,
+}
+
+impl IlluminanceGrids {
+    pub fn metrics(&self) -> IlluminanceMetrics {
+        let eav = self.eh.mean();
+        let emin = self.eh.min();
+        let ehs_av = self.ehs.mean();
+        let ehs_min = self.ehs.min();
+        let scp = self.esc_facing_pos_x.min();
+        let scn = self.esc_facing_neg_x.min();
+        let evp = self.ev_facing_pos_x.min();
+        let evn = self.ev_facing_neg_x.min();
+        IlluminanceMetrics {
+            eav,
+            emin,
+            emax: self.eh.max(),
+            uo: ratio(emin, eav),
+            ehs_av,
+            ehs_min,
+            ehs_uo: ratio(ehs_min, ehs_av),
+            esc_min_facing_pos_x: scp,
+            esc_min_facing_neg_x: scn,
+            esc_min: scp.min(scn),
+            ev_min_facing_pos_x: evp,
+            ev_min_facing_neg_x: evn,
+            ev_min: evp.min(evn),
+        }
+    }
+}

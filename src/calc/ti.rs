@@ -1,0 +1,203 @@
+//! Threshold increment fTI with the moving observer (STANDARDS.md §4.6, §5).
+
+use crate::calc::quantities::{Calculator, Observer};
+use crate::scheme::{Screening, State, TiRules};
+
+/// Age factor of the veiling-luminance formula: 9.86·(1 + (A/66.4)⁴) (STANDARDS.md §5, [H]);
+/// 10.0019 at the default age of 23 years.
+pub fn age_factor(age_years: f64) -> f64 {
+    9.86 * (1.0 + (age_years / 66.4).powi(4))
+}
+
+/// fTI in % (STANDARDS.md §5, EN 13201-3:2015 / CIE 140:2019): 65·L_v/L̄^0.8 for L̄ ≤ 5 cd/m²,
+/// 95·L_v/L̄^1.05 above. 0 when L_v = 0; None when L̄ = 0 but L_v > 0 (undefined).
+pub fn f_ti(lv: f64, lav: f64) -> Option<f64> {
+    if lv <= 0.0 {
+        return Some(0.0);
+    }
+    if lav.is_nan() || lav <= 0.0 {
+        return None;
+    }
+    Some(if lav <= 5.0 {
+        65.0 * lv / lav.powf(0.8)
+    } else {
+        95.0 * lv / lav.powf(1.05)
+    })
+}
+
+/// A luminaire by row index and index k within the row, with its position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LuminaireRef {
+    pub row: usize,
+    pub k: i64,
+    pub x: f64,
+    pub y: f64,
+}
+
+/// One observer position of the moving TI observer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TiPosition {
+    /// Eye position, m.
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+    /// Veiling luminance L_v, cd/m².
+    pub lv: f64,
+    /// fTI at this position, %.
+    pub ti: Option<f64>,
+    /// Luminaires ahead within the distance limit but hidden by the screen.
+    pub screened: Vec<LuminaireRef>,
+    /// Luminaires counted (not screened, θ in range).
+    pub counted: usize,
+}
+
+/// TI of one observer lane.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TiResult {
+    /// Maximum fTI over the positions, %; None when undefined (L̄ = 0 with L_v > 0).
+    pub ti: Option<f64>,
+    /// L_v at the position giving the maximum, cd/m².
+    pub lv: f64,
+    /// L̄ used (of the observer's own luminance grid, in `state`).
+    pub lav: f64,
+    pub state: State,
+    pub positions: Vec<TiPosition>,
+}
+
+/// Veiling luminance L_v (cd/m²) at eye `e` looking along the road in `obs.direction`, 1° (rule)
+/// below horizontal: L_v = Σ k_age·E_eye,k/θ_k², E_eye = I·cos θ/d², θ in degrees, only
+/// θ_min ≤ θ ≤ θ_max, luminaires ahead up to the distance limit, screened ones excluded
+/// (STANDARDS.md §4.6, §5; TESTCASES T4.21).
+pub fn veiling_luminance(
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    rules: &TiRules,
+    state: State,
+    screened: &mut Vec<LuminaireRef>,
+) -> (f64, usize) {
+    let sigma = obs.direction.sign();
+    let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
+    let s = [sigma * cd, 0.0, -sd];
+    let k_age = age_factor(rules.age_years);
+    let tan_screen = rules.screen_angle_deg.to_radians().tan();
+    let mut lv = 0.0;
+    let mut counted = 0;
+    for (ri, row) in calc.rows.iter().enumerate() {
+        let (lo, hi) = if sigma > 0.0 {
+            (obs.x, obs.x + rules.max_distance_m)
+        } else {
+            (obs.x - rules.max_distance_m, obs.x)
+        };
+        let (k0, k1) = row.span(lo, hi);
+        let f = row.factor(state);
+        let dz = row.h - obs.z;
+        let dy = row.y - obs.y;
+        let mut sum = 0.0;
+        for k in k0..=k1 {
+            let lx = row.x(k);
+            let ahead = sigma * (lx - obs.x);
+            if ahead <= 0.0 {
+                continue;
+            }
+            let dx = lx - obs.x;
+            let hidden = match rules.screening {
+                Screening::TransversePlane => dz > tan_screen * ahead,
+                Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
+            };
+            if hidden {
+                screened.push(LuminaireRef {
+                    row: ri,
+                    k,
+                    x: lx,
+                    y: row.y,
+                });
+                continue;
+            }
+            let w = [dx, dy, dz];
+            let d2 = dx * dx + dy * dy + dz * dz;
+            let d = d2.sqrt();
+            let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
+            let cx = w[1] * s[2] - w[2] * s[1];
+            let cy = w[2] * s[0] - w[0] * s[2];
+            let cz = w[0] * s[1] - w[1] * s[0];
+            let theta = (cx * cx + cy * cy + cz * cz).sqrt().atan2(dot).to_degrees();
+            if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
+                continue;
+            }
+            let i = row.intensity([-dx, -dy, -dz]);
+            let e_eye = i * (dot / d) / d2;
+            sum += e_eye / (theta * theta);
+            counted += 1;
+        }
+        lv += k_age * sum * f;
+    }
+    (lv, counted)
+}
+
+/// Where the moving TI observer goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TiPath {
+    /// Field start in the viewing direction (x of the reference row's first luminaire), m.
+    pub field_start: f64,
+    /// Mounting height of the reference row, m.
+    pub h_ref: f64,
+    /// Step between positions, m, and number of positions.
+    pub step: f64,
+    pub positions: usize,
+}
+
+/// The moving TI observer in the lane of `obs` (STANDARDS.md §4.6): first position
+/// `factor`·(H_ref − eye) before the field start (in the viewing direction), then `positions`
+/// steps of `step`; fTI = maximum over the positions, with L̄ = `lav`.
+pub fn moving_observer_ti(
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    path: TiPath,
+    lav: f64,
+    rules: &TiRules,
+) -> TiResult {
+    let TiPath {
+        field_start,
+        h_ref,
+        step,
+        positions,
+    } = path;
+    let sigma = obs.direction.sign();
+    let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
+    let mut out = Vec::with_capacity(positions);
+    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
+    for i in 0..positions {
+        let x = first + sigma * step * i as f64;
+        let eye = Observer { x, ..*obs };
+        let mut screened = Vec::new();
+        let (lv, counted) = veiling_luminance(calc, &eye, rules, rules.state, &mut screened);
+        let ti = f_ti(lv, lav);
+        best = match (best, ti) {
+            (None, _) | (_, None) => None,
+            (Some(a), Some(b)) => {
+                if b > a || i == 0 {
+                    best_lv = lv;
+                    Some(b)
+                } else {
+                    Some(a)
+                }
+            }
+        };
+        out.push(TiPosition {
+            x,
+            y: obs.y,
+            z: obs.z,
+            lv,
+            ti,
+            screened,
+            counted,
+        });
+    }
+    TiResult {
+        ti: best,
+        lv: best_lv,
+        lav,
+        state: rules.state,
+        positions: out,
+    }
+}

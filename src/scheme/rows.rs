@@ -1,0 +1,176 @@
+//! Luminaire rows, their orientation, and the usual arrangements that expand to rows.
+
+use std::sync::Arc;
+
+use crate::photometry::{Photometry, SourceFormat};
+
+/// Which side of the road a luminaire faces (the side its street side points to).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// Facing +y.
+    PosY,
+    /// Facing −y.
+    NegY,
+}
+
+/// How a luminaire is turned about the vertical (STANDARDS.md §1.2).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Orientation {
+    /// Explicit rotation ψ, degrees: the angle of the photometric C0 direction from +x,
+    /// counter-clockwise seen from above.
+    Rotation(f64),
+    /// The luminaire's street side faces `side`. `street_side_c` is the C angle (degrees, in the
+    /// photometry's own frame) of the street side; None = default for the file format: 90° for
+    /// EULUMDAT and analytic data, detected from the throw direction for IES (STANDARDS.md §1.2).
+    Facing {
+        side: Side,
+        street_side_c: Option<f64>,
+    },
+}
+
+/// One row of identical luminaires at x = x_offset + k·spacing.
+#[derive(Debug, Clone)]
+pub struct RowSpec {
+    pub photometry: Arc<Photometry>,
+    /// Light-centre position across the road, m.
+    pub y_m: f64,
+    /// Position along the road of luminaire k = 0, m.
+    pub x_offset_m: f64,
+    /// Spacing along the road, m.
+    pub spacing_m: f64,
+    /// Light-centre height above the road, m.
+    pub height_m: f64,
+    /// Tilt in application, degrees; positive raises the C90 side (STANDARDS.md §1.2).
+    pub tilt_deg: f64,
+    /// Tilt during measurement, degrees; None = the photometry's `meta.tilt_during_measurement_deg`.
+    pub tilt_during_measurement_deg: Option<f64>,
+    pub orientation: Orientation,
+    /// Flux factor f_Φ (dimming / lumen package), ≥ 0.
+    pub flux_factor: f64,
+    /// Maintenance factor MF, 0 < MF ≤ 1.
+    pub maintenance_factor: f64,
+    /// System power per luminaire, W.
+    pub power_w: f64,
+    /// Optional finite extent: only luminaires k_first..=k_last exist (None = the row runs on
+    /// indefinitely, the standard's straight-road assumption).
+    pub k_range: Option<(i64, i64)>,
+}
+
+impl RowSpec {
+    /// A row with the common defaults: no offset, no tilt, f_Φ = 1, MF = 1, facing +y.
+    pub fn new(photometry: Arc<Photometry>, y_m: f64, spacing_m: f64, height_m: f64) -> Self {
+        Self {
+            photometry,
+            y_m,
+            x_offset_m: 0.0,
+            spacing_m,
+            height_m,
+            tilt_deg: 0.0,
+            tilt_during_measurement_deg: None,
+            orientation: Orientation::Facing {
+                side: Side::PosY,
+                street_side_c: None,
+            },
+            flux_factor: 1.0,
+            maintenance_factor: 1.0,
+            power_w: 0.0,
+            k_range: None,
+        }
+    }
+}
+
+/// Arrangement codes (EN 13201-3 Annex A, STANDARDS.md §9) and the twin-central variants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArrangementKind {
+    /// One row at the lower-y kerb, facing +y.
+    SingleLeft,
+    /// One row at the higher-y kerb, facing −y.
+    SingleRight,
+    /// Rows at both kerbs, same x.
+    Opposite,
+    /// Rows at both kerbs, the higher-y row shifted by half a spacing.
+    Staggered,
+    /// Two arms on a pole line in the median (between two carriageways).
+    TwinCentral,
+    /// Twin central plus a row at each outer kerb.
+    TwinCentralOpposite,
+}
+
+/// A convenience arrangement that expands to rows. Kerbs are the edges of the carriageway(s)
+/// named by id.
+#[derive(Debug, Clone)]
+pub struct Arrangement {
+    pub kind: ArrangementKind,
+    /// Carriageway id for single/opposite/staggered; the lower-y carriageway for twin central.
+    pub carriageway: String,
+    /// Higher-y carriageway for the twin-central kinds.
+    pub second_carriageway: Option<String>,
+    /// Template for every row (y, x_offset and orientation are set by the expansion).
+    pub row: RowSpec,
+    /// Overhang, m: horizontal distance of the light centre beyond the kerb, towards the
+    /// carriageway (negative = behind the kerb) (PEERS.md §4: arm reach minus pole-to-kerb).
+    pub overhang_m: f64,
+    /// Setback, m: pole-to-kerb distance (reported; with the overhang it gives the arm reach).
+    pub setback_m: f64,
+    /// Twin central: arm reach from the pole line, m (pole line = median centre unless
+    /// `pole_y_m` is given).
+    pub arm_m: f64,
+    pub pole_y_m: Option<f64>,
+}
+
+/// The street-side C angle for a photometry by default (STANDARDS.md §1.2): EULUMDAT and
+/// analytic 90°; IES from the throw direction — the intensity-weighted azimuth at γ 50–75° —
+/// snapped to the nearest multiple of 90° when within 10°. Returns (angle, warning).
+pub fn default_street_side_c(p: &Photometry) -> (f64, Option<String>) {
+    match p.format {
+        SourceFormat::Eulumdat | SourceFormat::Analytic => (90.0, None),
+        SourceFormat::Ies => {
+            let (mut sx, mut sy, mut total) = (0.0, 0.0, 0.0);
+            let mut g: f64 = 50.0;
+            while g <= 75.0 + 1e-9 {
+                // sin γ: solid-angle weight of the γ ring
+                let w = g.to_radians().sin();
+                for ic in 0..360 {
+                    let c = ic as f64;
+                    let i = p.intensity(c, g) * w;
+                    sx += i * c.to_radians().cos();
+                    sy += i * c.to_radians().sin();
+                    total += i;
+                }
+                g += 2.5;
+            }
+            let mag = (sx * sx + sy * sy).sqrt();
+            if total <= 0.0 || mag < 0.05 * total {
+                return (
+                    90.0,
+                    Some(
+                        "street side of the IES photometry is ambiguous (no clear throw direction at γ 50–75°); 90° assumed — set street_side_c to override".into(),
+                    ),
+                );
+            }
+            let az = sy.atan2(sx).to_degrees().rem_euclid(360.0);
+            let snapped = (az / 90.0).round() * 90.0;
+            let dev = (az - snapped).abs();
+            if dev <= 10.0 {
+                (snapped.rem_euclid(360.0), None)
+            } else {
+                (
+                    az,
+                    Some(format!(
+                        "street side of the IES photometry detected at C = {az:.1}° (not a multiple of 90°); set street_side_c to override"
+                    )),
+                )
+            }
+        }
+    }
+}
+
+/// Rotation ψ (degrees) that turns the street side `c_street` towards `side`:
+/// the world azimuth of photometric angle C is ψ + C, and +y is azimuth 90°, −y 270°.
+pub fn rotation_for(side: Side, c_street: f64) -> f64 {
+    let target = match side {
+        Side::PosY => 90.0,
+        Side::NegY => 270.0,
+    };
+    (target - c_street).rem_euclid(360.0)
+}

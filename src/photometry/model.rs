@@ -55,7 +55,8 @@ impl IntensityTable {
     /// Build a table from C angles already unfolded to the full circle.
     ///
     /// `c` must start at 0 and be strictly ascending below 360; if it does not end at 360 the
-    /// closing plane (copy of C = 0) is appended, so the seam 360°/0° is continuous. A single
+    /// closing plane (copy of C = 0) is appended, so the seam 360°/0° is continuous; if it does,
+    /// the given 360° plane is replaced by the C = 0 plane for the same reason. A single
     /// C-plane means rotational symmetry.
     pub fn new(c: Vec<f64>, gamma: Vec<f64>, cd: Vec<f64>) -> Result<Self, TableError> {
         let ng = gamma.len();
@@ -95,18 +96,17 @@ impl IntensityTable {
             return Err(TableError("intensities must be finite and ≥ 0".into()));
         }
         let (mut c, mut cd) = (c, cd);
-        if c.len() == 1 {
-            c.push(360.0);
-            let first: Vec<f64> = cd[..ng].to_vec();
-            cd.extend_from_slice(&first);
-        } else if (c[c.len() - 1] - 360.0).abs() > 1e-9 {
+        if c.len() == 1 || (c[c.len() - 1] - 360.0).abs() > 1e-9 {
             c.push(360.0);
             let first: Vec<f64> = cd[..ng].to_vec();
             cd.extend_from_slice(&first);
         } else {
             // closing plane given: force it to be exactly 360 and equal to C = 0 for continuity
+            // (measured files sometimes differ slightly between 0° and 360°; readers warn)
             let last = c.len() - 1;
             c[last] = 360.0;
+            let (head, tail) = cd.split_at_mut(last * ng);
+            tail.copy_from_slice(&head[..ng]);
         }
         let c_step = uniform_step(&c);
         let gamma_step = if gamma[0] == 0.0 {
@@ -195,9 +195,7 @@ impl IntensityTable {
         }
         let (ic, tc) = locate(&self.c, self.c_step, c);
         if ng == 1 {
-            let a = self.cd[ic];
-            let b = self.cd[ic + 1];
-            return a + (b - a) * tc;
+            return lerp(self.cd[ic], self.cd[ic + 1], tc);
         }
         let (ig, tg) = locate(&self.gamma, self.gamma_step, gamma_deg);
         let base0 = ic * ng + ig;
@@ -206,10 +204,15 @@ impl IntensityTable {
         let i01 = self.cd[base0 + 1];
         let i10 = self.cd[base1];
         let i11 = self.cd[base1 + 1];
-        let a = i00 + (i01 - i00) * tg;
-        let b = i10 + (i11 - i10) * tg;
-        a + (b - a) * tc
+        lerp(lerp(i00, i01, tg), lerp(i10, i11, tg), tc)
     }
+}
+
+/// Linear blend written so that t = 0 gives exactly `a` and t = 1 exactly `b` (node values are
+/// returned bit-for-bit whichever neighbouring cell the look-up lands in).
+#[inline(always)]
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    a * (1.0 - t) + b * t
 }
 
 /// Find the cell `i` with `axis[i] <= x <= axis[i+1]` and the fraction `t` in it.
@@ -272,6 +275,78 @@ pub struct Metadata {
     pub declared_lor: Option<f64>,
     /// Keywords / free header lines kept verbatim (IES keywords, LDT text fields).
     pub keywords: Vec<(String, String)>,
+    /// IES edition found on the first line, e.g. `"LM-63-2002"`, `"LM-63-1986"` when the file
+    /// has no version line. `None` for EULUMDAT.
+    pub ies_version: Option<String>,
+    /// Absolute photometry: IES lumens = −1, or EULUMDAT negative lamp count. The table is then
+    /// the luminaire's own intensity and there is no lamp flux (no LOR).
+    pub absolute_photometry: bool,
+    /// Number of lamps (IES field 1; EULUMDAT set 1, sign removed).
+    pub lamp_count: Option<u32>,
+    /// IES candela multiplier (already applied to the table).
+    pub candela_multiplier: Option<f64>,
+    /// IES ballast factor, **not** applied to the table (TESTCASES.md T1.2); a scheme applies it
+    /// as part of its flux factor f_Φ (STANDARDS.md §2).
+    pub ballast_factor: Option<f64>,
+    /// IES LM-63-1986/1991/1995 ballast-lamp photometric factor (field "future use" in 2002),
+    /// not applied either.
+    pub ballast_lamp_factor: Option<f64>,
+    /// Every EULUMDAT lamp set as declared; set 1 scales the cd/klm table (see `eulumdat.rs`).
+    pub lamp_sets: Vec<LampSet>,
+    /// IES tilt table (TILT=INCLUDE or supplied TILT file), and the factor applied, if any.
+    pub tilt: Option<TiltTable>,
+    /// EULUMDAT downward flux fraction DFF as declared, fraction 0..1.
+    pub declared_dff: Option<f64>,
+    /// EULUMDAT type indicator Ityp (0..3).
+    pub ldt_ityp: Option<u8>,
+}
+
+/// One EULUMDAT lamp set (fields 26a–26f).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LampSet {
+    /// Number of lamps; negative means absolute photometry.
+    pub count: i64,
+    pub lamp_type: String,
+    /// Total luminous flux of the set, lm.
+    pub flux_lm: f64,
+    pub colour_temperature: String,
+    pub colour_rendering: String,
+    /// Wattage including ballast, W.
+    pub watts: f64,
+}
+
+/// IES tilt table: multiplying factors versus lamp tilt angle (LM-63-2002 §3.6).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TiltTable {
+    /// Lamp-to-luminaire geometry code (1, 2 or 3).
+    pub geometry: i64,
+    /// Tilt angles, degrees, ascending.
+    pub angles_deg: Vec<f64>,
+    /// Multiplying factors at those angles.
+    pub factors: Vec<f64>,
+    /// The tilt angle the table was evaluated at and the factor applied to every intensity,
+    /// if a tilt angle was given.
+    pub applied: Option<(f64, f64)>,
+}
+
+impl TiltTable {
+    /// Multiplying factor at `angle_deg`, linear between the tabulated angles, clamped at the ends.
+    pub fn factor_at(&self, angle_deg: f64) -> f64 {
+        let a = &self.angles_deg;
+        let f = &self.factors;
+        if a.is_empty() {
+            return 1.0;
+        }
+        if angle_deg <= a[0] {
+            return f[0];
+        }
+        if angle_deg >= a[a.len() - 1] {
+            return f[a.len() - 1];
+        }
+        let i = a.partition_point(|&x| x <= angle_deg).clamp(1, a.len() - 1);
+        let t = (angle_deg - a[i - 1]) / (a[i] - a[i - 1]);
+        f[i - 1] + (f[i] - f[i - 1]) * t
+    }
 }
 
 /// A luminaire photometry: intensity table plus metadata.

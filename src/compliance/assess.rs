@@ -1,0 +1,279 @@
+//! One call from an evaluation to per-area compliance: each classed strip's class resolved,
+//! its metrics gathered from the [`Evaluation`], checked.
+
+use crate::calc::Evaluation;
+use crate::scheme::{self, Scheme};
+
+use super::check::{ClassCheck, MetricValues, check};
+use super::rp8::{self, Rp8Params, Rp8Result};
+use super::standards::{
+    Class, ClassError, CriteriaSet, Family, Metric, Problem, StripKind, find_class, find_class_in,
+};
+
+impl From<scheme::StripKind> for StripKind {
+    fn from(k: scheme::StripKind) -> Self {
+        match k {
+            scheme::StripKind::Carriageway => StripKind::Carriageway,
+            scheme::StripKind::Footway => StripKind::Footway,
+            scheme::StripKind::CycleTrack => StripKind::CycleTrack,
+            scheme::StripKind::Median => StripKind::Median,
+            scheme::StripKind::Verge => StripKind::Verge,
+            scheme::StripKind::ParkingLane => StripKind::ParkingLane,
+        }
+    }
+}
+
+/// A class for a strip given outside the scheme (replaces the strip's own class).
+#[derive(Debug, Clone, PartialEq)]
+pub struct StripClass {
+    pub strip_id: String,
+    /// Standard edition id; `None` = [`AssessOptions::standard`].
+    pub standard: Option<String>,
+    pub class: String,
+}
+
+/// Choices of the caller; `Default` = EN 13201-2:2015, strip classes from the scheme.
+#[derive(Debug, Clone, Default)]
+pub struct AssessOptions<'a> {
+    /// Standard edition for strip classes (`None` = EN 13201-2:2015).
+    pub standard: Option<String>,
+    /// A user-posted criteria set; class names are looked up here first.
+    pub criteria_set: Option<&'a CriteriaSet>,
+    /// Per-strip class overrides.
+    pub classes: Vec<StripClass>,
+    /// Check the P-class facial-recognition criteria (STANDARDS §6.3).
+    pub facial_recognition: bool,
+    /// fTI relaxation in percentage points (STANDARDS §6.1 footnote [L]); 0 = off.
+    pub ti_relaxation_pp: f64,
+    /// RP-8 evaluation parameters (used for RP-8 classes).
+    pub rp8: Rp8Params,
+}
+
+/// A strip with its resolved class.
+#[derive(Debug, Clone, Copy)]
+pub struct ResolvedClass<'a> {
+    pub strip: usize,
+    pub class: &'a Class,
+}
+
+/// Compliance of one strip.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AreaCompliance {
+    /// Index into the scheme's strips, and its id and kind.
+    pub strip: usize,
+    pub strip_id: String,
+    pub kind: StripKind,
+    pub standard_id: String,
+    pub class: String,
+    pub check: ClassCheck,
+    /// The values that were checked (observer indices refer to the carriageway's observers).
+    pub values: MetricValues,
+    /// RP-8 details when the class is an RP-8 class.
+    pub rp8: Option<Rp8Result>,
+}
+
+fn resolve_one<'a>(
+    opts: &AssessOptions<'a>,
+    standard: Option<&str>,
+    class: &str,
+) -> Result<&'a Class, ClassError> {
+    if standard.is_none()
+        && let Some(set) = opts.criteria_set
+        && let Ok(c) = find_class_in(set, class)
+    {
+        return Ok(c);
+    }
+    if let (Some(set), Some(sid)) = (opts.criteria_set, standard)
+        && set.id.eq_ignore_ascii_case(sid)
+    {
+        return find_class_in(set, class);
+    }
+    find_class(standard.or(opts.standard.as_deref()), class)
+}
+
+/// Resolves every strip's class (scheme class or override) and checks it fits the strip
+/// kind. Call it before evaluating to reject a scheme early; every problem has a path
+/// (`profile[2].class`, `classes[0].strip_id`).
+pub fn resolve_classes<'a>(
+    scheme: &Scheme,
+    opts: &AssessOptions<'a>,
+) -> Result<Vec<ResolvedClass<'a>>, Vec<Problem>> {
+    let mut problems = Vec::new();
+    let mut out = Vec::new();
+    for (k, o) in opts.classes.iter().enumerate() {
+        if !scheme.strips.iter().any(|s| s.id == o.strip_id) {
+            let known: Vec<&str> = scheme.strips.iter().map(|s| s.id.as_str()).collect();
+            problems.push(Problem {
+                path: format!("classes[{k}].strip_id"),
+                message: format!(
+                    "no strip '{}' in the profile (strips: {})",
+                    o.strip_id,
+                    known.join(", ")
+                ),
+            });
+        }
+    }
+    for (i, s) in scheme.strips.iter().enumerate() {
+        let over = opts
+            .classes
+            .iter()
+            .enumerate()
+            .rev()
+            .find(|(_, o)| o.strip_id == s.id);
+        let (path, standard, name) = match (over, &s.class) {
+            (Some((k, o)), _) => (
+                format!("classes[{k}]"),
+                o.standard.as_deref(),
+                o.class.as_str(),
+            ),
+            (None, Some(c)) => (format!("profile[{i}]"), None, c.as_str()),
+            (None, None) => continue,
+        };
+        let resolved = resolve_one(opts, standard, name).and_then(|c| {
+            c.check_strip_kind(s.kind.into())?;
+            Ok(c)
+        });
+        match resolved {
+            Ok(c) => out.push(ResolvedClass { strip: i, class: c }),
+            Err(e) => problems.push(Problem {
+                path: format!("{path}.class"),
+                message: e.to_string(),
+            }),
+        }
+    }
+    if problems.is_empty() {
+        Ok(out)
+    } else {
+        Err(problems)
+    }
+}
+
+/// Checks every classed strip of `scheme` against its class with the figures of
+/// `evaluation` (which must come from this scheme). Values used: luminance figures are the
+/// worst over the carriageway's observers (maintained L̄, Uo, Ul; fTI as configured), with
+/// the observer that set them; illuminance figures are the strip's maintained grid figures;
+/// EIR is the lower of the edges that do not adjoin a classed strip (skipped when both do,
+/// STANDARDS §5), SR only when neither does; RP-8 classes are evaluated with [`rp8::evaluate`].
+pub fn assess(
+    scheme: &Scheme,
+    evaluation: &Evaluation,
+    opts: &AssessOptions<'_>,
+) -> Result<Vec<AreaCompliance>, Vec<Problem>> {
+    let resolved = resolve_classes(scheme, opts)?;
+    let classed = |i: Option<usize>| -> Option<usize> {
+        i.filter(|i| resolved.iter().any(|r| r.strip == *i))
+    };
+    let mut out = Vec::with_capacity(resolved.len());
+    let mut problems = Vec::new();
+    for r in &resolved {
+        let strip = &scheme.strips[r.strip];
+        let class = r.class;
+        let mut values = MetricValues::new();
+        values.facial_recognition = opts.facial_recognition;
+        values.ti_relaxation_pp = opts.ti_relaxation_pp;
+        let mut notes = Vec::new();
+
+        if let Some(si) = evaluation.strips.iter().find(|x| x.strip == r.strip) {
+            let m = &si.metrics;
+            values
+                .set(Metric::Eav, m.eav)
+                .set(Metric::Emin, m.emin)
+                .set(Metric::UoE, m.uo)
+                .set(Metric::EhsAv, m.ehs_av)
+                .set(Metric::UoHs, m.ehs_uo)
+                .set(Metric::EscMin, m.esc_min)
+                .set(Metric::EvMin, m.ev_min);
+        }
+        if let Some(cw) = evaluation.carriageways.iter().find(|c| c.strip == r.strip) {
+            let w = &cw.worst;
+            values
+                .set_worst(Metric::Lav, w.lav, w.lav_observer)
+                .set_worst(Metric::Uo, w.uo, w.uo_observer);
+            if let (Some(ul), Some(o)) = (w.ul, w.ul_observer) {
+                values.set_worst(Metric::Ul, ul, o);
+            }
+            if let (Some(ti), Some(o)) = (w.ti, w.ti_observer) {
+                values.set_worst(Metric::Ti, ti, o);
+            } else if class.required(Metric::Ti).is_some() {
+                notes.push("TI was not computed (TI off or undefined)".to_string());
+            }
+            let low_adj = classed(r.strip.checked_sub(1));
+            let high_adj = classed(Some(r.strip + 1).filter(|i| *i < scheme.strips.len()));
+            let mut free = Vec::new();
+            for (edge, adj, name) in [
+                (&cw.eir.low_y, low_adj, "low-y"),
+                (&cw.eir.high_y, high_adj, "high-y"),
+            ] {
+                match adj {
+                    Some(a) => notes.push(format!(
+                        "EIR {name} edge skipped: adjoins '{}' with its own class",
+                        scheme.strips[a].id
+                    )),
+                    None => free.push(edge.eir),
+                }
+            }
+            if let Some(eir) = free.iter().copied().reduce(f64::min) {
+                values.set(Metric::Eir, eir);
+            }
+            values.set(Metric::Sr, cw.eir.sr);
+            values.eir_applies = if class.required(Metric::Sr).is_some() {
+                low_adj.is_none() && high_adj.is_none()
+            } else {
+                !free.is_empty()
+            };
+        } else if matches!(class.family, Family::M | Family::ME) {
+            notes.push(format!(
+                "no luminance results for '{}' (no road surface?)",
+                strip.id
+            ));
+        }
+        let mut rp8_result = None;
+        if class.family == Family::RP8 {
+            match rp8::evaluate(scheme, r.strip, &opts.rp8) {
+                Ok(res) => {
+                    for m in [
+                        Metric::Rp8Lavg,
+                        Metric::Rp8LavgLmin,
+                        Metric::Rp8LmaxLmin,
+                        Metric::Rp8LvMaxLavg,
+                    ] {
+                        if let Some(v) = res.metric_values().get(m) {
+                            values.set(m, v);
+                        }
+                    }
+                    notes.push(format!(
+                        "RP-8: not evaluated: {}",
+                        res.not_evaluated.join("; ")
+                    ));
+                    rp8_result = Some(res);
+                }
+                Err(es) => {
+                    for e in es {
+                        problems.push(Problem {
+                            path: format!("profile[{}].{}", r.strip, e.path),
+                            message: e.message,
+                        })
+                    }
+                    continue;
+                }
+            }
+        }
+        let mut c = check(class, &values);
+        c.notes.extend(notes);
+        out.push(AreaCompliance {
+            strip: r.strip,
+            strip_id: strip.id.clone(),
+            kind: strip.kind.into(),
+            standard_id: class.standard_id.clone(),
+            class: class.name.clone(),
+            check: c,
+            values,
+            rp8: rp8_result,
+        });
+    }
+    if problems.is_empty() {
+        Ok(out)
+    } else {
+        Err(problems)
+    }
+}

@@ -1,0 +1,146 @@
+//! `compliance::assess`: classes of a scheme's strips mapped to checks on an evaluation.
+
+use std::sync::Arc;
+
+use roadlux::calc::{self, Control};
+use roadlux::compliance::{self, AssessOptions, Metric, StripClass};
+use roadlux::photometry::Photometry;
+use roadlux::scheme::{RowSpec, Rules, Scheme, SchemeSpec, StripKind, StripSpec};
+use roadlux::surface::Surface;
+
+fn scheme(left_class: &str) -> Scheme {
+    let row = RowSpec::new(
+        Arc::new(Photometry::analytic("isotropic 1000 cd", |_, _| 1000.0)),
+        2.0,
+        30.0,
+        10.0,
+    );
+    let mut fw_left = StripSpec::other("fw-left", StripKind::Footway, 2.0);
+    fw_left.class = Some(left_class.into());
+    let mut cw =
+        StripSpec::carriageway_with("c", 7.0, 2, "lambert", Surface::Lambertian { q: 0.07 });
+    cw.class = Some("M5".into());
+    Scheme::new(SchemeSpec {
+        profile: vec![
+            fw_left,
+            cw,
+            StripSpec::other("fw-right", StripKind::Footway, 2.0),
+        ],
+        rows: vec![row],
+        arrangements: vec![],
+        rules: Rules::default(),
+    })
+    .unwrap()
+}
+
+#[test]
+fn maps_each_classed_strip_to_its_checks() {
+    let s = scheme("P3");
+    let ev = calc::evaluate(&s, &Control::none()).unwrap();
+    let areas = compliance::assess(&s, &ev, &AssessOptions::default()).unwrap();
+    assert_eq!(areas.len(), 2, "only classed strips");
+
+    let fw = &areas[0];
+    assert_eq!((fw.strip_id.as_str(), fw.class.as_str()), ("fw-left", "P3"));
+    let fwm = &ev.strips[0].metrics;
+    assert_eq!(fw.values.get(Metric::Eav), Some(fwm.eav));
+    assert_eq!(fw.values.get(Metric::Emin), Some(fwm.emin));
+    let eav = fw
+        .check
+        .criteria
+        .iter()
+        .find(|c| c.criterion == "Eav")
+        .unwrap();
+    assert_eq!(eav.pass, fwm.eav >= 7.5);
+
+    let cw = &areas[1];
+    assert_eq!((cw.strip_id.as_str(), cw.class.as_str()), ("c", "M5"));
+    let res = &ev.carriageways[0];
+    assert_eq!(cw.values.get(Metric::Lav), Some(res.worst.lav));
+    assert_eq!(
+        cw.values.entry(Metric::Lav).unwrap().worst_observer,
+        Some(res.worst.lav_observer)
+    );
+    // The low-y edge adjoins the classed footway, so only the high-y edge counts for EIR.
+    assert_eq!(cw.values.get(Metric::Eir), Some(res.eir.high_y.eir));
+    assert!(
+        cw.check
+            .notes
+            .iter()
+            .any(|n| n.contains("low-y") && n.contains("fw-left"))
+    );
+    let eir = cw
+        .check
+        .criteria
+        .iter()
+        .find(|c| c.metric == Metric::Eir)
+        .unwrap();
+    assert_eq!(eir.pass, res.eir.high_y.eir >= 0.30);
+    assert_eq!(
+        cw.check.pass,
+        cw.check.criteria.iter().all(|c| !c.counts || c.pass)
+    );
+}
+
+#[test]
+fn wrong_strip_kind_and_unknown_override_are_reported_with_paths() {
+    let s = scheme("M3");
+    let e = compliance::resolve_classes(&s, &AssessOptions::default()).unwrap_err();
+    assert_eq!(e.len(), 1);
+    assert_eq!(e[0].path, "profile[0].class");
+    assert!(e[0].message.contains("footway"), "{}", e[0].message);
+
+    let opts = AssessOptions {
+        classes: vec![
+            StripClass {
+                strip_id: "nope".into(),
+                standard: None,
+                class: "P1".into(),
+            },
+            StripClass {
+                strip_id: "fw-left".into(),
+                standard: None,
+                class: "P9".into(),
+            },
+        ],
+        ..Default::default()
+    };
+    let e = compliance::resolve_classes(&s, &opts).unwrap_err();
+    let paths: Vec<&str> = e.iter().map(|p| p.path.as_str()).collect();
+    assert_eq!(paths, vec!["classes[0].strip_id", "classes[1].class"]);
+}
+
+#[test]
+fn overrides_rp8_and_user_sets() {
+    let s = scheme("P3");
+    let ev = calc::evaluate(&s, &Control::none()).unwrap();
+    let user = compliance::parse_criteria_set(
+        "@id\ttender\n@title\tTender\nT-FW\tP\tEav\tlx\t>=\t0.1\tM\treq\tspec\n",
+    )
+    .unwrap();
+    let opts = AssessOptions {
+        criteria_set: Some(&user),
+        classes: vec![
+            StripClass {
+                strip_id: "c".into(),
+                standard: Some("ies_rp8_2025".into()),
+                class: "Local-Low".into(),
+            },
+            StripClass {
+                strip_id: "fw-left".into(),
+                standard: None,
+                class: "T-FW".into(),
+            },
+        ],
+        ..Default::default()
+    };
+    let areas = compliance::assess(&s, &ev, &opts).unwrap();
+    assert_eq!(areas[0].standard_id, "tender");
+    assert!(areas[0].check.pass, "{:#?}", areas[0].check);
+    let cw = &areas[1];
+    assert_eq!(cw.standard_id, "ies_rp8_2025");
+    let r = cw.rp8.as_ref().unwrap();
+    assert_eq!(cw.values.get(Metric::Rp8Lavg), Some(r.lavg));
+    assert_eq!(cw.check.criteria.len(), 4);
+    assert!(cw.check.notes.iter().any(|n| n.contains("STV")));
+}

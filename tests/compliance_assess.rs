@@ -144,3 +144,27 @@ fn overrides_rp8_and_user_sets() {
     assert_eq!(cw.check.criteria.len(), 4);
     assert!(cw.check.notes.iter().any(|n| n.contains("STV")));
 }
+
+#[test]
+fn energy_of_the_evaluated_installation() {
+    // A7 geometry on top of an evaluation: 50 W per 30 m; the classed strips are the areas.
+    let mut s = scheme("P3");
+    s.rows[0].spec.power_w = 50.0;
+    let ev = calc::evaluate(&s, &Control::none()).unwrap();
+    let inst = compliance::energy::installation_from_scheme(&s, &ev);
+    assert_eq!(inst.spacing_m, 30.0);
+    assert_eq!(inst.luminaires_per_spacing, 1.0);
+    assert_eq!(inst.luminaire_power_w, 50.0);
+    let names: Vec<&str> = inst.areas.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names, vec!["fw-left", "c"]);
+    let r = compliance::energy(&compliance::EnergyInput {
+        arrangements: vec![inst],
+        profile: compliance::OperatingProfile::full_power(4000.0),
+    })
+    .unwrap();
+    // D_P = P / Σ Ē_i·A_i with A = width × 30 m (STANDARDS §7).
+    let sum_ea = ev.strips[0].metrics.eav * 60.0 + ev.strips[1].metrics.eav * 210.0;
+    assert!(((r.total.dp - 50.0 / sum_ea) / r.total.dp).abs() < 1e-12);
+    assert!(((r.total.de - 50.0 * 4000.0 / 270.0) / r.total.de).abs() < 1e-12);
+    assert!((r.total.poles_per_km - 1000.0 / 30.0).abs() < 1e-9);
+}

@@ -349,3 +349,51 @@ pub fn energy(input: &EnergyInput) -> Result<EnergyReport, EnergyError> {
         notes,
     })
 }
+
+/// The whole installation of an evaluated scheme as one EN 13201-5 arrangement over one
+/// luminaire cycle (the scheme's field length L):
+///
+/// * luminaires per cycle = Σ_rows L / S_row; system power per luminaire = Σ_rows P_row·L/S_row
+///   divided by that count (so P of the cycle is exact even with mixed rows);
+/// * poles per cycle = luminaires per cycle, i.e. one luminaire per pole [assumption, echoed:
+///   twin-central arms share a pole — the caller may overwrite `poles_per_spacing`];
+/// * areas = the strips with a lighting class (or every strip when none has one), width ×
+///   L, with their maintained average horizontal illuminance Ē from the evaluation (§7:
+///   horizontal also for luminance-designed areas).
+///
+/// Rows with zero power make P = 0 (and D_P = D_E = 0) — set `RowSpec::power_w` for energy.
+pub fn installation_from_scheme(
+    scheme: &crate::scheme::Scheme,
+    evaluation: &crate::calc::Evaluation,
+) -> ArrangementEnergyInput {
+    let cycle = scheme.field.length;
+    let (mut count, mut power) = (0.0, 0.0);
+    for r in &scheme.rows {
+        let per_cycle = cycle / r.spec.spacing_m;
+        count += per_cycle;
+        power += r.spec.power_w * per_cycle;
+    }
+    let any_class = scheme.strips.iter().any(|s| s.class.is_some());
+    let areas = scheme
+        .strips
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !any_class || s.class.is_some())
+        .filter_map(|(i, s)| {
+            let eav = evaluation.strips.iter().find(|x| x.strip == i)?.metrics.eav;
+            Some(LitArea {
+                name: s.id.clone(),
+                width_m: s.width(),
+                eav_lx: eav,
+            })
+        })
+        .collect();
+    ArrangementEnergyInput {
+        name: "installation".into(),
+        spacing_m: cycle,
+        luminaires_per_spacing: count,
+        poles_per_spacing: count,
+        luminaire_power_w: if count > 0.0 { power / count } else { 0.0 },
+        areas,
+    }
+}

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use crate::calc::frame::CONVENTIONS;
 use crate::calc::metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics, ratio};
-use crate::calc::quantities::{Calculator, Observer, PointIlluminance, r_at_alpha};
+use crate::calc::quantities::{Calculator, Observer, PointIlluminance};
 use crate::calc::ti::{TiPath, TiResult, moving_observer_ti};
 use crate::scheme::{
     Direction, Rules, Scheme, State, Strip, StripKind, Traffic, TwoWayObservers, centred_points,
@@ -297,10 +297,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         let ys = luminance_points_across(strip, rules);
         let ny = ys.len();
         let no = observers.len();
-        let alpha_table = match surface {
-            Surface::Table(t) if t.planes().len() > 1 => Some(t.clone()),
-            _ => None,
-        };
+        let with_alpha = matches!(surface, Surface::Table(t) if t.planes().len() > 1);
         // per point: for each observer [initial, maintained, maintained at real α]
         let stride = 3 * no;
         let mut flat = vec![0.0; xs.len() * ny * stride];
@@ -316,11 +313,11 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
                     let l = calc.luminance(surface, x, y, obs);
                     out[3 * o] = l[0];
                     out[3 * o + 1] = l[1];
-                    if let Some(t) = &alpha_table {
+                    if with_alpha {
+                        // real observation angle of this point for this eye
                         let hd = ((x - obs.x).powi(2) + (y - obs.y).powi(2)).sqrt();
                         let alpha = obs.z.atan2(hd).to_degrees();
-                        out[3 * o + 2] =
-                            calc.luminance_with(x, y, obs, |b, te| r_at_alpha(t, alpha, b, te))[1];
+                        out[3 * o + 2] = calc.luminance_at_alpha(surface, x, y, obs, alpha)[1];
                     }
                 }
                 control.tick(1);
@@ -332,9 +329,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         for (o, obs) in observers.iter().enumerate() {
             let grid = to_grid(&xs, &ys, &flat, stride, 3 * o + 1);
             let grid_initial = to_grid(&xs, &ys, &flat, stride, 3 * o);
-            let grid_real_alpha = alpha_table
-                .as_ref()
-                .map(|_| to_grid(&xs, &ys, &flat, stride, 3 * o + 2));
+            let grid_real_alpha = with_alpha.then(|| to_grid(&xs, &ys, &flat, stride, 3 * o + 2));
             let ul_col = obs
                 .lane
                 .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);

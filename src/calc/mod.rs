@@ -16,7 +16,5 @@ pub use evaluate::{
 };
 pub use frame::{Attitude, CONVENTIONS, beta_deg};
 pub use metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics};
-pub use quantities::{
-    Calculator, Observer, PointIlluminance, illuminance_at, luminance_at, r_at_alpha,
-};
+pub use quantities::{Calculator, Observer, PointIlluminance, illuminance_at, luminance_at};
 pub use ti::{LuminaireRef, TiPath, TiPosition, TiResult, age_factor, f_ti, moving_observer_ti};

@@ -4,7 +4,7 @@
 use crate::calc::frame::{Attitude, beta_deg};
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
-use crate::surface::Surface;
+use crate::surface::{LookupOptions, Surface};
 
 /// An observer for luminance (eye position, viewing direction along the road).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +75,8 @@ pub struct PointIlluminance {
 pub struct Calculator<'a> {
     pub(crate) scheme: &'a Scheme,
     pub(crate) rows: Vec<RowCalc<'a>>,
+    /// r-table look-up options from the rules (interpolation, undefined cells).
+    pub(crate) lookup: LookupOptions,
 }
 
 impl<'a> Calculator<'a> {
@@ -92,7 +94,15 @@ impl<'a> Calculator<'a> {
                 f_maint: r.spec.flux_factor * r.spec.maintenance_factor,
             })
             .collect();
-        Self { scheme, rows }
+        let lookup = LookupOptions {
+            interpolation: scheme.rules.interpolation,
+            undefined: scheme.rules.undefined_cells,
+        };
+        Self {
+            scheme,
+            rows,
+            lookup,
+        }
     }
 
     /// The surface under (x, y): the surface of the strip containing y, if it has one.
@@ -106,10 +116,27 @@ impl<'a> Calculator<'a> {
 
     /// Luminance L (cd/m²) at road point (x, y) seen by `obs`, as [initial, maintained]:
     /// L = Σ_k I_k(C, γ)·r(β, tan ε)/H_k² (STANDARDS.md §2), r at α = 1°, luminaires within
-    /// the window `towards`·H towards the observer … `beyond`·H beyond the point (§4.4).
+    /// the window `towards`·H towards the observer … `beyond`·H beyond the point (§4.4);
+    /// r-table interpolation and undefined cells as set in the rules (§3.2, §3.3).
     #[inline]
     pub fn luminance(&self, surface: &Surface, x: f64, y: f64, obs: &Observer) -> [f64; 2] {
-        self.luminance_with(x, y, obs, |b, t| surface.r(b, t))
+        self.luminance_with(x, y, obs, |b, t| surface.r_with(b, t, &self.lookup))
+    }
+
+    /// Luminance with r at observation angle `alpha_deg` (informative real-α luminance,
+    /// issue 4 §3): r linear in α between the bracketing α planes of the table.
+    #[inline]
+    pub fn luminance_at_alpha(
+        &self,
+        surface: &Surface,
+        x: f64,
+        y: f64,
+        obs: &Observer,
+        alpha_deg: f64,
+    ) -> [f64; 2] {
+        self.luminance_with(x, y, obs, |b, t| {
+            surface.r_alpha_with(b, t, alpha_deg, &self.lookup)
+        })
     }
 
     #[inline]
@@ -282,64 +309,4 @@ pub fn illuminance_at(scheme: &Scheme, x: f64, y: f64, state: State) -> f64 {
         State::Initial => e[0],
         State::Maintained => e[1],
     }
-}
-
-/// r(β, tan ε) at observation angle `alpha_deg`: linear between the two α planes that bracket
-/// it, clamped to the first/last plane (informative real-α luminance, issue 4 §3).
-pub fn r_at_alpha(t: &crate::surface::RTable, alpha_deg: f64, beta: f64, tan_eps: f64) -> f64 {
-    let planes = t.planes();
-    let look = |p: &crate::surface::AlphaPlane| plane_bilinear(t, &p.r, beta, tan_eps);
-    if planes.len() == 1 || alpha_deg <= planes[0].alpha_deg {
-        return look(&planes[0]);
-    }
-    let last = planes.len() - 1;
-    if alpha_deg >= planes[last].alpha_deg {
-        return look(&planes[last]);
-    }
-    let i = planes
-        .iter()
-        .position(|p| p.alpha_deg > alpha_deg)
-        .unwrap_or(last)
-        .max(1);
-    let (p0, p1) = (&planes[i - 1], &planes[i]);
-    let f = (alpha_deg - p0.alpha_deg) / (p1.alpha_deg - p0.alpha_deg);
-    let (a, b) = (look(p0), look(p1));
-    a + (b - a) * f
-}
-
-/// Bilinear look-up on one plane of `t` (same rules as `RTable::r`: β folded, tan ε beyond the
-/// table → 0).
-fn plane_bilinear(t: &crate::surface::RTable, r: &[f64], beta_deg: f64, tan_eps: f64) -> f64 {
-    let ta = t.tan_eps();
-    let ba = t.beta();
-    if tan_eps.is_nan()
-        || tan_eps < 0.0
-        || tan_eps > ta[ta.len() - 1] + 1e-12
-        || !beta_deg.is_finite()
-    {
-        return 0.0;
-    }
-    let b = crate::surface::rtable::fold_beta(beta_deg).clamp(ba[0], ba[ba.len() - 1]);
-    let tt = tan_eps.max(ta[0]);
-    let loc = |axis: &[f64], v: f64| -> (usize, f64) {
-        if axis.len() == 1 {
-            return (0, 0.0);
-        }
-        let i = axis
-            .partition_point(|&a| a <= v)
-            .saturating_sub(1)
-            .min(axis.len() - 2);
-        (i, ((v - axis[i]) / (axis[i + 1] - axis[i])).clamp(0.0, 1.0))
-    };
-    let nb = ba.len();
-    let (it, ft) = loc(ta, tt);
-    let (ib, fb) = loc(ba, b);
-    let ib1 = (ib + 1).min(nb - 1);
-    let r00 = r[it * nb + ib];
-    let r01 = r[it * nb + ib1];
-    let r10 = r[(it + 1) * nb + ib];
-    let r11 = r[(it + 1) * nb + ib1];
-    let a = r00 + (r01 - r00) * fb;
-    let c = r10 + (r11 - r10) * fb;
-    a + (c - a) * ft
 }

@@ -171,9 +171,10 @@ fn finite(errors: &mut Vec<SchemeError>, path: &str, v: f64) -> bool {
 }
 
 impl Scheme {
-    /// Validate with the default limits and no surface resolver (named surfaces are refused).
+    /// Validate with the default limits; named surfaces are the built-in CIE tables
+    /// ([`Surface::builtin`]: R1–R4, C1, C2, W3, W4 …).
     pub fn new(spec: SchemeSpec) -> Result<Scheme, Vec<SchemeError>> {
-        Self::new_with(spec, Limits::default(), &|_| None)
+        Self::new_with(spec, Limits::default(), &Surface::builtin)
     }
 
     /// Validate `spec`: every problem is listed (path + message). `resolve` turns a surface
@@ -268,17 +269,11 @@ impl Scheme {
                         );
                         None
                     }
-                    (Some(q0), Surface::Table(t)) => match t.q0_nominal {
-                        Some(nom) if nom > 0.0 => {
-                            // STANDARDS.md §8.1: r_used = r_table × Q0_actual / Q0_standard
-                            Some(Surface::Table(std::sync::Arc::new(t.scaled(q0 / nom))))
-                        }
-                        _ => {
-                            err(
-                                &mut errors,
-                                format!("{p}.q0"),
-                                format!("table \"{}\" has no nominal Q0 to scale from", t.name),
-                            );
+                    // STANDARDS.md §8.1: r_used = r_table × Q0_actual / Q0_standard
+                    (Some(q0), Surface::Table(t)) => match t.scaled_to_q0(q0) {
+                        Ok(t) => Some(Surface::Table(std::sync::Arc::new(t))),
+                        Err(e) => {
+                            err(&mut errors, format!("{p}.q0"), e.0);
                             None
                         }
                     },

@@ -2,7 +2,7 @@
 
 use std::sync::Arc;
 
-use crate::photometry::{Photometry, SourceFormat};
+use crate::photometry::Photometry;
 
 /// Which side of the road a luminaire faces (the side its street side points to).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -118,51 +118,23 @@ pub struct Arrangement {
     pub pole_y_m: Option<f64>,
 }
 
-/// The street-side C angle for a photometry by default (STANDARDS.md §1.2): EULUMDAT and
-/// analytic 90°; IES from the throw direction — the intensity-weighted azimuth at γ 50–75° —
-/// snapped to the nearest multiple of 90° when within 10°. Returns (angle, warning).
+/// The street-side C angle for a photometry by default (STANDARDS.md §1.2), from
+/// [`Photometry::default_street_side_c`]: EULUMDAT and analytic 90°; IES from the throw
+/// direction (flux-weighted azimuth at γ 50–75°, snapped to the luminaire's axes). Returns the
+/// angle and a warning when the choice is ambiguous.
 pub fn default_street_side_c(p: &Photometry) -> (f64, Option<String>) {
-    match p.format {
-        SourceFormat::Eulumdat | SourceFormat::Analytic => (90.0, None),
-        SourceFormat::Ies => {
-            let (mut sx, mut sy, mut total) = (0.0, 0.0, 0.0);
-            let mut g: f64 = 50.0;
-            while g <= 75.0 + 1e-9 {
-                // sin γ: solid-angle weight of the γ ring
-                let w = g.to_radians().sin();
-                for ic in 0..360 {
-                    let c = ic as f64;
-                    let i = p.intensity(c, g) * w;
-                    sx += i * c.to_radians().cos();
-                    sy += i * c.to_radians().sin();
-                    total += i;
-                }
-                g += 2.5;
-            }
-            let mag = (sx * sx + sy * sy).sqrt();
-            if total <= 0.0 || mag < 0.05 * total {
-                return (
-                    90.0,
-                    Some(
-                        "street side of the IES photometry is ambiguous (no clear throw direction at γ 50–75°); 90° assumed — set street_side_c to override".into(),
-                    ),
-                );
-            }
-            let az = sy.atan2(sx).to_degrees().rem_euclid(360.0);
-            let snapped = (az / 90.0).round() * 90.0;
-            let dev = (az - snapped).abs();
-            if dev <= 10.0 {
-                (snapped.rem_euclid(360.0), None)
-            } else {
-                (
-                    az,
-                    Some(format!(
-                        "street side of the IES photometry detected at C = {az:.1}° (not a multiple of 90°); set street_side_c to override"
-                    )),
-                )
-            }
-        }
-    }
+    let (c, ambiguous) = p.default_street_side_c();
+    let warning = ambiguous.then(|| {
+        let (throw, strength) = crate::photometry::derive::throw_direction(&p.table);
+        format!(
+            "street side of the {:?} photometry \"{}\" is ambiguous (throw direction {}, strength {:.2}); C = {c}° assumed — set street_side_c to override",
+            p.format,
+            p.meta.luminaire,
+            throw.map(|t| format!("C = {t:.1}°")).unwrap_or_else(|| "none".into()),
+            strength
+        )
+    });
+    (c, warning)
 }
 
 /// Rotation ψ (degrees) that turns the street side `c_street` towards `side`:

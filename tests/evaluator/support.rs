@@ -6,44 +6,11 @@ use std::sync::Arc;
 
 use roadlux::photometry::Photometry;
 use roadlux::scheme::{RowSpec, Rules, Scheme, SchemeSpec, StripKind, StripSpec};
-use roadlux::surface::{AlphaPlane, RTable, Surface};
+use roadlux::surface::Surface;
 
-/// Load a CIE r-table CSV (header `tan_gamma\beta,…`, rows of r × 10⁴) from
-/// tests/fixtures/eval (copies of /work/shared/tables, STANDARDS.md §8.3).
+/// A built-in CIE r-table (tables/*.csv embedded by `crate::surface`, STANDARDS.md §8.3).
 pub fn table(name: &str) -> Surface {
-    let path = format!(
-        "{}/tests/fixtures/eval/{name}.csv",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(&path).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap();
-    let beta: Vec<f64> = header
-        .split(',')
-        .skip(1)
-        .map(|v| v.trim().parse().unwrap())
-        .collect();
-    let mut tan = Vec::new();
-    let mut r = Vec::new();
-    for l in lines.filter(|l| !l.trim().is_empty()) {
-        let mut it = l.split(',');
-        tan.push(it.next().unwrap().trim().parse::<f64>().unwrap());
-        for v in it {
-            let v = v.trim();
-            r.push(if v.is_empty() {
-                0.0
-            } else {
-                v.parse::<f64>().unwrap() * 1e-4
-            });
-        }
-    }
-    let mut t = RTable::new(name, tan, beta, vec![AlphaPlane { alpha_deg: 1.0, r }]).unwrap();
-    t.q0_nominal = Some(match name {
-        "R1" => 0.10,
-        "R3" | "C2" => 0.07,
-        _ => 0.07,
-    });
-    Surface::Table(Arc::new(t))
+    Surface::builtin(name).unwrap_or_else(|| panic!("no built-in table {name}"))
 }
 
 pub fn isotropic() -> Arc<Photometry> {

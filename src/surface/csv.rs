@@ -4,7 +4,7 @@
 //! `provenance`, and `alpha` (degrees) before a header to start another α plane with the same axes.
 //! Values: r × 10⁴ (STANDARDS.md §3.1); "not defined" cells are 0.
 
-use super::text::{fmt_e4, lines, parse_number, shorten};
+use super::text::{fmt_e4, lines, parse_number, parse_number_with, shorten};
 use super::{AlphaPlane, ClassSystem, Condition, RTable, SurfaceParseError};
 
 /// Metadata read from `# key: value` comment lines.
@@ -185,12 +185,12 @@ pub(crate) fn read_grid(text: &str, allow_negative: bool) -> Result<Grid, Surfac
         }
         p.tan.push((ln, t));
         for (j, c) in cells[1..].iter().enumerate() {
-            let what = format!("tan ε {t}, β {}°", p.beta[j]);
-            let v = parse_number(c, ln, &what)?;
+            let what = || format!("tan ε {t}, β {}°", p.beta[j]);
+            let v = parse_number_with(c, ln, what)?;
             if v < 0.0 && !allow_negative {
                 return Err(SurfaceParseError::new(
                     ln,
-                    format!("{what}: r × 10⁴ must be ≥ 0, found {v}"),
+                    format!("{}: r × 10⁴ must be ≥ 0, found {v}", what()),
                 ));
             }
             p.values.push(v);

@@ -49,7 +49,7 @@ fn read_axis(c: &mut Cursor, what: &str) -> Result<Axis, SurfaceParseError> {
         let mut values = Vec::with_capacity(n);
         let mut half_ulp = Vec::with_capacity(n);
         for i in 0..n {
-            let (v, t) = c.number(&format!("{what} value {}", i + 1))?;
+            let (v, t) = c.number_with(|| format!("{what} value {}", i + 1))?;
             values.push(v);
             half_ulp.push(half_unit(t));
         }
@@ -207,12 +207,16 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
         let mut r = Vec::with_capacity(per_plane);
         for k in 0..per_plane {
             let (it, ib) = (k / nb, k % nb);
-            let what = format!("α {a}°, ε {}°, β {}°", eps.values[it], beta.values[ib]);
-            let (v, t) = c.number(&what)?;
+            let what = || format!("α {a}°, ε {}°, β {}°", eps.values[it], beta.values[ib]);
+            let (v, t) = c.number_with(what)?;
             if v < 0.0 {
                 return Err(SurfaceParseError::new(
                     t.line,
-                    format!("{what}: r × 10⁴ must be ≥ 0, found `{}`", shorten(t.text)),
+                    format!(
+                        "{}: r × 10⁴ must be ≥ 0, found `{}`",
+                        what(),
+                        shorten(t.text)
+                    ),
                 ));
             }
             r.push(v / 1e4);

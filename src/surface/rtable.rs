@@ -442,7 +442,7 @@ impl RTable {
         }
         let v1 = self.plane_r(k + 1, beta_deg, tan_eps, opts);
         let f = (alpha_deg - a0) / (a1 - a0);
-        v0 + (v1 - v0) * f
+        v0 * (1.0 - f) + v1 * f
     }
 
     #[inline]
@@ -538,9 +538,10 @@ pub(crate) fn bilinear(
     let r01 = r[it * nb + ib1];
     let r10 = r[(it + 1) * nb + ib];
     let r11 = r[(it + 1) * nb + ib1];
-    let a = r00 + (r01 - r00) * fb;
-    let c = r10 + (r11 - r10) * fb;
-    a + (c - a) * ft
+    // Weighted form: exact at both ends of a cell (f = 0 and f = 1), so nodes come back bit for bit.
+    let a = r00 * (1.0 - fb) + r01 * fb;
+    let c = r10 * (1.0 - fb) + r11 * fb;
+    a * (1.0 - ft) + c * ft
 }
 
 /// Three-point Lagrange weights on `axis` around x: the three consecutive nodes centred on the

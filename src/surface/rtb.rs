@@ -53,7 +53,7 @@ pub fn read_rtb(text: &str) -> Result<RTable, SurfaceParseError> {
     let tan_line = c.line();
     let mut tan = Vec::with_capacity(nt.min(c.remaining()));
     for i in 0..nt {
-        tan.push(c.number(&format!("tan γ value {}", i + 1))?.0);
+        tan.push(c.number_with(|| format!("tan γ value {}", i + 1))?.0);
     }
     if nt < 2 || tan[0] < 0.0 || tan.windows(2).any(|w| w[1] <= w[0]) {
         return Err(SurfaceParseError::new(
@@ -65,7 +65,7 @@ pub fn read_rtb(text: &str) -> Result<RTable, SurfaceParseError> {
     let beta_line = c.line();
     let mut beta = Vec::with_capacity(nb.min(c.remaining()));
     for i in 0..nb {
-        beta.push(c.number(&format!("β value {}", i + 1))?.0);
+        beta.push(c.number_with(|| format!("β value {}", i + 1))?.0);
     }
     if beta[0] < 0.0 || beta[nb - 1] > 180.0 || beta.windows(2).any(|w| w[1] <= w[0]) {
         return Err(SurfaceParseError::new(
@@ -93,12 +93,12 @@ pub fn read_rtb(text: &str) -> Result<RTable, SurfaceParseError> {
     let mut r = vec![0.0; total];
     for ib in 0..nb {
         for it in 0..nt {
-            let what = format!("β {}°, tan γ {}", beta[ib], tan[it]);
-            let (v, t) = c.number(&what)?;
+            let what = || format!("β {}°, tan γ {}", beta[ib], tan[it]);
+            let (v, t) = c.number_with(what)?;
             if v < 0.0 {
                 return Err(SurfaceParseError::new(
                     t.line,
-                    format!("{what}: r × 10⁴ must be ≥ 0, found {v}"),
+                    format!("{}: r × 10⁴ must be ≥ 0, found {v}", what()),
                 ));
             }
             // The model is tan-ε-major.

@@ -87,6 +87,14 @@ impl<'a> Cursor<'a> {
     }
 
     pub fn next(&mut self, what: &str) -> Result<Token<'a>, SurfaceParseError> {
+        self.next_with(|| what.to_string())
+    }
+
+    /// Like [`Self::next`]; the description is only built when it is needed for an error.
+    pub fn next_with(
+        &mut self,
+        what: impl FnOnce() -> String,
+    ) -> Result<Token<'a>, SurfaceParseError> {
         match self.toks.get(self.pos) {
             Some(t) => {
                 self.pos += 1;
@@ -94,14 +102,22 @@ impl<'a> Cursor<'a> {
             }
             None => Err(SurfaceParseError::new(
                 self.last_line,
-                format!("the file ends where {what} was expected"),
+                format!("the file ends where {} was expected", what()),
             )),
         }
     }
 
     pub fn number(&mut self, what: &str) -> Result<(f64, Token<'a>), SurfaceParseError> {
-        let t = self.next(what)?;
-        Ok((parse_number(t.text, t.line, what)?, t))
+        self.number_with(|| what.to_string())
+    }
+
+    /// Like [`Self::number`] with a lazily built description (no allocation per value).
+    pub fn number_with(
+        &mut self,
+        what: impl Fn() -> String,
+    ) -> Result<(f64, Token<'a>), SurfaceParseError> {
+        let t = self.next_with(&what)?;
+        Ok((parse_number_with(t.text, t.line, what)?, t))
     }
 
     pub fn count(
@@ -143,11 +159,20 @@ impl<'a> Cursor<'a> {
 
 /// A finite decimal number.
 pub(crate) fn parse_number(s: &str, line: usize, what: &str) -> Result<f64, SurfaceParseError> {
+    parse_number_with(s, line, || what.to_string())
+}
+
+/// [`parse_number`] with a description built only on error.
+pub(crate) fn parse_number_with(
+    s: &str,
+    line: usize,
+    what: impl FnOnce() -> String,
+) -> Result<f64, SurfaceParseError> {
     match s.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
         _ => Err(SurfaceParseError::new(
             line,
-            format!("{what}: `{}` is not a finite number", shorten(s)),
+            format!("{}: `{}` is not a finite number", what(), shorten(s)),
         )),
     }
 }

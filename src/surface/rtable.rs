@@ -481,7 +481,11 @@ fn clamp_undefined(r: &[f64], nb: usize) -> Vec<f64> {
 /// (STANDARDS.md §1.3, §3.3).
 #[inline]
 pub fn fold_beta(beta_deg: f64) -> f64 {
-    let mut b = beta_deg.abs() % 360.0;
+    let mut b = beta_deg.abs();
+    if b >= 360.0 {
+        // fmod is slow; callers mostly pass β already within one turn.
+        b %= 360.0;
+    }
     if b > 180.0 {
         b = 360.0 - b;
     }

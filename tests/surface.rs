@@ -532,3 +532,18 @@ fn unknown_formats_are_refused() {
     assert_eq!(err_line("\n\nhello world\n").0, 3);
     assert_eq!(err_line("{\"json\": true}").0, 1);
 }
+
+#[test]
+fn radiance_axes_given_as_begin_end_count() {
+    // Radiance data-file axes: `beg end n` = n evenly spaced values (here α 1°, ε 0°/45°, β 0/90/180°).
+    let t = parse("3\n1 1 1\n0 45 2\n0 180 3\n300 300 300\n200 100 50\n").unwrap();
+    assert_eq!(t.alphas().collect::<Vec<_>>(), [1.0]);
+    assert_eq!(t.tan_eps(), [0.0, 1.0]); // tan 45° = 1
+    assert_eq!(t.beta(), [0.0, 90.0, 180.0]);
+    assert!(close(t.r(90.0, 1.0), 100e-4, 1e-15));
+    assert!(close(t.r(135.0, 0.5), (300.0 + 75.0) / 2.0 * 1e-4, 1e-15));
+    // `#` comments are skipped
+    let c =
+        parse("# a comment\n3 # dims\n1 1 1\n0 45 2\n0 180 3\n300 300 300\n200 100 50\n").unwrap();
+    assert_eq!(c.planes(), t.planes());
+}

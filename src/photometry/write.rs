@@ -22,6 +22,12 @@ fn num(v: f64) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
+/// Shortest representation that reads back to the same f64 (angles, fluxes, factors: these
+/// must survive exactly, e.g. two γ angles 1e-5° apart must not print alike).
+fn exact(v: f64) -> String {
+    if v == 0.0 { "0".into() } else { format!("{v}") }
+}
+
 fn one_line(s: &str) -> String {
     let t: String = s
         .chars()
@@ -30,12 +36,12 @@ fn one_line(s: &str) -> String {
     t.trim().chars().take(200).collect()
 }
 
-fn push_list(out: &mut String, vals: impl Iterator<Item = f64>) {
+fn push_list(out: &mut String, vals: impl Iterator<Item = f64>, fmt: fn(f64) -> String) {
     for (k, v) in vals.enumerate() {
         if k > 0 {
             out.push(if k % 10 == 0 { '\n' } else { ' ' });
         }
-        out.push_str(&num(v));
+        out.push_str(&fmt(v));
     }
     out.push('\n');
 }
@@ -86,7 +92,7 @@ pub fn write_ies(p: &Photometry) -> String {
         o,
         "{} {} 1 {} {} 1 2 {} {} {}",
         if relative { lamps } else { 1 },
-        num(per_lamp),
+        exact(per_lamp),
         t.gamma_angles().len(),
         t.c_angles().len(),
         num(width),
@@ -96,14 +102,14 @@ pub fn write_ies(p: &Photometry) -> String {
     let _ = writeln!(
         o,
         "{} 1 {}",
-        num(m.ballast_factor.unwrap_or(1.0)),
+        exact(m.ballast_factor.unwrap_or(1.0)),
         num(m.input_watts.unwrap_or(0.0))
     );
-    push_list(&mut o, t.gamma_angles().iter().copied());
-    push_list(&mut o, t.c_angles().iter().copied());
+    push_list(&mut o, t.gamma_angles().iter().copied(), exact);
+    push_list(&mut o, t.c_angles().iter().copied(), exact);
     let ng = t.gamma_angles().len();
     for plane in t.values().chunks(ng) {
-        push_list(&mut o, plane.iter().copied());
+        push_list(&mut o, plane.iter().copied(), num);
     }
     o
 }
@@ -144,8 +150,6 @@ pub fn write_ldt(p: &Photometry) -> String {
     } else {
         1000.0
     };
-    // the flux exactly as printed, so that cd/klm × Φ/1000 on reading gives back the cd values
-    let flux: f64 = num(flux).parse().unwrap_or(flux);
     let lorl = if relative {
         d.flux_lm / flux * 100.0
     } else {
@@ -181,9 +185,9 @@ pub fn write_ldt(p: &Photometry) -> String {
     line(if rotational { "1" } else { "3" }.into());
     line(if rotational { "1" } else { "0" }.into());
     line(mc.to_string());
-    line(num(dc));
+    line(exact(dc));
     line(ng.to_string());
-    line(num(dg));
+    line(exact(dg));
     line("roadlux export".into());
     line(one_line(&m.luminaire));
     line(String::new());
@@ -202,7 +206,7 @@ pub fn write_ldt(p: &Photometry) -> String {
     line("1".into());
     line(count.to_string());
     line(lamp_type);
-    line(num(flux));
+    line(exact(flux));
     line(cct);
     line(cri);
     line(num(m.input_watts.unwrap_or(0.0)));
@@ -210,10 +214,10 @@ pub fn write_ldt(p: &Photometry) -> String {
         line("0".into());
     }
     for &ci in &c[..mc] {
-        line(num(ci));
+        line(exact(ci));
     }
     for &gi in g {
-        line(num(gi));
+        line(exact(gi));
     }
     let k = 1000.0 / flux;
     for plane in t.values().chunks(ng).take(mc) {

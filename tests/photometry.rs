@@ -645,3 +645,32 @@ fn throw_direction_and_street_side() {
         (270.0, false)
     );
 }
+
+#[test]
+fn ldt_unsorted_gamma_is_sorted_with_a_warning() {
+    let text = fixture("bega_50975_isym1.ldt");
+    let lines: Vec<&str> = text.lines().collect();
+    // γ list starts after 26 + 6 + 10 header lines and Mc = 24 C angles; swap γ 0° and 2.5°
+    // together with the first two intensities
+    let (g0, i0) = (42 + 24, 42 + 24 + 73);
+    let mut l: Vec<String> = lines.iter().map(|s| s.to_string()).collect();
+    l.swap(g0, g0 + 1);
+    l.swap(i0, i0 + 1);
+    let p = parse(&l.join("\n"), &ParseOptions::default()).unwrap();
+    assert!(has_warning(&p, "γ angle", "sorted"));
+    assert_eq!(
+        p.photometry.table,
+        ok("bega_50975_isym1.ldt").photometry.table
+    );
+}
+
+#[test]
+fn a_360_plane_different_from_0_is_reported_and_closed_with_0() {
+    let p = ok("outdoor_roadway_os8988_60w_4000k.ies");
+    assert!(has_warning(&p, "horizontal angle", "360° plane differs"));
+    let t = &p.photometry.table;
+    let last = t.c_angles().len() - 1;
+    for ig in 0..t.gamma_angles().len() {
+        assert_eq!(t.at(last, ig), t.at(0, ig));
+    }
+}

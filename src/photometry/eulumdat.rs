@@ -286,7 +286,10 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
     for _ in 0..ng {
         ga.push(cur.num("γ angle")?);
     }
-    for (list, name) in [(&ca, "C angle"), (&ga, "γ angle")] {
+    // γ may be listed out of order (sorted with its data below); the C list may not, because
+    // with Isym 2–4 it decides which planes the data belong to
+    let perm_g = lex::check_axis(&ga, "γ angle", 0.0, 180.0)?;
+    for (list, name) in [(&ca, "C angle")] {
         if let Some(w) = list.windows(2).find(|w| w[1].0 <= w[0].0) {
             return Err(Issue::new(
                 Some(w[1].1),
@@ -399,7 +402,21 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             ),
         );
     }
-    let gamma: Vec<f64> = ga.iter().map(|x| x.0).collect();
+    let mut gamma: Vec<f64> = ga.iter().map(|x| x.0).collect();
+    if let Some(p) = &perm_g {
+        rep.warn(
+            Some(ga[0].1),
+            "γ angle",
+            "γ angles are not in ascending order; they were sorted together with the intensities",
+        );
+        gamma = p.iter().map(|&i| ga[i].0).collect();
+        for row in cd.chunks_mut(ng) {
+            let old = row.to_vec();
+            for (k, &i) in p.iter().enumerate() {
+                row[k] = old[i];
+            }
+        }
+    }
     if gamma[0] == 0.0 && gamma[ng - 1] < 90.0 - 1e-6 {
         rep.warn(
             Some(ga[ng - 1].1),

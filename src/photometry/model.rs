@@ -4,8 +4,14 @@
 //! counter-clockwise seen from above, in degrees, unfolded to the full circle [0°, 360°] with a
 //! closing plane at 360° equal to the 0° plane; γ is the angle from the luminaire's downward axis
 //! (nadir), in degrees, 0°..=180°. Intensities are in candela for the luminaire *as rated*
-//! (EULUMDAT cd/klm already multiplied by the lamp flux in klm; IES values already multiplied
-//! by the candela multiplier).
+//! (EULUMDAT cd/klm already multiplied by the flux of lamp set 1 in klm; IES values already
+//! multiplied by the candela multiplier, and by the TILT factor when a tilt angle was given).
+//! The IES ballast factor is *not* in the table (TESTCASES.md T1.2); it is kept in
+//! [`Metadata::ballast_factor`] for the scheme's flux factor f_Φ (STANDARDS.md §2).
+//!
+//! Interpolation: bilinear in (C, γ), exact at nodes, continuous across 360°/0° (closing plane)
+//! and across γ gaps; zero outside the measured γ range (below the first or above the last
+//! measured γ) — STANDARDS.md §3.2/§3.3.
 
 /// A full C/γ intensity table, cd.
 ///

@@ -192,12 +192,13 @@ impl IntensityTable {
             return 0.0;
         }
         let gamma_deg = gamma_deg.clamp(g0, g_last);
-        let mut c = c_deg % 360.0;
-        if c < 0.0 {
-            c += 360.0;
-        }
-        if !c.is_finite() {
-            return 0.0;
+        let mut c = c_deg;
+        if !(0.0..360.0).contains(&c) {
+            // rare path: wrap; a tiny negative C becomes 360.0, the closing plane (= C 0°)
+            c = c.rem_euclid(360.0);
+            if !c.is_finite() {
+                return 0.0;
+            }
         }
         let (ic, tc) = locate(&self.c, self.c_step, c);
         if ng == 1 {

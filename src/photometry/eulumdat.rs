@@ -11,7 +11,7 @@
 //!   set's flux field then holds the luminaire flux the cd/klm values refer to; scaling is the
 //!   same (cd = cd/klm × |Φ_1| / 1000), but there is no lamp flux and no LOR.
 //! * The conversion factor (field 24) multiplies the intensities (warning when ≠ 1).
-//! * Isym 0–4 are unfolded to 0–360 (see [`symmetry`](super::symmetry)); Dc/Dg = 0 means the
+//! * Isym 0–4 are unfolded to 0–360 (see [`super::symmetry`]); Dc/Dg = 0 means the
 //!   angles are not equidistant: the listed angles are used as they are, always.
 //!
 //! Layout: fields 1–25 one per line, field 26 = number of lamp sets n, then per set six lines

@@ -20,7 +20,7 @@
 //!   is given, every intensity is multiplied by the factor interpolated linearly at that angle
 //!   (clamped to the table's end values, with a warning when outside); without a tilt angle no
 //!   factor is applied (the intensities are as measured, normally factor 1 at the test tilt)
-//!   and a warning says so. **TILT=<file>** is refused unless the tilt file's contents are
+//!   and a warning says so. **`TILT=<file>`** is refused unless the tilt file's contents are
 //!   supplied in [`ParseOptions::tilt_data`]; the reader never opens a file named in an upload.
 //! * Non-sorted angle lists are sorted together with their data (warning); duplicates are errors.
 //!   Negative or non-finite candela values are set to 0 (warning).

@@ -3,6 +3,23 @@
 //!
 //! Entry points: [`parse`] (detects the format from the content), [`parse_ies`], [`parse_ldt`],
 //! [`Photometry::derived`], [`Photometry::default_street_side_c`], [`write_ies`], [`write_ldt`].
+//!
+//! Decisions, in one place (details in the module docs of [`ies`], [`eulumdat`], [`derive`](mod@derive),
+//! [`write`](mod@write)):
+//! * EULUMDAT: lamp set 1 scales the cd/klm table (further sets are alternative equipment);
+//!   a negative lamp count means absolute photometry (no lamp flux, no LOR).
+//! * IES photometric types A and B are refused with an error naming the field; type C only.
+//! * IES TILT=INCLUDE: factor applied only when a tilt angle is given (linear in the tilt
+//!   table); `TILT=<file>` only with the file's contents supplied — files named in an upload are
+//!   never opened.
+//! * IES ballast factor (and ballast-lamp factor) are kept in the metadata, not applied; the
+//!   candela multiplier is applied. The model is the luminaire as rated.
+//! * IES horizontal sets 90–270 are mirrored to 0–360 (I(C) = I(180° − C)); 0–359 (any full set
+//!   without a 360° plane) is closed with the 0° plane; a given 360° plane is replaced by the
+//!   0° plane so that the seam is continuous (warning when they differed).
+//! * Flux: trapezoid over solid angle (see [`derive::flux_between`]).
+//! * Street side: 90° for EULUMDAT; for IES the throw direction snapped to the axes, flagged
+//!   ambiguous when weak.
 pub mod derive;
 pub mod eulumdat;
 pub mod ies;

@@ -1,1 +1,131 @@
-fn main() {} // placeholder until the evaluate benchmark lands
+//! Evaluation benchmarks (issue 4 §7).
+//!
+//! * standard case: 2 × 3.5 m lanes (R3) between 2 m footways, single-sided row at the kerb,
+//!   S = 30 m, H = 10 m, real luminaire (aec_italo1 IES), 2 observers, TI, illuminance grids of
+//!   every strip, EIR — single-threaded (1-thread rayon pool) and on the default pool;
+//! * long road: 1 km field at a 0.5 m grid (longitudinal and transverse), same cross-section.
+//!
+//! Run: `cargo bench --bench evaluate -- --warm-up-time 1 --measurement-time 3`.
+//! The contribution counts are printed once so that ns per luminaire·point can be derived.
+
+use std::hint::black_box;
+use std::sync::Arc;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use roadlux::calc::{Control, contribution_count, evaluate};
+use roadlux::photometry::{ParseOptions, Photometry, parse};
+use roadlux::scheme::{RowSpec, Rules, Scheme, SchemeSpec, StripKind, StripSpec};
+
+fn luminaire() -> Arc<Photometry> {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/photometry/aec_italo1_5p5_s05_3.140-3m.ies"
+    );
+    let text = std::fs::read_to_string(path).expect("fixture");
+    Arc::new(
+        parse(&text, &ParseOptions::default())
+            .expect("parses")
+            .photometry,
+    )
+}
+
+fn scheme(rules: Rules) -> Scheme {
+    let mut row = RowSpec::new(luminaire(), 2.0, 30.0, 10.0);
+    row.maintenance_factor = 0.8;
+    Scheme::new(SchemeSpec {
+        profile: vec![
+            StripSpec::other("fw-l", StripKind::Footway, 2.0),
+            StripSpec::carriageway("c", 7.0, 2, "R3"),
+            StripSpec::other("fw-r", StripKind::Footway, 2.0),
+        ],
+        rows: vec![row],
+        arrangements: vec![],
+        rules,
+    })
+    .expect("valid scheme")
+}
+
+fn long_rules() -> Rules {
+    Rules {
+        field_length_m: Some(1000.0),
+        d_m: Some(0.5),
+        points_per_lane: 7,
+        illum_d_max_m: 0.5,
+        ..Rules::default()
+    }
+}
+
+/// On-CPU time of the calling thread, ns (Linux /proc/thread-self/schedstat, first field):
+/// unaffected by other processes competing for the cores, unlike wall-clock time.
+fn cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Mean on-CPU time per evaluation on a 1-thread pool, µs.
+fn cpu_time_per_eval(pool: &rayon::ThreadPool, s: &Scheme, n: usize) -> Option<f64> {
+    pool.install(|| {
+        let t0 = cpu_ns()?;
+        for _ in 0..n {
+            black_box(evaluate(black_box(s), &Control::none()).unwrap());
+        }
+        Some((cpu_ns()? - t0) as f64 / n as f64 / 1000.0)
+    })
+}
+
+fn bench(c: &mut Criterion) {
+    let standard = scheme(Rules::default());
+    let long = scheme(long_rules());
+    let cs = contribution_count(&standard);
+    let cl = contribution_count(&long);
+    eprintln!(
+        "standard: {} contributions (L {}, E {}, EIR {}, TI {}); long road: {} (L {}, E {}, EIR {}, TI {})",
+        cs.total(),
+        cs.luminance,
+        cs.illuminance,
+        cs.eir,
+        cs.ti,
+        cl.total(),
+        cl.luminance,
+        cl.illuminance,
+        cl.eir,
+        cl.ti
+    );
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    if let (Some(a), Some(b)) = (
+        cpu_time_per_eval(&one, &standard, 2000),
+        cpu_time_per_eval(&one, &long, 3),
+    ) {
+        eprintln!(
+            "on-CPU, 1 thread: standard {a:.1} µs/evaluation = {:.1} ns/contribution; long road {:.1} ms = {:.1} ns/contribution",
+            a * 1000.0 / cs.total() as f64,
+            b / 1000.0,
+            b * 1000.0 / cl.total() as f64
+        );
+    }
+    c.bench_function("standard/1 thread", |b| {
+        one.install(|| b.iter(|| evaluate(black_box(&standard), &Control::none()).unwrap()))
+    });
+    c.bench_function("standard/default pool", |b| {
+        b.iter(|| evaluate(black_box(&standard), &Control::none()).unwrap())
+    });
+    let mut g = c.benchmark_group("long road 1 km 0.5 m");
+    g.sample_size(10);
+    g.bench_function("1 thread", |b| {
+        one.install(|| b.iter(|| evaluate(black_box(&long), &Control::none()).unwrap()))
+    });
+    g.bench_function("default pool", |b| {
+        b.iter(|| evaluate(black_box(&long), &Control::none()).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -61,6 +61,7 @@ fn a1_horizontal_illuminance_cos3() {
 // ---------------------------------------------------------------- A2
 
 #[test]
+#[allow(clippy::approx_constant)] // 0.3180 is a TESTCASES value, not 1/π
 fn a2_luminance_on_table_nodes() {
     let cases = [
         ((-60.0, 0.0), (0.0, 0.0)),

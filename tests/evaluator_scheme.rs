@@ -264,8 +264,8 @@ fn cancel_stops_the_evaluation() {
         progress: Some(&done),
     };
     assert!(evaluate(&s, &ctl).is_ok());
-    // 60 luminance points + 50 illuminance points
-    assert_eq!(done.load(std::sync::atomic::Ordering::Relaxed), 110);
+    // 60 luminance points + 50 illuminance points + 4 EIR strips × 10 × 3 points
+    assert_eq!(done.load(std::sync::atomic::Ordering::Relaxed), 230);
 }
 
 #[test]

@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use crate::calc::frame::CONVENTIONS;
 use crate::calc::metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics, ratio};
-use crate::calc::quantities::{Calculator, Observer, PointIlluminance};
+use crate::calc::quantities::{Calculator, Observer, PointIlluminance, RLookup};
 use crate::calc::ti::{TiPath, TiResult, moving_observer_ti};
 use crate::scheme::{
     Direction, Rules, Scheme, State, Strip, StripKind, Traffic, TwoWayObservers, centred_points,
@@ -25,7 +25,8 @@ use crate::surface::Surface;
 pub struct Control<'a> {
     /// Checked inside the parallel loops; when set the evaluation stops with [`Cancelled`].
     pub cancel: &'a AtomicBool,
-    /// Incremented once per calculation point finished (luminance points count once per point).
+    /// Incremented once per calculation point finished: luminance points (once for all
+    /// observers), illuminance points of every strip, EIR strip points.
     pub progress: Option<&'a AtomicUsize>,
 }
 
@@ -261,6 +262,34 @@ pub fn luminance_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
     v
 }
 
+/// Fill `out` in chunks of `stride` (one chunk per calculation point) with `f(point, chunk)`:
+/// in parallel on the current rayon pool, or as a plain loop on a 1-thread pool (no task
+/// overhead — the optimiser runs many single-threaded evaluations side by side). Each chunk is
+/// written by one call, so the result does not depend on the thread count. Stops early (leaving
+/// zeros) when the cancel flag is set; the caller checks the flag afterwards.
+fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
+    out: &mut [T],
+    stride: usize,
+    control: &Control<'_>,
+    f: F,
+) {
+    let run = |(p, chunk): (usize, &mut [T])| {
+        if control.cancelled() {
+            return;
+        }
+        f(p, chunk);
+        control.tick(1);
+    };
+    if rayon::current_num_threads() == 1 {
+        out.chunks_mut(stride).enumerate().for_each(run);
+    } else {
+        out.par_chunks_mut(stride)
+            .with_min_len(4)
+            .enumerate()
+            .for_each(run);
+    }
+}
+
 fn to_grid(x: &[f64], y: &[f64], flat: &[f64], stride: usize, offset: usize) -> Grid {
     let ny = y.len();
     Grid {
@@ -301,27 +330,11 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         // per point: for each observer [initial, maintained, maintained at real α]
         let stride = 3 * no;
         let mut flat = vec![0.0; xs.len() * ny * stride];
-        flat.par_chunks_mut(stride.max(1))
-            .with_min_len(4)
-            .enumerate()
-            .for_each(|(p, out)| {
-                if control.cancelled() {
-                    return;
-                }
-                let (x, y) = (xs[p / ny], ys[p % ny]);
-                for (o, obs) in observers.iter().enumerate() {
-                    let l = calc.luminance(surface, x, y, obs);
-                    out[3 * o] = l[0];
-                    out[3 * o + 1] = l[1];
-                    if with_alpha {
-                        // real observation angle of this point for this eye
-                        let hd = ((x - obs.x).powi(2) + (y - obs.y).powi(2)).sqrt();
-                        let alpha = obs.z.atan2(hd).to_degrees();
-                        out[3 * o + 2] = calc.luminance_at_alpha(surface, x, y, obs, alpha)[1];
-                    }
-                }
-                control.tick(1);
-            });
+        let look = RLookup::new(surface, calc.lookup);
+        fill(&mut flat, stride.max(1), control, |p, out| {
+            let (x, y) = (xs[p / ny], ys[p % ny]);
+            calc.luminance_multi(&look, x, y, &observers, with_alpha, out);
+        });
         if control.cancelled() {
             return Err(Cancelled);
         }
@@ -388,18 +401,10 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             illuminance_n_across(strip.width(), rules),
         );
         let ny = ys.len();
-        let pts: Vec<PointIlluminance> = (0..xs.len() * ny)
-            .into_par_iter()
-            .with_min_len(8)
-            .map(|p| {
-                if control.cancelled() {
-                    return PointIlluminance::default();
-                }
-                let e = calc.illuminance(xs[p / ny], ys[p % ny]);
-                control.tick(1);
-                e
-            })
-            .collect();
+        let mut pts = vec![PointIlluminance::default(); xs.len() * ny];
+        fill(&mut pts, 1, control, |p, out| {
+            out[0] = calc.illuminance(xs[p / ny], ys[p % ny]);
+        });
         if control.cancelled() {
             return Err(Cancelled);
         }
@@ -539,28 +544,26 @@ fn eir_of(
     let rules = &scheme.rules;
     let w = rules.eir_max_width_m.min(strip.width() / 2.0);
     let n = illuminance_n_across(w, rules);
-    let mean_eh = |y0: f64| -> Result<f64, Cancelled> {
-        let ys = centred_points(y0, w, n);
-        let vals: Vec<f64> = (0..xs.len() * n)
-            .into_par_iter()
-            .with_min_len(8)
-            .map(|p| {
-                if control.cancelled() {
-                    return 0.0;
-                }
-                calc.eh(xs[p / n], ys[p % n])[1]
-            })
-            .collect();
-        if control.cancelled() {
-            return Err(Cancelled);
-        }
-        let s: f64 = vals.iter().sum();
-        Ok(s / vals.len().max(1) as f64)
+    // the four strips: outside low, inside low, inside high, outside high
+    let starts = [strip.y0 - w, strip.y0, strip.y1 - w, strip.y1];
+    let ys: Vec<f64> = starts
+        .iter()
+        .flat_map(|&y0| centred_points(y0, w, n))
+        .collect();
+    let per_strip = xs.len() * n;
+    let mut vals = vec![0.0; 4 * per_strip];
+    fill(&mut vals, 1, control, |p, out| {
+        let (s, q) = (p / per_strip, p % per_strip);
+        out[0] = calc.eh(xs[q / n], ys[s * n + q % n])[1];
+    });
+    if control.cancelled() {
+        return Err(Cancelled);
+    }
+    let mean = |s: usize| -> f64 {
+        let v = &vals[s * per_strip..(s + 1) * per_strip];
+        v.iter().sum::<f64>() / v.len().max(1) as f64
     };
-    let lo_out = mean_eh(strip.y0 - w)?;
-    let lo_in = mean_eh(strip.y0)?;
-    let hi_in = mean_eh(strip.y1 - w)?;
-    let hi_out = mean_eh(strip.y1)?;
+    let (lo_out, lo_in, hi_in, hi_out) = (mean(0), mean(1), mean(2), mean(3));
     let neighbour = |idx: Option<usize>| -> (Option<String>, Option<String>) {
         idx.and_then(|i| scheme.strips.get(i))
             .map(|s| (Some(s.id.clone()), s.class.clone()))
@@ -589,4 +592,115 @@ fn eir_of(
         },
         sr: ratio(lo_out + hi_out, lo_in + hi_in),
     })
+}
+
+/// Number of luminaire·point contributions an evaluation computes, by kind (cost model: the
+/// evaluation time is linear in these counts).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Contributions {
+    /// Luminance: points × observers × luminaires in the 5H/12H window.
+    pub luminance: usize,
+    /// Illuminance grids of every strip (E_h/E_hs at the road and E_sc/E_v at 1.5 m count once).
+    pub illuminance: usize,
+    /// EIR strips (E_h only).
+    pub eir: usize,
+    /// TI: positions × luminaires ahead within the distance limit.
+    pub ti: usize,
+}
+
+impl Contributions {
+    pub fn total(&self) -> usize {
+        self.luminance + self.illuminance + self.eir + self.ti
+    }
+}
+
+/// Count the contributions [`evaluate`] computes for `scheme` (same windows, no photometry).
+pub fn contribution_count(scheme: &Scheme) -> Contributions {
+    let calc = Calculator::new(scheme);
+    let rules = &scheme.rules;
+    let field = scheme.field;
+    let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+    let radial = |x: f64, y: f64| -> usize {
+        let mut n = 0;
+        for row in &calc.rows {
+            let reach = rules.illum_window_h * row.h;
+            let dy = y - row.y;
+            if dy.abs() > reach {
+                continue;
+            }
+            let (k0, k1) = row.span(x - reach, x + reach);
+            n += (k0..=k1)
+                .filter(|&k| (x - row.x(k)).powi(2) + dy * dy <= reach * reach)
+                .count();
+        }
+        n
+    };
+    let mut c = Contributions::default();
+    for (_, strip) in scheme.carriageways() {
+        let observers = observers_of(scheme, strip);
+        let ys = luminance_points_across(strip, rules);
+        for &x in &xs {
+            for &y in &ys {
+                for o in &observers {
+                    for row in &calc.rows {
+                        let h = row.h;
+                        if let Some(lat) = rules.window_lateral_h
+                            && (y - row.y).abs() > lat * h
+                        {
+                            continue;
+                        }
+                        let (lo, hi) = if o.direction.sign() > 0.0 {
+                            (
+                                x - rules.window_towards_h * h,
+                                x + rules.window_beyond_h * h,
+                            )
+                        } else {
+                            (
+                                x - rules.window_beyond_h * h,
+                                x + rules.window_towards_h * h,
+                            )
+                        };
+                        let (k0, k1) = row.span(lo, hi);
+                        c.luminance += (k1 - k0 + 1).max(0) as usize;
+                    }
+                }
+            }
+        }
+        if rules.ti.enabled {
+            let positions = rules.ti.positions.unwrap_or(field.n);
+            for o in &observers {
+                for row in &calc.rows {
+                    // one representative position: the counts hardly change over one spacing
+                    let (lo, hi) = (
+                        o.x.min(o.x + o.direction.sign() * rules.ti.max_distance_m),
+                        o.x.max(o.x + o.direction.sign() * rules.ti.max_distance_m),
+                    );
+                    let (k0, k1) = row.span(lo, hi);
+                    c.ti += positions * (k1 - k0 + 1).max(0) as usize;
+                }
+            }
+        }
+        let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+        let n = illuminance_n_across(w, rules);
+        for y0 in [strip.y0 - w, strip.y0, strip.y1 - w, strip.y1] {
+            for &x in &xs {
+                for y in centred_points(y0, w, n) {
+                    c.eir += radial(x, y);
+                }
+            }
+        }
+    }
+    for strip in &scheme.strips {
+        let ys = centred_points(
+            strip.y0,
+            strip.width(),
+            illuminance_n_across(strip.width(), rules),
+        );
+        for &x in &xs {
+            for &y in &ys {
+                c.illuminance += radial(x, y);
+            }
+        }
+    }
+    c
 }

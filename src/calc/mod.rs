@@ -11,8 +11,9 @@ pub mod quantities;
 pub mod ti;
 
 pub use evaluate::{
-    Cancelled, CarriagewayResult, Control, EirEdge, EirResult, Evaluation, ObserverResult, RowUsed,
-    RulesUsed, StripIlluminance, Worst, evaluate, luminance_points_across, observers_of,
+    Cancelled, CarriagewayResult, Contributions, Control, EirEdge, EirResult, Evaluation,
+    ObserverResult, RowUsed, RulesUsed, StripIlluminance, Worst, contribution_count, evaluate,
+    luminance_points_across, observers_of,
 };
 pub use frame::{Attitude, CONVENTIONS, beta_deg};
 pub use metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics};

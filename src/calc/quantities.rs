@@ -1,7 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
-use crate::calc::frame::{Attitude, beta_deg};
+use crate::calc::frame::Attitude;
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
@@ -23,6 +23,10 @@ pub struct Observer {
 pub(crate) struct RowCalc<'a> {
     pub phot: &'a Photometry,
     pub att: Attitude,
+    /// Rotation ψ in degrees, and whether the row is untilted (then C = azimuth − ψ and
+    /// γ = atan2(horizontal, vertical), two arc tangents that the plan azimuth can share).
+    pub psi: f64,
+    pub untilted: bool,
     pub spec: &'a crate::scheme::RowSpec,
     pub y: f64,
     pub h: f64,
@@ -45,6 +49,25 @@ impl<'a> RowCalc<'a> {
     pub fn intensity(&self, v: [f64; 3]) -> f64 {
         let (c, g) = self.att.c_gamma(v);
         self.phot.intensity(c, g)
+    }
+
+    /// Rated intensity (cd) towards v = P − L given its horizontal length `hd` and plan
+    /// azimuth `phi_deg` = atan2(v_y, v_x) in degrees (shared with β and other heights).
+    #[inline]
+    pub fn intensity_plan(&self, v: [f64; 3], hd: f64, phi_deg: f64) -> f64 {
+        if self.untilted {
+            let mut c = phi_deg - self.psi;
+            if c < 0.0 {
+                c += 360.0;
+            }
+            if c >= 360.0 {
+                c -= 360.0;
+            }
+            let g = hd.atan2(-v[2]).to_degrees();
+            self.phot.intensity(c, g)
+        } else {
+            self.intensity(v)
+        }
     }
     #[inline]
     pub fn factor(&self, s: State) -> f64 {
@@ -87,6 +110,8 @@ impl<'a> Calculator<'a> {
             .map(|r| RowCalc {
                 phot: &r.spec.photometry,
                 att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
+                psi: r.rotation_deg.rem_euclid(360.0),
+                untilted: r.tilt_delta_deg == 0.0,
                 spec: &r.spec,
                 y: r.spec.y_m,
                 h: r.spec.height_m,
@@ -120,12 +145,14 @@ impl<'a> Calculator<'a> {
     /// r-table interpolation and undefined cells as set in the rules (§3.2, §3.3).
     #[inline]
     pub fn luminance(&self, surface: &Surface, x: f64, y: f64, obs: &Observer) -> [f64; 2] {
-        self.luminance_with(x, y, obs, |b, t| surface.r_with(b, t, &self.lookup))
+        let look = RLookup::new(surface, self.lookup);
+        let mut out = [0.0; 3];
+        self.luminance_multi(&look, x, y, std::slice::from_ref(obs), false, &mut out);
+        [out[0], out[1]]
     }
 
     /// Luminance with r at observation angle `alpha_deg` (informative real-α luminance,
     /// issue 4 §3): r linear in α between the bracketing α planes of the table.
-    #[inline]
     pub fn luminance_at_alpha(
         &self,
         surface: &Surface,
@@ -134,36 +161,13 @@ impl<'a> Calculator<'a> {
         obs: &Observer,
         alpha_deg: f64,
     ) -> [f64; 2] {
-        self.luminance_with(x, y, obs, |b, t| {
-            surface.r_alpha_with(b, t, alpha_deg, &self.lookup)
-        })
-    }
-
-    #[inline]
-    pub(crate) fn luminance_with<F: Fn(f64, f64) -> f64>(
-        &self,
-        x: f64,
-        y: f64,
-        obs: &Observer,
-        r_of: F,
-    ) -> [f64; 2] {
         let rules = &self.scheme.rules;
         let sigma = obs.direction.sign();
         let a = [x - obs.x, y - obs.y];
         let (mut li, mut lm) = (0.0, 0.0);
         for row in &self.rows {
             let h = row.h;
-            let (lo, hi) = if sigma > 0.0 {
-                (
-                    x - rules.window_towards_h * h,
-                    x + rules.window_beyond_h * h,
-                )
-            } else {
-                (
-                    x - rules.window_beyond_h * h,
-                    x + rules.window_towards_h * h,
-                )
-            };
+            let (lo, hi) = window(rules, sigma, x, h);
             let dy = y - row.y;
             if let Some(lat) = rules.window_lateral_h
                 && dy.abs() > lat * h
@@ -173,20 +177,119 @@ impl<'a> Calculator<'a> {
             let (k0, k1) = row.span(lo, hi);
             let inv_h2 = 1.0 / (h * h);
             let mut sum = 0.0;
+            let phi_a = a[1].atan2(a[0]).to_degrees();
             for k in k0..=k1 {
                 let dx = x - row.x(k);
-                let tan_eps = (dx * dx + dy * dy).sqrt() / h;
-                let beta = beta_deg(a, [-dx, -dy]);
-                let r = r_of(beta, tan_eps);
+                let hd = (dx * dx + dy * dy).sqrt();
+                let tan_eps = hd / h;
+                let phi = dy.atan2(dx).to_degrees();
+                let beta = beta_from_azimuths(phi, phi_a);
+                let r = surface.r_alpha_with(beta, tan_eps, alpha_deg, &self.lookup);
                 if r == 0.0 {
                     continue;
                 }
-                sum += row.intensity([dx, dy, -h]) * r;
+                sum += row.intensity_plan([dx, dy, -h], hd, phi) * r;
             }
             li += sum * inv_h2 * row.f_init;
             lm += sum * inv_h2 * row.f_maint;
         }
         [li, lm]
+    }
+
+    /// Luminance at (x, y) for several observers at once: the intensity towards the point is
+    /// looked up once per luminaire and shared by the observers (only β differs). `out` gets 3
+    /// slots per observer: [initial, maintained, maintained at the real α] — the last only when
+    /// `real_alpha` (else left untouched). Each observer's sum runs over its own window in the
+    /// same order as a single-observer evaluation, so the values are the same bit for bit.
+    pub(crate) fn luminance_multi(
+        &self,
+        look: &RLookup<'_>,
+        x: f64,
+        y: f64,
+        observers: &[Observer],
+        real_alpha: bool,
+        out: &mut [f64],
+    ) {
+        const CHUNK: usize = 16;
+        let rules = &self.scheme.rules;
+        for (ci, obs) in observers.chunks(CHUNK).enumerate() {
+            let no = obs.len();
+            let out = &mut out[3 * CHUNK * ci..3 * (CHUNK * ci + no)];
+            let mut acc = [[0.0f64; 3]; CHUNK];
+            let mut span = [(0i64, -1i64); CHUNK];
+            let mut alpha = [0.0f64; CHUNK];
+            let mut phi_a = [0.0f64; CHUNK];
+            for (o, ob) in obs.iter().enumerate() {
+                let a = [x - ob.x, y - ob.y];
+                phi_a[o] = a[1].atan2(a[0]).to_degrees();
+                if real_alpha {
+                    alpha[o] = ob.z.atan2((a[0] * a[0] + a[1] * a[1]).sqrt()).to_degrees();
+                }
+            }
+            for row in &self.rows {
+                let h = row.h;
+                let dy = y - row.y;
+                if let Some(lat) = rules.window_lateral_h
+                    && dy.abs() > lat * h
+                {
+                    continue;
+                }
+                let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
+                for (o, ob) in obs.iter().enumerate() {
+                    let (lo, hi) = window(rules, ob.direction.sign(), x, h);
+                    span[o] = row.span(lo, hi);
+                    k_lo = k_lo.min(span[o].0);
+                    k_hi = k_hi.max(span[o].1);
+                }
+                let inv_h2 = 1.0 / (h * h);
+                let mut sum = [[0.0f64; 2]; CHUNK];
+                for k in k_lo..=k_hi {
+                    let dx = x - row.x(k);
+                    let hd = (dx * dx + dy * dy).sqrt();
+                    let tan_eps = hd / h;
+                    if look.beyond(tan_eps) {
+                        continue;
+                    }
+                    let phi = dy.atan2(dx).to_degrees();
+                    let mut i = f64::NAN;
+                    for o in 0..no {
+                        if k < span[o].0 || k > span[o].1 {
+                            continue;
+                        }
+                        let beta = beta_from_azimuths(phi, phi_a[o]);
+                        let r = look.r(beta, tan_eps);
+                        let ra = if real_alpha {
+                            look.surface
+                                .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
+                        } else {
+                            0.0
+                        };
+                        if r == 0.0 && ra == 0.0 {
+                            continue;
+                        }
+                        if i.is_nan() {
+                            i = row.intensity_plan([dx, dy, -h], hd, phi);
+                        }
+                        if r != 0.0 {
+                            sum[o][0] += i * r;
+                        }
+                        sum[o][1] += i * ra;
+                    }
+                }
+                for o in 0..no {
+                    acc[o][0] += sum[o][0] * inv_h2 * row.f_init;
+                    acc[o][1] += sum[o][0] * inv_h2 * row.f_maint;
+                    acc[o][2] += sum[o][1] * inv_h2 * row.f_maint;
+                }
+            }
+            for o in 0..no {
+                out[3 * o] = acc[o][0];
+                out[3 * o + 1] = acc[o][1];
+                if real_alpha {
+                    out[3 * o + 2] = acc[o][2];
+                }
+            }
+        }
     }
 
     /// All illuminances at (x, y) (STANDARDS.md §2): E_h = Σ I·cos³ε/H² = Σ I·H/d³;
@@ -217,8 +320,10 @@ impl<'a> Calculator<'a> {
                 if hd2 > reach2 {
                     continue;
                 }
+                let hd = hd2.sqrt();
+                let phi = dy.atan2(dx).to_degrees();
                 // ground point
-                let i = row.intensity([dx, dy, -h]);
+                let i = row.intensity_plan([dx, dy, -h], hd, phi);
                 if i > 0.0 {
                     let d2 = hd2 + h * h;
                     let d = d2.sqrt();
@@ -227,12 +332,12 @@ impl<'a> Calculator<'a> {
                 }
                 // point at the vertical-plane height
                 if hv > 0.0 {
-                    let iv = row.intensity([dx, dy, -hv]);
+                    let iv = row.intensity_plan([dx, dy, -hv], hd, phi);
                     if iv > 0.0 {
                         let d2 = hd2 + hv * hv;
                         let d3 = d2 * d2.sqrt();
                         let bx = -dx; // plan vector point → foot, x component
-                        let bl = hd2.sqrt();
+                        let bl = hd;
                         scp += iv * (bl + bx) / d3;
                         scn += iv * (bl - bx) / d3;
                         if bx > 0.0 {
@@ -277,7 +382,7 @@ impl<'a> Calculator<'a> {
                 if hd2 > reach2 {
                     continue;
                 }
-                let i = row.intensity([dx, dy, -h]);
+                let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), dy.atan2(dx).to_degrees());
                 let d2 = hd2 + h * h;
                 eh += i * h / (d2 * d2.sqrt());
             }
@@ -285,6 +390,173 @@ impl<'a> Calculator<'a> {
             out[1] += eh * row.f_maint;
         }
         out
+    }
+}
+
+/// β in degrees, [0°, 180°] (STANDARDS.md §1.3), from plan azimuths: `phi` of luminaire foot →
+/// point and `phi_a` of observer → point. β is the angle between observer → point and
+/// point → foot, whose azimuth is phi + 180°; folded since r(β) = r(360° − β).
+#[inline]
+pub fn beta_from_azimuths(phi: f64, phi_a: f64) -> f64 {
+    let mut d = phi + 180.0 - phi_a;
+    if d >= 360.0 {
+        d -= 360.0;
+    }
+    if d < 0.0 {
+        d += 360.0;
+    }
+    if d > 180.0 { 360.0 - d } else { d }
+}
+
+/// Luminance window along the road (STANDARDS.md §4.4): from `towards`·H towards the observer
+/// to `beyond`·H beyond the point, for viewing direction `sigma` (±1).
+#[inline]
+fn window(rules: &crate::scheme::Rules, sigma: f64, x: f64, h: f64) -> (f64, f64) {
+    if sigma > 0.0 {
+        (
+            x - rules.window_towards_h * h,
+            x + rules.window_beyond_h * h,
+        )
+    } else {
+        (
+            x - rules.window_beyond_h * h,
+            x + rules.window_towards_h * h,
+        )
+    }
+}
+
+/// r look-up prepared for the hot path. For a tabulated surface with the default options
+/// (bilinear, undefined cells = 0) the cells are found through bucket indices instead of a
+/// binary search; the interpolation formula is the one of `crate::surface` (bilinear in
+/// (β, tan ε), STANDARDS.md §3.2–§3.3), so values agree with [`Surface::r_with`].
+pub(crate) struct RLookup<'s> {
+    pub surface: &'s Surface,
+    pub opts: LookupOptions,
+    fast: Option<FastTable<'s>>,
+    tan_max: f64,
+}
+
+struct FastTable<'s> {
+    tan: &'s [f64],
+    beta: &'s [f64],
+    r: &'s [f64],
+    tan_idx: Bucket,
+    beta_idx: Bucket,
+}
+
+/// Interval index of an ascending axis by buckets of the smallest node gap: bucket m holds the
+/// largest i with axis[i] ≤ start of the bucket; at most one step forward finds the cell.
+struct Bucket {
+    first: f64,
+    inv_w: f64,
+    start: Vec<u16>,
+}
+
+impl Bucket {
+    fn new(axis: &[f64]) -> Option<Self> {
+        let n = axis.len();
+        if !(2..=u16::MAX as usize).contains(&n) {
+            return None;
+        }
+        let gap = axis
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let span = axis[n - 1] - axis[0];
+        if gap.is_nan() || gap <= 0.0 || span / gap > 100_000.0 {
+            return None;
+        }
+        let m = (span / gap).ceil() as usize + 1;
+        let start = (0..=m)
+            .map(|b| {
+                let x = axis[0] + b as f64 * gap;
+                (axis
+                    .partition_point(|&a| a <= x)
+                    .saturating_sub(1)
+                    .min(n - 2)) as u16
+            })
+            .collect();
+        Some(Self {
+            first: axis[0],
+            inv_w: 1.0 / gap,
+            start,
+        })
+    }
+
+    /// Same result as `partition_point(|a| a <= x) − 1` clamped to [0, n − 2], for x in range.
+    #[inline]
+    fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
+        let n = axis.len();
+        let b = (((x - self.first) * self.inv_w) as usize).min(self.start.len() - 1);
+        let mut i = self.start[b] as usize;
+        // rounding of the bucket number can land one bucket off at a node
+        while i > 0 && axis[i] > x {
+            i -= 1;
+        }
+        while i + 2 < n && axis[i + 1] <= x {
+            i += 1;
+        }
+        let (a0, a1) = (axis[i], axis[i + 1]);
+        (i, ((x - a0) / (a1 - a0)).clamp(0.0, 1.0))
+    }
+}
+
+impl<'s> RLookup<'s> {
+    pub fn new(surface: &'s Surface, opts: LookupOptions) -> Self {
+        let mut fast = None;
+        let mut tan_max = f64::INFINITY;
+        if let Surface::Table(t) = surface {
+            tan_max = t.tan_max() + 1e-12;
+            if opts == LookupOptions::default()
+                && let (Some(tan_idx), Some(beta_idx)) =
+                    (Bucket::new(t.tan_eps()), Bucket::new(t.beta()))
+            {
+                fast = Some(FastTable {
+                    tan: t.tan_eps(),
+                    beta: t.beta(),
+                    r: &t.reference_plane().r,
+                    tan_idx,
+                    beta_idx,
+                });
+            }
+        }
+        Self {
+            surface,
+            opts,
+            fast,
+            tan_max,
+        }
+    }
+
+    /// True when r is 0 for every β at this tan ε (beyond the table, STANDARDS.md §3.3).
+    #[inline]
+    pub fn beyond(&self, tan_eps: f64) -> bool {
+        tan_eps > self.tan_max
+    }
+
+    /// r(β, tan ε), sr⁻¹, β in [0°, 180°] as produced by [`beta_deg`].
+    #[inline]
+    pub fn r(&self, beta: f64, tan_eps: f64) -> f64 {
+        let Some(f) = &self.fast else {
+            return self.surface.r_with(beta, tan_eps, &self.opts);
+        };
+        if tan_eps.is_nan() || tan_eps < 0.0 || tan_eps > self.tan_max || !beta.is_finite() {
+            return 0.0;
+        }
+        let nb = f.beta.len();
+        let b = beta.clamp(f.beta[0], f.beta[nb - 1]);
+        let t = tan_eps.max(f.tan[0]);
+        let (it, ft) = f.tan_idx.locate(f.tan, t);
+        let (ib, fb) = f.beta_idx.locate(f.beta, b);
+        let ib1 = (ib + 1).min(nb - 1);
+        let r = f.r;
+        let r00 = r[it * nb + ib];
+        let r01 = r[it * nb + ib1];
+        let r10 = r[(it + 1) * nb + ib];
+        let r11 = r[(it + 1) * nb + ib1];
+        let a = r00 + (r01 - r00) * fb;
+        let c = r10 + (r11 - r10) * fb;
+        a + (c - a) * ft
     }
 }
 

@@ -124,7 +124,11 @@ pub fn veiling_luminance(
             if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
                 continue;
             }
-            let i = row.intensity([-dx, -dy, -dz]);
+            let i = row.intensity_plan(
+                [-dx, -dy, -dz],
+                (dx * dx + dy * dy).sqrt(),
+                (-dy).atan2(-dx).to_degrees(),
+            );
             let e_eye = i * (dot / d) / d2;
             sum += e_eye / (theta * theta);
             counted += 1;

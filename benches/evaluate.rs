@@ -99,10 +99,15 @@ fn bench(c: &mut Criterion) {
         .num_threads(1)
         .build()
         .unwrap();
-    if let (Some(a), Some(b)) = (
-        cpu_time_per_eval(&one, &standard, 2000),
-        cpu_time_per_eval(&one, &long, 3),
-    ) {
+    // best of 5 batches: the least disturbed by the other processes on the machine
+    let best = |s: &Scheme, n: usize| {
+        (0..5)
+            .filter_map(|_| cpu_time_per_eval(&one, s, n))
+            .fold(None, |m: Option<f64>, v| {
+                Some(m.map_or(v, |m: f64| m.min(v)))
+            })
+    };
+    if let (Some(a), Some(b)) = (best(&standard, 500), best(&long, 1)) {
         eprintln!(
             "on-CPU, 1 thread: standard {a:.1} µs/evaluation = {:.1} ns/contribution; long road {:.1} ms = {:.1} ns/contribution",
             a * 1000.0 / cs.total() as f64,

@@ -446,6 +446,7 @@ fn b_cosine_emitter_r3() {
     let ev = scenario_b(cosine(), table("R3"));
     let st = &ev.strips[0];
     let m = st.metrics;
+    assert_eq!(m, st.grids.metrics());
     assert!(rel(m.eav, 4.2784) < 0.005, "Ē {}", m.eav);
     assert!(rel(m.emin, 1.5972) < 0.005, "Emin {}", m.emin);
     assert!(rel(m.emax, 9.6775) < 0.005, "Emax {}", m.emax);
@@ -537,5 +538,131 @@ fn print_b_figures() {
                 t.lv
             );
         }
+    }
+}
+
+// ---------------------------------------------------------------- α planes, Q0, real files
+
+#[test]
+fn informative_luminance_at_the_real_observation_angle() {
+    use roadlux::surface::RTable;
+    // planes α = 1° (R3) and α = 2° (R3 × 2): r at α ∈ [1°, 2°] is R3 × α (linear in α), so
+    // the informative luminance is the α = 1° luminance × the point's real α (in degrees)
+    let Surface::Table(r3) = table("R3") else {
+        unreachable!()
+    };
+    let r3x2 = r3.scaled(2.0);
+    let t = RTable::stack("R3 α 1/2", &[(1.0, &r3), (2.0, &r3x2)]).unwrap();
+    let surface = Surface::Table(Arc::new(t));
+    let mut rules = Rules::default();
+    rules.observers = vec![(
+        "c".into(),
+        vec![
+            roadlux::scheme::ObserverSpec {
+                x: -60.0,
+                y: 1.75,
+                z: 1.5,
+                direction: Direction::PosX,
+            },
+            // a truck driver: 2.5 m eye, 20 m before the field
+            roadlux::scheme::ObserverSpec {
+                x: -20.0,
+                y: 1.75,
+                z: 2.5,
+                direction: Direction::PosX,
+            },
+        ],
+    )];
+    let s = road(
+        7.0,
+        2,
+        surface,
+        vec![roadlux::scheme::RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
+        rules,
+    );
+    let ev = evaluate(&s, &Control::none()).unwrap();
+    for o in &ev.carriageways[0].observers {
+        let ra = o.grid_real_alpha.as_ref().expect("table has α planes");
+        for (i, &x) in o.grid.x.iter().enumerate() {
+            for (j, &y) in o.grid.y.iter().enumerate() {
+                let hd = ((x - o.observer.x).powi(2) + (y - o.observer.y).powi(2)).sqrt();
+                let alpha = o.observer.z.atan2(hd).to_degrees().clamp(1.0, 2.0);
+                let want = o.grid.values[i][j] * alpha;
+                assert!(
+                    rel(ra.values[i][j], want) < 1e-12,
+                    "({x},{y}): {} vs {want}",
+                    ra.values[i][j]
+                );
+            }
+        }
+    }
+    // a 2-D table has no informative grid
+    let ev = scenario_b(cosine(), table("R3"));
+    assert!(ev.carriageways[0].observers[0].grid_real_alpha.is_none());
+}
+
+#[test]
+fn declared_q0_scales_luminance_linearly() {
+    let mk = |q0: Option<f64>| {
+        let mut c = StripSpec::carriageway("c", 7.0, 2, "R3");
+        c.q0 = q0;
+        let s = Scheme::new(SchemeSpec {
+            profile: vec![c],
+            rows: vec![roadlux::scheme::RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
+            ..Default::default()
+        })
+        .unwrap();
+        evaluate(&s, &Control::none()).unwrap().carriageways[0]
+            .worst
+            .lav
+    };
+    // STANDARDS §8.1: r_used = r_table × Q0 / Q0_nominal (0.07 for R3)
+    assert!(rel(mk(Some(0.105)), 1.5 * mk(None)) < 1e-12);
+}
+
+fn fixture(name: &str) -> Arc<Photometry> {
+    let path = format!(
+        "{}/tests/fixtures/photometry/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(path).unwrap();
+    Arc::new(
+        roadlux::photometry::parse(&text, &Default::default())
+            .unwrap()
+            .photometry,
+    )
+}
+
+#[test]
+fn real_luminaires_evaluate_with_their_street_side() {
+    for name in [
+        "aec_italo1_5p5_s05_3.140-3m.ies",
+        "outdoor_roadway_os8988_60w_4000k.ies",
+        "son_tpp250_road_isym3_nonequidistant.ldt",
+    ] {
+        let p = fixture(name);
+        let (c_street, _) = p.default_street_side_c();
+        let mut row = roadlux::scheme::RowSpec::new(p, 0.0, 30.0, 10.0);
+        row.maintenance_factor = 0.8;
+        let s = road_with_footways(table("R3"), vec![row], Rules::default());
+        assert_eq!(s.rows[0].street_side_c_deg, Some(c_street), "{name}");
+        let ev = evaluate(&s, &Control::none()).unwrap();
+        let w = ev.carriageways[0].worst;
+        assert!(
+            w.lav > 0.0 && w.uo > 0.0 && w.ti.unwrap() > 0.0,
+            "{name}: {w:?}"
+        );
+        // turned the wrong way round (street side towards the footway), the road gets less light
+        let mut away = s.rows[0].spec.clone();
+        away.orientation = Orientation::Facing {
+            side: Side::NegY,
+            street_side_c: Some(c_street),
+        };
+        let s2 = road_with_footways(table("R3"), vec![away], Rules::default());
+        let ev2 = evaluate(&s2, &Control::none()).unwrap();
+        assert!(
+            ev2.strips[1].metrics.eav < ev.strips[1].metrics.eav,
+            "{name}"
+        );
     }
 }

@@ -160,8 +160,10 @@ pub struct StripIlluminance {
     pub id: String,
     pub kind: StripKind,
     pub class: Option<String>,
+    /// Maintained grids of every illuminance.
     pub grids: IlluminanceGrids,
-    pub grids_initial: IlluminanceGrids,
+    /// Initial (MF = 1) horizontal illuminance grid.
+    pub eh_initial: Grid,
     pub metrics: IlluminanceMetrics,
     pub metrics_initial: IlluminanceMetrics,
 }
@@ -408,34 +410,28 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         if control.cancelled() {
             return Err(Cancelled);
         }
-        let grids_of = |s: usize| {
-            let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
-                x: xs.clone(),
-                y: ys.clone(),
-                values: (0..xs.len())
-                    .map(|i| (0..ny).map(|j| f(&pts[i * ny + j])).collect())
-                    .collect(),
-            };
-            IlluminanceGrids {
-                eh: g(&|p| p.eh[s]),
-                ehs: g(&|p| p.ehs[s]),
-                esc_facing_pos_x: g(&|p| p.esc_facing_pos_x[s]),
-                esc_facing_neg_x: g(&|p| p.esc_facing_neg_x[s]),
-                ev_facing_pos_x: g(&|p| p.ev_facing_pos_x[s]),
-                ev_facing_neg_x: g(&|p| p.ev_facing_neg_x[s]),
-            }
+        let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
+            x: xs.clone(),
+            y: ys.clone(),
+            values: pts.chunks(ny).map(|r| r.iter().map(f).collect()).collect(),
         };
-        let grids = grids_of(1);
-        let grids_initial = grids_of(0);
+        let grids = IlluminanceGrids {
+            eh: g(&|p| p.eh[1]),
+            ehs: g(&|p| p.ehs[1]),
+            esc_facing_pos_x: g(&|p| p.esc_facing_pos_x[1]),
+            esc_facing_neg_x: g(&|p| p.esc_facing_neg_x[1]),
+            ev_facing_pos_x: g(&|p| p.ev_facing_pos_x[1]),
+            ev_facing_neg_x: g(&|p| p.ev_facing_neg_x[1]),
+        };
         strips.push(StripIlluminance {
             strip: si,
             id: strip.id.clone(),
             kind: strip.kind,
             class: strip.class.clone(),
-            metrics: grids.metrics(),
-            metrics_initial: grids_initial.metrics(),
+            metrics: IlluminanceMetrics::of_points(&pts, 1),
+            metrics_initial: IlluminanceMetrics::of_points(&pts, 0),
+            eh_initial: g(&|p| p.eh[0]),
             grids,
-            grids_initial,
         });
     }
 

@@ -113,6 +113,50 @@ pub struct IlluminanceGrids {
     pub ev_facing_neg_x: Grid,
 }
 
+/// Mean and minimum of a sequence (0, 0 when empty), summed in order.
+fn mean_min(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut s, mut n, mut m) = (0.0, 0usize, f64::INFINITY);
+    for x in v {
+        s += x;
+        n += 1;
+        m = m.min(x);
+    }
+    if n == 0 {
+        (0.0, 0.0)
+    } else {
+        (s / n as f64, m)
+    }
+}
+
+impl IlluminanceMetrics {
+    /// Figures straight from the point values (grid order), state `s` (0 initial,
+    /// 1 maintained) — the same numbers as [`IlluminanceGrids::metrics`] on the grids.
+    pub fn of_points(pts: &[crate::calc::PointIlluminance], s: usize) -> Self {
+        let (eav, emin) = mean_min(pts.iter().map(|p| p.eh[s]));
+        let emax = pts.iter().map(|p| p.eh[s]).fold(0.0, f64::max);
+        let (ehs_av, ehs_min) = mean_min(pts.iter().map(|p| p.ehs[s]));
+        let (_, scp) = mean_min(pts.iter().map(|p| p.esc_facing_pos_x[s]));
+        let (_, scn) = mean_min(pts.iter().map(|p| p.esc_facing_neg_x[s]));
+        let (_, evp) = mean_min(pts.iter().map(|p| p.ev_facing_pos_x[s]));
+        let (_, evn) = mean_min(pts.iter().map(|p| p.ev_facing_neg_x[s]));
+        IlluminanceMetrics {
+            eav,
+            emin,
+            emax,
+            uo: ratio(emin, eav),
+            ehs_av,
+            ehs_min,
+            ehs_uo: ratio(ehs_min, ehs_av),
+            esc_min_facing_pos_x: scp,
+            esc_min_facing_neg_x: scn,
+            esc_min: scp.min(scn),
+            ev_min_facing_pos_x: evp,
+            ev_min_facing_neg_x: evn,
+            ev_min: evp.min(evn),
+        }
+    }
+}
+
 impl IlluminanceGrids {
     pub fn metrics(&self) -> IlluminanceMetrics {
         let eav = self.eh.mean();

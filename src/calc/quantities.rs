@@ -582,3 +582,98 @@ pub fn illuminance_at(scheme: &Scheme, x: f64, y: f64, state: State) -> f64 {
         State::Maintained => e[1],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::{RInterpolation, UndefinedCells, builtin_names};
+
+    /// The bucketed look-up must give exactly the values of `crate::surface` (same cell, same
+    /// formula) on nodes, between nodes, at the edges and beyond the table.
+    #[test]
+    fn fast_r_lookup_equals_surface_lookup() {
+        for name in builtin_names() {
+            let s = Surface::builtin(name).unwrap();
+            let look = RLookup::new(&s, LookupOptions::default());
+            assert!(
+                look.fast.is_some(),
+                "{name}: standard grid must take the fast path"
+            );
+            let Surface::Table(t) = &s else {
+                unreachable!()
+            };
+            let mut probes: Vec<(f64, f64)> = Vec::new();
+            for &te in t.tan_eps() {
+                for &b in t.beta() {
+                    probes.push((b, te));
+                    probes.push((b + 0.37, te + 0.061));
+                    probes.push((b - 1e-13, te - 1e-13));
+                }
+            }
+            let mut seed = 12345u64;
+            for _ in 0..5000 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let v = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                probes.push((180.0 * u, 12.5 * v));
+            }
+            probes.extend([
+                (0.0, 12.0),
+                (180.0, 12.0),
+                (90.0, 12.0 + 1e-9),
+                (10.0, 13.0),
+            ]);
+            for (b, te) in probes {
+                if !(0.0..=180.0).contains(&b) || te < 0.0 {
+                    continue;
+                }
+                let want = s.r_with(b, te, &LookupOptions::default());
+                assert_eq!(
+                    look.r(b, te).to_bits(),
+                    want.to_bits(),
+                    "{name} β {b} tan ε {te}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn other_options_fall_back_to_the_surface_lookup() {
+        let s = Surface::builtin("R3").unwrap();
+        for opts in [
+            LookupOptions {
+                interpolation: RInterpolation::Quadratic,
+                undefined: UndefinedCells::Zero,
+            },
+            LookupOptions {
+                interpolation: RInterpolation::Bilinear,
+                undefined: UndefinedCells::ClampToLastDefined,
+            },
+        ] {
+            let look = RLookup::new(&s, opts);
+            assert!(look.fast.is_none());
+            assert_eq!(look.r(33.3, 4.4), s.r_with(33.3, 4.4, &opts));
+        }
+    }
+
+    #[test]
+    fn beta_from_azimuths_matches_plan_angle() {
+        use crate::calc::frame::beta_deg;
+        let cases: [([f64; 2], [f64; 2]); 4] = [
+            ([50.0, 0.0], [10.0, 0.0]),
+            ([50.0, 3.0], [-10.0, 4.0]),
+            ([60.0, -2.0], [1.0, -9.0]),
+            ([-40.0, 1.0], [7.0, 7.0]),
+        ];
+        for (a, b) in cases {
+            let phi = (-b[1]).atan2(-b[0]).to_degrees(); // foot → point is −b
+            let phi_a = a[1].atan2(a[0]).to_degrees();
+            assert!((beta_from_azimuths(phi, phi_a) - beta_deg(a, b)).abs() < 1e-12);
+        }
+    }
+}

@@ -554,8 +554,7 @@ fn informative_luminance_at_the_real_observation_angle() {
     let r3x2 = r3.scaled(2.0);
     let t = RTable::stack("R3 α 1/2", &[(1.0, &r3), (2.0, &r3x2)]).unwrap();
     let surface = Surface::Table(Arc::new(t));
-    let mut rules = Rules::default();
-    rules.observers = vec![(
+    let observers = vec![(
         "c".into(),
         vec![
             roadlux::scheme::ObserverSpec {
@@ -573,6 +572,10 @@ fn informative_luminance_at_the_real_observation_angle() {
             },
         ],
     )];
+    let rules = Rules {
+        observers,
+        ..Rules::default()
+    };
     let s = road(
         7.0,
         2,

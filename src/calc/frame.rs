@@ -24,6 +24,55 @@ application − tilt during measurement; tan ε = horizontal distance / H; β = 
 observer→point and point→luminaire foot (0° = luminaire beyond the point), folded to 0…180°; \
 r-table at α = 1° unless stated 'informative real α'";
 
+/// atan(k/8), k = 0…8 (correctly rounded).
+const ATAN_EIGHTHS: [f64; 9] = [
+    0.0,
+    0.124_354_994_546_761_44,
+    0.244_978_663_126_864_14,
+    0.358_770_670_270_572_25,
+    0.463_647_609_000_806_1,
+    0.558_599_315_343_562_4,
+    0.643_501_108_793_284_4,
+    0.718_829_999_621_624_5,
+    std::f64::consts::FRAC_PI_4,
+];
+
+/// atan2(y, x) in degrees, (−180°, 180°], for the hot path: the ratio min/max is reduced by
+/// the nearest k/8 (atan(t) = atan(k/8) + atan(u), u = (t − k/8)/(1 + t·k/8), |u| ≤ 1/16)
+/// and atan(u) summed as its Taylor series to u¹³ (remainder < 1e-18·|u|). Agrees with
+/// `f64::atan2` to a few ulp; plain multiplications and additions only, so the result is the
+/// same on every machine and thread. Signed-zero corner cases go to `f64::atan2`.
+#[inline]
+pub fn atan2_deg(y: f64, x: f64) -> f64 {
+    let (ax, ay) = (x.abs(), y.abs());
+    if !(ax > 0.0 || ay > 0.0) || !ax.is_finite() || !ay.is_finite() {
+        return y.atan2(x).to_degrees();
+    }
+    let swap = ay > ax;
+    let t = if swap { ax / ay } else { ay / ax };
+    let k = (t * 8.0 + 0.5) as usize; // 0..=8
+    let c = k as f64 * 0.125;
+    let u = (t - c) / (1.0 + t * c);
+    let u2 = u * u;
+    let p = u
+        * (1.0
+            + u2 * (-1.0 / 3.0
+                + u2 * (1.0 / 5.0
+                    + u2 * (-1.0 / 7.0
+                        + u2 * (1.0 / 9.0 + u2 * (-1.0 / 11.0 + u2 * (1.0 / 13.0)))))));
+    let mut r = ATAN_EIGHTHS[k] + p;
+    if swap {
+        r = std::f64::consts::FRAC_PI_2 - r;
+    }
+    if x < 0.0 {
+        r = std::f64::consts::PI - r;
+    }
+    if y.is_sign_negative() {
+        r = -r;
+    }
+    r.to_degrees()
+}
+
 /// The attitude of one luminaire row as three unit vectors (STANDARDS.md §1.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Attitude {
@@ -56,8 +105,8 @@ impl Attitude {
         let down = v[0] * self.n[0] + v[1] * self.n[1] + v[2] * self.n[2];
         let horiz = (a * a + b * b).sqrt();
         // atan2 form of ∠(v, n): exact near 0° and 180° where acos loses digits
-        let gamma = horiz.atan2(down).to_degrees();
-        let mut c = b.atan2(a).to_degrees();
+        let gamma = atan2_deg(horiz, down);
+        let mut c = atan2_deg(b, a);
         if c < 0.0 {
             c += 360.0;
         }
@@ -71,7 +120,7 @@ impl Attitude {
 pub fn beta_deg(a: [f64; 2], b: [f64; 2]) -> f64 {
     let cross = a[0] * b[1] - a[1] * b[0];
     let dot = a[0] * b[0] + a[1] * b[1];
-    cross.abs().atan2(dot).to_degrees()
+    atan2_deg(cross.abs(), dot)
 }
 
 #[cfg(test)]
@@ -108,6 +157,48 @@ mod tests {
         let a = Attitude::new(0.0, 15.0);
         let (_, g) = a.c_gamma([0.0, 10.0 * 15f64.to_radians().tan(), -10.0]);
         assert!(g.abs() < 1e-9);
+    }
+
+    #[test]
+    fn fast_atan2_agrees_with_std() {
+        let mut seed = 987_654_321u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            let scale = 10f64.powi((i % 13) as i32 - 6);
+            let (y, x) = ((next() - 0.5) * scale, (next() - 0.5) * 7.0);
+            let (a, b) = (atan2_deg(y, x), y.atan2(x).to_degrees());
+            worst = worst.max((a - b).abs() / b.abs().max(1e-300));
+            assert!(
+                (a - b).abs() <= 4.0 * f64::EPSILON * b.abs().max(1e-300),
+                "atan2({y}, {x}): {a} vs {b}"
+            );
+        }
+        assert!(worst < 1e-15);
+        for (y, x) in [
+            (0.0, 1.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, -1.0),
+            (-1.0, 0.0),
+            (0.0, 0.0),
+            (-0.0, -1.0),
+            (1.0, -1.0),
+            (3.0, 4.0),
+        ] {
+            let (a, b) = (atan2_deg(y, x), f64::atan2(y, x).to_degrees());
+            assert!(
+                (a - b).abs() <= 4.0 * f64::EPSILON * b.abs(),
+                "atan2({y}, {x}): {a} vs {b}"
+            );
+        }
+        assert_eq!(atan2_deg(10.0, 10.0), 45.0);
+        assert_eq!(atan2_deg(1.0, 0.0), 90.0);
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
-use crate::calc::frame::Attitude;
+use crate::calc::frame::{Attitude, atan2_deg};
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
@@ -18,10 +18,102 @@ pub struct Observer {
     pub lane: Option<usize>,
 }
 
+/// The intensity look-up of [`crate::photometry::IntensityTable::intensity`] restated for
+/// the hot path: the same cells and the same bilinear formula (so the same numbers, checked by
+/// a test over every fixture file), but the C cell can be found once and reused for several γ
+/// (the ground point and the 1.5 m point share their plan azimuth), and C is known to lie in
+/// [0°, 360°) already so no wrapping is needed (STANDARDS.md §3.2–§3.3).
+#[derive(Debug, Clone)]
+pub(crate) struct ITable<'a> {
+    c: &'a [f64],
+    g: &'a [f64],
+    cd: &'a [f64],
+    c_step: Option<f64>,
+    g_step: Option<f64>,
+}
+
+/// Equidistant step of an axis, as the photometry model decides it.
+fn uniform_step(v: &[f64]) -> Option<f64> {
+    if v.len() < 2 {
+        return None;
+    }
+    let step = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
+    if step <= 0.0 {
+        return None;
+    }
+    let ok = v
+        .iter()
+        .enumerate()
+        .all(|(i, &x)| (x - (v[0] + step * i as f64)).abs() <= 1e-9 * step.max(1.0));
+    ok.then_some(step)
+}
+
+#[inline]
+fn locate_axis(axis: &[f64], step: Option<f64>, x: f64) -> (usize, f64) {
+    let n = axis.len();
+    let i = match step {
+        Some(s) => (((x - axis[0]) / s) as usize).min(n - 2),
+        None => axis
+            .partition_point(|&a| a <= x)
+            .saturating_sub(1)
+            .min(n - 2),
+    };
+    let (a, b) = (axis[i], axis[i + 1]);
+    (i, ((x - a) / (b - a)).clamp(0.0, 1.0))
+}
+
+#[inline(always)]
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    a * (1.0 - t) + b * t
+}
+
+impl<'a> ITable<'a> {
+    pub fn new(t: &'a crate::photometry::IntensityTable) -> Self {
+        let c = t.c_angles();
+        let g = t.gamma_angles();
+        Self {
+            c,
+            g,
+            cd: t.values(),
+            c_step: uniform_step(c),
+            g_step: if g[0] == 0.0 { uniform_step(g) } else { None },
+        }
+    }
+
+    /// C cell and fraction for C in [0°, 360°).
+    #[inline]
+    pub fn c_cell(&self, c: f64) -> (usize, f64) {
+        locate_axis(self.c, self.c_step, c)
+    }
+
+    /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
+    #[inline]
+    pub fn at(&self, cc: (usize, f64), gamma: f64) -> f64 {
+        let ng = self.g.len();
+        let (g0, gl) = (self.g[0], self.g[ng - 1]);
+        if !(gamma >= g0 - 1e-9 && gamma <= gl + 1e-9) {
+            return 0.0;
+        }
+        let (ic, tc) = cc;
+        if ng == 1 {
+            return lerp(self.cd[ic], self.cd[ic + 1], tc);
+        }
+        let (ig, tg) = locate_axis(self.g, self.g_step, gamma.clamp(g0, gl));
+        let b0 = ic * ng + ig;
+        let b1 = b0 + ng;
+        lerp(
+            lerp(self.cd[b0], self.cd[b0 + 1], tg),
+            lerp(self.cd[b1], self.cd[b1 + 1], tg),
+            tc,
+        )
+    }
+}
+
 /// One row prepared for evaluation.
 #[derive(Debug, Clone)]
 pub(crate) struct RowCalc<'a> {
     pub phot: &'a Photometry,
+    pub itab: ITable<'a>,
     pub att: Attitude,
     /// Rotation ψ in degrees, and whether the row is untilted (then C = azimuth − ψ and
     /// γ = atan2(horizontal, vertical), two arc tangents that the plan azimuth can share).
@@ -56,18 +148,46 @@ impl<'a> RowCalc<'a> {
     #[inline]
     pub fn intensity_plan(&self, v: [f64; 3], hd: f64, phi_deg: f64) -> f64 {
         if self.untilted {
-            let mut c = phi_deg - self.psi;
-            if c < 0.0 {
-                c += 360.0;
-            }
-            if c >= 360.0 {
-                c -= 360.0;
-            }
-            let g = hd.atan2(-v[2]).to_degrees();
-            self.phot.intensity(c, g)
+            self.itab.at(self.c_cell(phi_deg), atan2_deg(hd, -v[2]))
         } else {
             self.intensity(v)
         }
+    }
+
+    /// Rated intensities (cd) towards two points on the same vertical line (same plan
+    /// azimuth `phi_deg` and horizontal distance `hd`), `dz1`, `dz2` = point z − luminaire z.
+    #[inline]
+    pub fn intensity_pair(
+        &self,
+        dx: f64,
+        dy: f64,
+        hd: f64,
+        phi_deg: f64,
+        dz1: f64,
+        dz2: f64,
+    ) -> (f64, f64) {
+        if self.untilted {
+            let cc = self.c_cell(phi_deg);
+            (
+                self.itab.at(cc, atan2_deg(hd, -dz1)),
+                self.itab.at(cc, atan2_deg(hd, -dz2)),
+            )
+        } else {
+            (self.intensity([dx, dy, dz1]), self.intensity([dx, dy, dz2]))
+        }
+    }
+
+    /// C cell of an untilted row for plan azimuth `phi_deg` (C = azimuth − ψ, in [0°, 360°)).
+    #[inline]
+    fn c_cell(&self, phi_deg: f64) -> (usize, f64) {
+        let mut c = phi_deg - self.psi;
+        if c < 0.0 {
+            c += 360.0;
+        }
+        if c >= 360.0 {
+            c -= 360.0;
+        }
+        self.itab.c_cell(c)
     }
     #[inline]
     pub fn factor(&self, s: State) -> f64 {
@@ -109,6 +229,7 @@ impl<'a> Calculator<'a> {
             .iter()
             .map(|r| RowCalc {
                 phot: &r.spec.photometry,
+                itab: ITable::new(&r.spec.photometry.table),
                 att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
                 psi: r.rotation_deg.rem_euclid(360.0),
                 untilted: r.tilt_delta_deg == 0.0,
@@ -177,12 +298,12 @@ impl<'a> Calculator<'a> {
             let (k0, k1) = row.span(lo, hi);
             let inv_h2 = 1.0 / (h * h);
             let mut sum = 0.0;
-            let phi_a = a[1].atan2(a[0]).to_degrees();
+            let phi_a = atan2_deg(a[1], a[0]);
             for k in k0..=k1 {
                 let dx = x - row.x(k);
                 let hd = (dx * dx + dy * dy).sqrt();
                 let tan_eps = hd / h;
-                let phi = dy.atan2(dx).to_degrees();
+                let phi = atan2_deg(dy, dx);
                 let beta = beta_from_azimuths(phi, phi_a);
                 let r = surface.r_alpha_with(beta, tan_eps, alpha_deg, &self.lookup);
                 if r == 0.0 {
@@ -221,9 +342,9 @@ impl<'a> Calculator<'a> {
             let mut phi_a = [0.0f64; CHUNK];
             for (o, ob) in obs.iter().enumerate() {
                 let a = [x - ob.x, y - ob.y];
-                phi_a[o] = a[1].atan2(a[0]).to_degrees();
+                phi_a[o] = atan2_deg(a[1], a[0]);
                 if real_alpha {
-                    alpha[o] = ob.z.atan2((a[0] * a[0] + a[1] * a[1]).sqrt()).to_degrees();
+                    alpha[o] = atan2_deg(ob.z, (a[0] * a[0] + a[1] * a[1]).sqrt());
                 }
             }
             for row in &self.rows {
@@ -250,7 +371,7 @@ impl<'a> Calculator<'a> {
                     if look.beyond(tan_eps) {
                         continue;
                     }
-                    let phi = dy.atan2(dx).to_degrees();
+                    let phi = atan2_deg(dy, dx);
                     let mut i = f64::NAN;
                     for o in 0..no {
                         if k < span[o].0 || k > span[o].1 {
@@ -321,9 +442,13 @@ impl<'a> Calculator<'a> {
                     continue;
                 }
                 let hd = hd2.sqrt();
-                let phi = dy.atan2(dx).to_degrees();
-                // ground point
-                let i = row.intensity_plan([dx, dy, -h], hd, phi);
+                let phi = atan2_deg(dy, dx);
+                // ground point, and the point at the vertical-plane height
+                let (i, iv) = if hv > 0.0 {
+                    row.intensity_pair(dx, dy, hd, phi, -h, -hv)
+                } else {
+                    (row.intensity_plan([dx, dy, -h], hd, phi), 0.0)
+                };
                 if i > 0.0 {
                     let d2 = hd2 + h * h;
                     let d = d2.sqrt();
@@ -332,7 +457,6 @@ impl<'a> Calculator<'a> {
                 }
                 // point at the vertical-plane height
                 if hv > 0.0 {
-                    let iv = row.intensity_plan([dx, dy, -hv], hd, phi);
                     if iv > 0.0 {
                         let d2 = hd2 + hv * hv;
                         let d3 = d2 * d2.sqrt();
@@ -382,7 +506,7 @@ impl<'a> Calculator<'a> {
                 if hd2 > reach2 {
                     continue;
                 }
-                let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), dy.atan2(dx).to_degrees());
+                let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
                 let d2 = hd2 + h * h;
                 eh += i * h / (d2 * d2.sqrt());
             }
@@ -637,6 +761,58 @@ mod tests {
                     look.r(b, te).to_bits(),
                     want.to_bits(),
                     "{name} β {b} tan ε {te}"
+                );
+            }
+        }
+    }
+
+    /// The restated intensity look-up gives exactly `IntensityTable::intensity` for C in
+    /// [0°, 360°) and any γ, on every fixture photometry (fails if the model's interpolation
+    /// changes and this copy is not updated).
+    #[test]
+    fn restated_intensity_lookup_equals_the_photometry_model() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
+        let mut tables = vec![Photometry::analytic("cos", |_, g| {
+            1000.0 * g.to_radians().cos().max(0.0)
+        })];
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            let Ok(text) = std::fs::read_to_string(&p) else {
+                continue;
+            };
+            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
+                tables.push(parsed.photometry);
+            }
+        }
+        assert!(tables.len() > 10);
+        let mut seed = 42u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for p in &tables {
+            let it = ITable::new(&p.table);
+            let mut probes: Vec<(f64, f64)> = Vec::new();
+            for &c in p.table.c_angles() {
+                for &g in p.table.gamma_angles() {
+                    if c < 360.0 {
+                        probes.push((c, g));
+                        probes.push(((c + 0.3).min(359.9), g + 0.2));
+                    }
+                }
+            }
+            for _ in 0..3000 {
+                probes.push((360.0 * next(), 181.0 * next()));
+            }
+            for (c, g) in probes {
+                let want = p.intensity(c, g);
+                assert_eq!(
+                    it.at(it.c_cell(c), g).to_bits(),
+                    want.to_bits(),
+                    "{} C {c} γ {g}",
+                    p.meta.luminaire
                 );
             }
         }

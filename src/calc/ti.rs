@@ -1,5 +1,6 @@
 //! Threshold increment fTI with the moving observer (STANDARDS.md §4.6, §5).
 
+use crate::calc::frame::atan2_deg;
 use crate::calc::quantities::{Calculator, Observer};
 use crate::scheme::{Screening, State, TiRules};
 
@@ -120,14 +121,14 @@ pub fn veiling_luminance(
             let cx = w[1] * s[2] - w[2] * s[1];
             let cy = w[2] * s[0] - w[0] * s[2];
             let cz = w[0] * s[1] - w[1] * s[0];
-            let theta = (cx * cx + cy * cy + cz * cz).sqrt().atan2(dot).to_degrees();
+            let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
             if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
                 continue;
             }
             let i = row.intensity_plan(
                 [-dx, -dy, -dz],
                 (dx * dx + dy * dy).sqrt(),
-                (-dy).atan2(-dx).to_degrees(),
+                atan2_deg(-dy, -dx),
             );
             let e_eye = i * (dot / d) / d2;
             sum += e_eye / (theta * theta);

@@ -7,7 +7,10 @@
 pub mod api;
 pub mod calc;
 pub mod compliance;
+pub mod config;
 pub mod jobs;
 pub mod photometry;
 pub mod scheme;
+pub mod startup;
 pub mod surface;
+pub mod telemetry;

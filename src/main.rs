@@ -1,1 +1,139 @@
-fn main() {}
+//! The `roadlux` command: `serve` (the default), `evaluate`, `photometry`, `healthcheck`,
+//! `openapi`.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::{Parser, Subcommand};
+use roadlux::config::{DEFAULT_ADDR, ServeConfig};
+
+#[derive(Parser)]
+#[command(
+    name = "roadlux",
+    version,
+    about = "Road-lighting calculations (EN 13201 / CIE 140) as a service and a CLI"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    /// Options for `serve` also work without the subcommand name.
+    #[command(flatten)]
+    serve: ServeConfig,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the HTTP service (the default when no command is given).
+    Serve(ServeConfig),
+    /// Evaluate a scheme JSON file (same shape as POST /v1/evaluate) and print the result JSON.
+    Evaluate {
+        /// Scheme JSON file (`-` for standard input).
+        scheme: String,
+    },
+    /// Parse an IES or LDT file and print its summary and validation report as JSON.
+    Photometry {
+        /// IES LM-63 or EULUMDAT file.
+        file: String,
+    },
+    /// Exit 0 if the service at ADDR answers GET /healthz with 200 (for container health checks).
+    Healthcheck {
+        #[arg(long, env = "ROADLUX_ADDR", default_value = DEFAULT_ADDR)]
+        addr: SocketAddr,
+    },
+    /// Print the OpenAPI document (the committed openapi/openapi.json is this output).
+    Openapi,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        None => serve(cli.serve),
+        Some(Command::Serve(c)) => serve(c),
+        Some(Command::Evaluate { scheme }) => print_result(roadlux::api::cli::evaluate(&scheme)),
+        Some(Command::Photometry { file }) => print_result(roadlux::api::cli::photometry(&file)),
+        Some(Command::Healthcheck { addr }) => healthcheck(addr),
+        Some(Command::Openapi) => match roadlux::api::openapi().to_pretty_json() {
+            Ok(s) => {
+                println!("{s}");
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("roadlux: {e}");
+                ExitCode::FAILURE
+            }
+        },
+    }
+}
+
+fn serve(config: ServeConfig) -> ExitCode {
+    roadlux::telemetry::init(config.log_format);
+    let rt = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("roadlux-io")
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("roadlux: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    match rt.block_on(roadlux::startup::run(config)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("roadlux: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Prints `Ok` JSON on stdout (exit 0), or the problem on stderr (exit 1 for bad input).
+fn print_result(r: Result<String, String>) -> ExitCode {
+    match r {
+        Ok(s) => {
+            println!("{s}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// A minimal HTTP/1.1 client: the runtime image has no shell and no curl.
+fn healthcheck(mut addr: SocketAddr) -> ExitCode {
+    if addr.ip().is_unspecified() {
+        addr.set_ip(if addr.is_ipv4() {
+            std::net::Ipv4Addr::LOCALHOST.into()
+        } else {
+            std::net::Ipv6Addr::LOCALHOST.into()
+        });
+    }
+    let check = || -> std::io::Result<bool> {
+        let t = Duration::from_secs(3);
+        let mut s = TcpStream::connect_timeout(&addr, t)?;
+        s.set_read_timeout(Some(t))?;
+        s.set_write_timeout(Some(t))?;
+        write!(
+            s,
+            "GET /healthz HTTP/1.1\r\nHost: {addr}\r\nConnection: close\r\n\r\n"
+        )?;
+        let mut buf = Vec::new();
+        s.read_to_end(&mut buf)?;
+        Ok(buf.starts_with(b"HTTP/1.1 200"))
+    };
+    match check() {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => {
+            eprintln!("roadlux healthcheck: {addr} answered, but not 200");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("roadlux healthcheck: {addr}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

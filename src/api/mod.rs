@@ -1,1 +1,98 @@
-//! HTTP boundary: routes, DTOs (serde + utoipa), problem+json errors, OpenAPI. Only this module knows HTTP/JSON.
+//! HTTP boundary: routes, DTOs (serde + utoipa), problem+json errors, OpenAPI. Only this module
+//! knows HTTP/JSON; it converts to and from the engine types and hands calculations to `jobs`.
+
+pub mod cli;
+pub mod error;
+pub mod extract;
+pub mod metrics;
+pub mod middleware;
+pub mod openapi;
+pub mod routes;
+pub mod store;
+
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use axum::Router;
+use tokio::sync::Semaphore;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use utoipa_swagger_ui::SwaggerUi;
+
+use crate::config::Limits;
+use crate::jobs::{Jobs, Pool};
+use error::Problem;
+use metrics::{JobGauges, Metrics};
+
+/// A finished job's result: the evaluation response as JSON, shared between GETs.
+pub type JobResult = Arc<serde_json::Value>;
+
+/// Everything the handlers share.
+pub struct AppState {
+    pub limits: Limits,
+    pub metrics: Metrics,
+    pub pool: Arc<Pool>,
+    /// Permits for synchronous evaluations; each permit moves into its pool job.
+    pub eval_permits: Arc<Semaphore>,
+    pub jobs: Jobs<JobResult, Problem>,
+    /// False once shutdown has begun (readyz answers 503).
+    pub ready: AtomicBool,
+}
+
+impl AppState {
+    pub fn new(limits: Limits) -> Result<Self, String> {
+        limits.check()?;
+        let pool = Arc::new(Pool::new(limits.worker_threads())?);
+        let jobs = Jobs::new(
+            pool.clone(),
+            limits.job_queue_len,
+            limits.job_concurrency,
+            limits.job_max_runtime(),
+            limits.job_ttl(),
+            limits.job_store_max,
+        );
+        Ok(AppState {
+            eval_permits: Arc::new(Semaphore::new(limits.max_concurrent_evaluations)),
+            metrics: Metrics::default(),
+            pool,
+            jobs,
+            ready: AtomicBool::new(true),
+            limits,
+        })
+    }
+
+    pub fn gauges(&self) -> JobGauges {
+        let c = self.jobs.store.counts();
+        JobGauges {
+            queued: c.queued as u64,
+            running: c.running as u64,
+            done: c.done as u64,
+            failed: c.failed as u64,
+            cancelled: c.cancelled as u64,
+            pool_busy: self.pool.busy() as u64,
+            photometry_entries: 0,
+            photometry_bytes: 0,
+            surface_entries: 0,
+        }
+    }
+}
+
+/// All documented routes, with their OpenAPI description.
+fn api_router() -> OpenApiRouter<Arc<AppState>> {
+    OpenApiRouter::with_openapi(openapi::base())
+        .routes(routes!(routes::system::healthz))
+        .routes(routes!(routes::system::readyz))
+        .routes(routes!(routes::system::metrics))
+}
+
+/// The OpenAPI document (also committed as openapi/openapi.json).
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    api_router().split_for_parts().1
+}
+
+/// The complete router (API + /openapi.json + /docs), without the outer layers.
+pub fn router(state: Arc<AppState>) -> Router {
+    let (r, doc) = api_router().split_for_parts();
+    r.merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
+        .with_state(state)
+}

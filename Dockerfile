@@ -1,0 +1,24 @@
+# roadlux: a static musl binary on an empty base image.
+#
+#   docker build -t roadlux .
+#   docker run --rm -p 127.0.0.1:8080:8080 roadlux
+#
+# Stage 1 builds the binary; the runtime stage holds nothing but that binary (no shell, no
+# libc), runs as an unprivileged user and uses the binary itself as its health check.
+
+FROM rust:1-bookworm AS build
+WORKDIR /src
+RUN rustup target add x86_64-unknown-linux-musl
+COPY . .
+RUN cargo build --release --locked --target x86_64-unknown-linux-musl --bin roadlux \
+    && install -D -m 0755 target/x86_64-unknown-linux-musl/release/roadlux /out/roadlux
+
+FROM scratch
+COPY --from=build /out/roadlux /roadlux
+ENV ROADLUX_ADDR=0.0.0.0:8080 \
+    ROADLUX_LOG_FORMAT=json
+EXPOSE 8080
+USER 65534:65534
+HEALTHCHECK --interval=30s --timeout=5s --start-period=5s --retries=3 CMD ["/roadlux", "healthcheck"]
+ENTRYPOINT ["/roadlux"]
+CMD ["serve"]

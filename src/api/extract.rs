@@ -1,0 +1,157 @@
+//! Body extractors whose rejections are problem+json: malformed JSON is 400, a JSON value of
+//! the wrong type or a missing field is 422 with the JSON path, an oversized body is 413.
+
+use axum::body::Bytes;
+use axum::extract::{FromRequest, Request};
+use axum::http::{StatusCode, header};
+use serde::de::DeserializeOwned;
+use serde_json::error::Category;
+
+use super::error::{ApiError, FieldError, json_path};
+
+/// The configured body limit, put on every request so rejections can state it.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyLimit(pub usize);
+
+/// A JSON body deserialised with JSON paths in its errors.
+pub struct ApiJson<T>(pub T);
+
+impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        if let Some(ct) = req.headers().get(header::CONTENT_TYPE) {
+            let ct = ct.to_str().unwrap_or("").to_ascii_lowercase();
+            let essence = ct.split(';').next().unwrap_or("").trim();
+            if !(essence == "application/json" || essence.ends_with("+json")) {
+                return Err(ApiError::new(
+                    StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                    "unsupported-media-type",
+                    "Unsupported media type",
+                    format!(
+                        "the body must be JSON (Content-Type: application/json), got `{essence}`"
+                    ),
+                ));
+            }
+        }
+        let RawBody(bytes) = RawBody::from_request(req, state).await?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+/// Deserialises `bytes`, classifying errors the way the API documents them.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: T = match serde_path_to_error::deserialize(&mut de) {
+        Ok(v) => v,
+        Err(e) => {
+            let path = json_path(e.path());
+            let inner = e.into_inner();
+            return Err(match inner.classify() {
+                Category::Data => ApiError::invalid(
+                    "The request body has a field of the wrong type or a missing field",
+                    vec![FieldError::new(path, strip_position(&inner.to_string()))],
+                ),
+                Category::Syntax | Category::Eof | Category::Io => malformed(&inner),
+            });
+        }
+    };
+    de.end().map_err(|e| malformed(&e))?;
+    Ok(value)
+}
+
+fn malformed(e: &serde_json::Error) -> ApiError {
+    ApiError::new(
+        StatusCode::BAD_REQUEST,
+        "malformed-json",
+        "The request body is not valid JSON",
+        format!(
+            "malformed JSON at line {} column {}: {}",
+            e.line(),
+            e.column(),
+            strip_position(&e.to_string())
+        ),
+    )
+}
+
+/// serde_json appends " at line L column C"; the path says more, so drop it from field errors.
+fn strip_position(msg: &str) -> String {
+    match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_string(),
+        None => msg.to_string(),
+    }
+}
+
+/// The raw body bytes, with the body limit turned into a 413 problem.
+pub struct RawBody(pub Bytes);
+
+impl<S: Send + Sync> FromRequest<S> for RawBody {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        let limit = req
+            .extensions()
+            .get::<BodyLimit>()
+            .map(|b| b.0)
+            .unwrap_or(0);
+        match Bytes::from_request(req, state).await {
+            Ok(b) => Ok(RawBody(b)),
+            Err(rej) if rej.status() == StatusCode::PAYLOAD_TOO_LARGE => {
+                Err(ApiError::from_status(StatusCode::PAYLOAD_TOO_LARGE, limit))
+            }
+            Err(rej) => Err(ApiError::new(
+                StatusCode::BAD_REQUEST,
+                "bad-body",
+                "The request body could not be read",
+                rej.body_text(),
+            )),
+        }
+    }
+}
+
+/// Text of an uploaded file. Photometry files in the wild are often Latin-1 / Windows-1252,
+/// so bytes that are not UTF-8 are read as Latin-1 rather than rejected.
+pub fn decode_text(bytes: &[u8]) -> String {
+    match std::str::from_utf8(bytes) {
+        Ok(s) => s.strip_prefix('\u{feff}').unwrap_or(s).to_string(),
+        Err(_) => bytes.iter().map(|&b| b as char).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+
+    #[derive(Deserialize, Debug)]
+    #[allow(dead_code)]
+    struct Strip {
+        width: f64,
+    }
+    #[derive(Deserialize, Debug)]
+    #[allow(dead_code)]
+    struct Body {
+        profile: Vec<Strip>,
+    }
+
+    #[test]
+    fn wrong_type_names_the_path() {
+        let e = parse_json::<Body>(br#"{"profile":[{"width":1},{"width":"wide"}]}"#).unwrap_err();
+        assert_eq!(e.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(e.problem.errors[0].path, "profile[1].width");
+    }
+
+    #[test]
+    fn syntax_error_is_400() {
+        let e = parse_json::<Body>(b"{\"profile\": [").unwrap_err();
+        assert_eq!(e.status, StatusCode::BAD_REQUEST);
+        let e = parse_json::<Body>(br#"{"profile": []} trailing"#).unwrap_err();
+        assert_eq!(e.status, StatusCode::BAD_REQUEST);
+    }
+
+    #[test]
+    fn latin1_is_decoded() {
+        assert_eq!(decode_text(b"Stra\xdfe"), "Straße");
+        assert_eq!(decode_text("Straße".as_bytes()), "Straße");
+    }
+}

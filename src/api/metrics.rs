@@ -1,0 +1,236 @@
+//! Prometheus text exposition (format 0.0.4), written by hand: request counts by route and
+//! status, a latency histogram by route, evaluations by outcome. Job gauges come from the store.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+
+/// Upper bounds of the latency buckets, seconds.
+const BUCKETS_S: [f64; 14] = [
+    0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 5.0, 10.0,
+];
+
+#[derive(Default)]
+struct Histogram {
+    counts: [u64; BUCKETS_S.len()],
+    sum_s: f64,
+    count: u64,
+}
+
+#[derive(Default)]
+struct Inner {
+    requests: BTreeMap<(String, String, u16), u64>,
+    latency: BTreeMap<String, Histogram>,
+}
+
+/// Outcome of one evaluation (sync or job), counted in `roadlux_evaluations_total`.
+#[derive(Clone, Copy, Debug)]
+pub enum EvalOutcome {
+    Ok,
+    Invalid,
+    Cancelled,
+    Failed,
+}
+
+#[derive(Default)]
+pub struct Metrics {
+    inner: Mutex<Inner>,
+    eval_ok: AtomicU64,
+    eval_invalid: AtomicU64,
+    eval_cancelled: AtomicU64,
+    eval_failed: AtomicU64,
+    rejected_busy: AtomicU64,
+}
+
+/// Job and pool gauges sampled when /metrics is read.
+pub struct JobGauges {
+    pub queued: u64,
+    pub running: u64,
+    pub done: u64,
+    pub failed: u64,
+    pub cancelled: u64,
+    pub pool_busy: u64,
+    pub photometry_entries: u64,
+    pub photometry_bytes: u64,
+    pub surface_entries: u64,
+}
+
+impl Metrics {
+    pub fn record_request(&self, route: &str, method: &str, status: u16, elapsed: Duration) {
+        let s = elapsed.as_secs_f64();
+        let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        *g.requests
+            .entry((route.to_string(), method.to_string(), status))
+            .or_insert(0) += 1;
+        let h = g.latency.entry(route.to_string()).or_default();
+        for (i, b) in BUCKETS_S.iter().enumerate() {
+            if s <= *b {
+                h.counts[i] += 1;
+            }
+        }
+        h.sum_s += s;
+        h.count += 1;
+    }
+
+    pub fn record_evaluation(&self, o: EvalOutcome) {
+        let c = match o {
+            EvalOutcome::Ok => &self.eval_ok,
+            EvalOutcome::Invalid => &self.eval_invalid,
+            EvalOutcome::Cancelled => &self.eval_cancelled,
+            EvalOutcome::Failed => &self.eval_failed,
+        };
+        c.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub fn record_busy_rejection(&self) {
+        self.rejected_busy.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub fn render(&self, jobs: &JobGauges) -> String {
+        let mut out = String::with_capacity(4096);
+        let g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+        out.push_str(
+            "# HELP roadlux_http_requests_total HTTP requests by route, method and status.\n",
+        );
+        out.push_str("# TYPE roadlux_http_requests_total counter\n");
+        for ((route, method, status), n) in &g.requests {
+            let _ = writeln!(
+                out,
+                "roadlux_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{}\"}} {}",
+                esc(route),
+                esc(method),
+                status,
+                n
+            );
+        }
+        out.push_str(
+            "# HELP roadlux_http_request_duration_seconds Time from request to response head.\n",
+        );
+        out.push_str("# TYPE roadlux_http_request_duration_seconds histogram\n");
+        for (route, h) in &g.latency {
+            let r = esc(route);
+            for (i, b) in BUCKETS_S.iter().enumerate() {
+                let _ = writeln!(
+                    out,
+                    "roadlux_http_request_duration_seconds_bucket{{route=\"{r}\",le=\"{b}\"}} {}",
+                    h.counts[i]
+                );
+            }
+            let _ = writeln!(
+                out,
+                "roadlux_http_request_duration_seconds_bucket{{route=\"{r}\",le=\"+Inf\"}} {}",
+                h.count
+            );
+            let _ = writeln!(
+                out,
+                "roadlux_http_request_duration_seconds_sum{{route=\"{r}\"}} {}",
+                h.sum_s
+            );
+            let _ = writeln!(
+                out,
+                "roadlux_http_request_duration_seconds_count{{route=\"{r}\"}} {}",
+                h.count
+            );
+        }
+        drop(g);
+        out.push_str(
+            "# HELP roadlux_evaluations_total Evaluations (synchronous and jobs) by outcome.\n",
+        );
+        out.push_str("# TYPE roadlux_evaluations_total counter\n");
+        for (name, c) in [
+            ("ok", &self.eval_ok),
+            ("invalid", &self.eval_invalid),
+            ("cancelled", &self.eval_cancelled),
+            ("failed", &self.eval_failed),
+        ] {
+            let _ = writeln!(
+                out,
+                "roadlux_evaluations_total{{outcome=\"{name}\"}} {}",
+                c.load(Ordering::Relaxed)
+            );
+        }
+        out.push_str("# HELP roadlux_rejected_busy_total Requests refused because the pool or queue was full.\n");
+        out.push_str("# TYPE roadlux_rejected_busy_total counter\n");
+        let _ = writeln!(
+            out,
+            "roadlux_rejected_busy_total {}",
+            self.rejected_busy.load(Ordering::Relaxed)
+        );
+        out.push_str("# HELP roadlux_jobs Jobs in the store by status.\n");
+        out.push_str("# TYPE roadlux_jobs gauge\n");
+        for (name, v) in [
+            ("queued", jobs.queued),
+            ("running", jobs.running),
+            ("done", jobs.done),
+            ("failed", jobs.failed),
+            ("cancelled", jobs.cancelled),
+        ] {
+            let _ = writeln!(out, "roadlux_jobs{{status=\"{name}\"}} {v}");
+        }
+        out.push_str(
+            "# HELP roadlux_pool_busy Calculations currently executing on the rayon pool.\n",
+        );
+        out.push_str("# TYPE roadlux_pool_busy gauge\n");
+        let _ = writeln!(out, "roadlux_pool_busy {}", jobs.pool_busy);
+        out.push_str(
+            "# HELP roadlux_store_entries Entries in the photometry and surface stores.\n",
+        );
+        out.push_str("# TYPE roadlux_store_entries gauge\n");
+        let _ = writeln!(
+            out,
+            "roadlux_store_entries{{store=\"photometry\"}} {}",
+            jobs.photometry_entries
+        );
+        let _ = writeln!(
+            out,
+            "roadlux_store_entries{{store=\"surface\"}} {}",
+            jobs.surface_entries
+        );
+        out.push_str("# HELP roadlux_store_bytes Source bytes held by the photometry store.\n");
+        out.push_str("# TYPE roadlux_store_bytes gauge\n");
+        let _ = writeln!(
+            out,
+            "roadlux_store_bytes{{store=\"photometry\"}} {}",
+            jobs.photometry_bytes
+        );
+        out
+    }
+}
+
+fn esc(s: &str) -> String {
+    s.replace('\\', "\\\\")
+        .replace('"', "\\\"")
+        .replace('\n', "\\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn histogram_buckets_are_cumulative() {
+        let m = Metrics::default();
+        m.record_request("/healthz", "GET", 200, Duration::from_millis(3));
+        let g = JobGauges {
+            queued: 0,
+            running: 0,
+            done: 0,
+            failed: 0,
+            cancelled: 0,
+            pool_busy: 0,
+            photometry_entries: 0,
+            photometry_bytes: 0,
+            surface_entries: 0,
+        };
+        let t = m.render(&g);
+        // 3 ms lies above 2.5 ms and below 5 ms.
+        assert!(t.contains("route=\"/healthz\",le=\"0.0025\"} 0"));
+        assert!(t.contains("route=\"/healthz\",le=\"0.005\"} 1"));
+        assert!(t.contains("route=\"/healthz\",le=\"10\"} 1"));
+        assert!(t.contains(
+            "roadlux_http_requests_total{route=\"/healthz\",method=\"GET\",status=\"200\"} 1"
+        ));
+    }
+}

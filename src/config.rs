@@ -1,0 +1,237 @@
+//! Service configuration: address, limits, pool and store sizes. Every value can be set by a
+//! command-line flag or an environment variable; the defaults live here and only here, and
+//! docs/README-api.md lists them.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+/// Default listen address. Loopback on purpose: exposing the service is an explicit choice
+/// (`--addr 0.0.0.0:8080` or `ROADLUX_ADDR`, which the container image sets).
+pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
+
+/// Options of `roadlux serve` (also the default command).
+#[derive(clap::Args, Clone, Debug)]
+pub struct ServeConfig {
+    /// Address to listen on (HOST:PORT). Port 0 picks a free port.
+    #[arg(long, env = "ROADLUX_ADDR", default_value = DEFAULT_ADDR)]
+    pub addr: SocketAddr,
+
+    /// Log format: `text` (human) or `json` (one JSON object per line).
+    #[arg(long, env = "ROADLUX_LOG_FORMAT", default_value = "text")]
+    pub log_format: LogFormat,
+
+    #[command(flatten)]
+    pub limits: Limits,
+}
+
+impl Default for ServeConfig {
+    fn default() -> Self {
+        ServeConfig {
+            addr: DEFAULT_ADDR.parse().expect("valid default address"),
+            log_format: LogFormat::Text,
+            limits: Limits::default(),
+        }
+    }
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LogFormat {
+    Text,
+    Json,
+}
+
+/// Resource limits. Each one protects the service from one kind of oversized or slow request;
+/// exceeding one gives a problem+json answer (413, 422, 429 or 503), never a crash.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct Limits {
+    /// Largest accepted request body, bytes (scheme JSON, IES/LDT text, r-table data).
+    #[arg(long, env = "ROADLUX_MAX_BODY_BYTES", default_value_t = 4 * 1024 * 1024)]
+    pub max_body_bytes: usize,
+
+    /// Most calculation points (grid points × observers) in one evaluation.
+    #[arg(long, env = "ROADLUX_MAX_POINTS", default_value_t = 200_000)]
+    pub max_points: usize,
+
+    /// Most luminaires taken into account in one evaluation (after expanding rows).
+    #[arg(long, env = "ROADLUX_MAX_LUMINAIRES", default_value_t = 2_000)]
+    pub max_luminaires: usize,
+
+    /// Most (area, observer) combinations in one evaluation.
+    #[arg(long, env = "ROADLUX_MAX_COMBINATIONS", default_value_t = 256)]
+    pub max_combinations: usize,
+
+    /// Threads of the dedicated calculation pool (0 = one per CPU core).
+    #[arg(long, env = "ROADLUX_WORKERS", default_value_t = 0)]
+    pub workers: usize,
+
+    /// Synchronous evaluations (POST /v1/evaluate) allowed in flight at once; more get 503.
+    #[arg(long, env = "ROADLUX_MAX_CONCURRENT_EVALUATIONS", default_value_t = 16)]
+    pub max_concurrent_evaluations: usize,
+
+    /// Time limit of one synchronous request (POST /v1/evaluate and all others), seconds.
+    #[arg(long, env = "ROADLUX_REQUEST_TIMEOUT_S", default_value_t = 10.0)]
+    pub request_timeout_s: f64,
+
+    /// Jobs that may wait or run at once (POST /v1/jobs); more get 429 with Retry-After.
+    #[arg(long, env = "ROADLUX_JOB_QUEUE_LEN", default_value_t = 64)]
+    pub job_queue_len: usize,
+
+    /// Jobs running on the pool at once; the rest of the queue waits.
+    #[arg(long, env = "ROADLUX_JOB_CONCURRENCY", default_value_t = 2)]
+    pub job_concurrency: usize,
+
+    /// Longest run time of one job, seconds; a job over it is stopped and marked failed.
+    #[arg(long, env = "ROADLUX_JOB_MAX_RUNTIME_S", default_value_t = 300.0)]
+    pub job_max_runtime_s: f64,
+
+    /// How long a finished job (done, failed, cancelled) stays readable, seconds; then 410 Gone.
+    #[arg(long, env = "ROADLUX_JOB_TTL_S", default_value_t = 900.0)]
+    pub job_ttl_s: f64,
+
+    /// Most finished jobs kept; the oldest are dropped first (then 410 Gone).
+    #[arg(long, env = "ROADLUX_JOB_STORE_MAX", default_value_t = 1_000)]
+    pub job_store_max: usize,
+
+    /// Most photometry files kept in the store (least recently used evicted).
+    #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_MAX", default_value_t = 256)]
+    pub photometry_store_max: usize,
+
+    /// Most bytes of photometry source text kept in the store (least recently used evicted).
+    #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_BYTES", default_value_t = 64 * 1024 * 1024)]
+    pub photometry_store_bytes: usize,
+
+    /// Most uploaded r-tables kept in the store (least recently used evicted).
+    #[arg(long, env = "ROADLUX_SURFACE_STORE_MAX", default_value_t = 128)]
+    pub surface_store_max: usize,
+
+    /// Most bytes of uploaded r-table text kept in the store (least recently used evicted).
+    #[arg(long, env = "ROADLUX_SURFACE_STORE_BYTES", default_value_t = 16 * 1024 * 1024)]
+    pub surface_store_bytes: usize,
+}
+
+impl Default for Limits {
+    /// The same values as the flag defaults above (a unit test keeps the two in step).
+    fn default() -> Self {
+        Limits {
+            max_body_bytes: 4 * 1024 * 1024,
+            max_points: 200_000,
+            max_luminaires: 2_000,
+            max_combinations: 256,
+            workers: 0,
+            max_concurrent_evaluations: 16,
+            request_timeout_s: 10.0,
+            job_queue_len: 64,
+            job_concurrency: 2,
+            job_max_runtime_s: 300.0,
+            job_ttl_s: 900.0,
+            job_store_max: 1_000,
+            photometry_store_max: 256,
+            photometry_store_bytes: 64 * 1024 * 1024,
+            surface_store_max: 128,
+            surface_store_bytes: 16 * 1024 * 1024,
+        }
+    }
+}
+
+impl Limits {
+    pub fn worker_threads(&self) -> usize {
+        if self.workers > 0 {
+            self.workers
+        } else {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(2)
+        }
+    }
+
+    pub fn request_timeout(&self) -> Duration {
+        secs(self.request_timeout_s)
+    }
+
+    pub fn job_max_runtime(&self) -> Duration {
+        secs(self.job_max_runtime_s)
+    }
+
+    pub fn job_ttl(&self) -> Duration {
+        secs(self.job_ttl_s)
+    }
+
+    /// Rejects settings that would make the service useless or unstable, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        let positive = [
+            ("--max-body-bytes", self.max_body_bytes),
+            ("--max-points", self.max_points),
+            ("--max-luminaires", self.max_luminaires),
+            ("--max-combinations", self.max_combinations),
+            (
+                "--max-concurrent-evaluations",
+                self.max_concurrent_evaluations,
+            ),
+            ("--job-queue-len", self.job_queue_len),
+            ("--job-concurrency", self.job_concurrency),
+            ("--photometry-store-max", self.photometry_store_max),
+            ("--surface-store-max", self.surface_store_max),
+        ];
+        for (flag, v) in positive {
+            if v == 0 {
+                return Err(format!("{flag} must be at least 1"));
+            }
+        }
+        for (flag, v) in [
+            ("--request-timeout-s", self.request_timeout_s),
+            ("--job-max-runtime-s", self.job_max_runtime_s),
+            ("--job-ttl-s", self.job_ttl_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "{flag} must be a positive number of seconds, got {v}"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn secs(s: f64) -> Duration {
+    Duration::from_secs_f64(s.clamp(0.001, 1.0e7))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(clap::Parser)]
+    struct Only {
+        #[command(flatten)]
+        limits: Limits,
+    }
+
+    #[test]
+    fn flag_defaults_equal_default_impl() {
+        // Skip when the developer's shell sets ROADLUX_* variables: then clap reads them.
+        if std::env::vars().any(|(k, _)| k.starts_with("ROADLUX_")) {
+            return;
+        }
+        let parsed = Only::try_parse_from(["roadlux"]).unwrap().limits;
+        assert_eq!(parsed, Limits::default());
+    }
+
+    #[test]
+    fn zero_queue_is_rejected_with_flag_name() {
+        let l = Limits {
+            job_queue_len: 0,
+            ..Limits::default()
+        };
+        assert_eq!(l.check().unwrap_err(), "--job-queue-len must be at least 1");
+    }
+
+    #[test]
+    fn negative_timeout_is_rejected() {
+        let l = Limits {
+            request_timeout_s: -1.0,
+            ..Limits::default()
+        };
+        assert!(l.check().unwrap_err().starts_with("--request-timeout-s"));
+    }
+}

@@ -1,0 +1,143 @@
+//! Builds the application (state + router + layers), binds, serves, shuts down gracefully.
+
+use std::future::Future;
+use std::net::SocketAddr;
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use axum::Router;
+use axum::extract::DefaultBodyLimit;
+use axum::http::{Request, StatusCode};
+use tokio::net::TcpListener;
+use tower_http::request_id::{PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use tracing::Level;
+
+use crate::api::error::ApiError;
+use crate::api::extract::BodyLimit;
+use crate::api::{self, AppState};
+use crate::config::{Limits, ServeConfig};
+use crate::telemetry::{MakeRequestUuidV7, REQUEST_ID_HEADER};
+
+/// The router with every layer, ready to serve.
+pub fn app(state: Arc<AppState>) -> Router {
+    let limits = &state.limits;
+    api::router(state.clone())
+        .route_layer(axum::middleware::from_fn(api::middleware::label_route))
+        .layer(DefaultBodyLimit::max(limits.max_body_bytes))
+        .layer(axum::Extension(BodyLimit(limits.max_body_bytes)))
+        .layer(TimeoutLayer::with_status_code(
+            StatusCode::REQUEST_TIMEOUT,
+            limits.request_timeout(),
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
+            api::middleware::finish,
+        ))
+        .layer(PropagateRequestIdLayer::new(REQUEST_ID_HEADER))
+        .layer(
+            TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
+                let id = req
+                    .headers()
+                    .get(REQUEST_ID_HEADER)
+                    .and_then(|v| v.to_str().ok())
+                    .unwrap_or("-");
+                tracing::info_span!("request", request_id = %id, method = %req.method(), uri = %req.uri())
+            })
+            .on_response(DefaultOnResponse::new().level(Level::INFO)),
+        )
+        .layer(SetRequestIdLayer::new(REQUEST_ID_HEADER, MakeRequestUuidV7))
+}
+
+/// Serves on `listener` until `shutdown` resolves, then stops accepting, cancels every queued
+/// and running job (marking it cancelled) and waits up to `grace` for the pool to drain.
+pub async fn serve(
+    listener: TcpListener,
+    state: Arc<AppState>,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+    grace: Duration,
+) -> std::io::Result<()> {
+    let sweeper = {
+        let s = state.clone();
+        tokio::spawn(async move {
+            let mut tick = tokio::time::interval(Duration::from_secs(5));
+            loop {
+                tick.tick().await;
+                s.jobs.store.sweep();
+            }
+        })
+    };
+    let st = state.clone();
+    let result = axum::serve(listener, app(state.clone()))
+        .with_graceful_shutdown(async move {
+            shutdown.await;
+            begin_shutdown(&st);
+        })
+        .await;
+    sweeper.abort();
+    begin_shutdown(&state);
+    let t0 = Instant::now();
+    while state.pool.busy() > 0 && t0.elapsed() < grace {
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    tracing::info!(still_running = state.pool.busy(), "shut down");
+    result
+}
+
+fn begin_shutdown(state: &AppState) {
+    if state.ready.swap(false, Ordering::SeqCst) {
+        let reason = ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "shutdown",
+            "The service shut down",
+            "the service shut down before this job finished; submit it again",
+        )
+        .problem;
+        let n = state.jobs.store.close(*reason);
+        tracing::info!(cancelled_jobs = n, "shutdown: no longer accepting work");
+    }
+}
+
+/// SIGINT or SIGTERM.
+pub async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let term = std::future::pending::<()>();
+    tokio::select! {
+        _ = ctrl_c => {},
+        _ = term => {},
+    }
+}
+
+/// Binds `addr`, prints the actual address (port 0 picks one) on stdout, serves until a signal.
+pub async fn run(config: ServeConfig) -> Result<(), String> {
+    let state = Arc::new(AppState::new(config.limits.clone())?);
+    let listener = TcpListener::bind(config.addr)
+        .await
+        .map_err(|e| format!("cannot listen on {}: {e}", config.addr))?;
+    let local: SocketAddr = listener.local_addr().map_err(|e| e.to_string())?;
+    // Tests and scripts read this line to learn the port.
+    println!("roadlux listening on http://{local}");
+    tracing::info!(addr = %local, workers = state.pool.threads(), "listening");
+    serve(listener, state, shutdown_signal(), Duration::from_secs(10))
+        .await
+        .map_err(|e| e.to_string())
+}
+
+/// Limits as configured, for the CLI (no server).
+pub fn cli_limits() -> Limits {
+    Limits::default()
+}

@@ -55,7 +55,7 @@ where
     }
 
     /// Accepts `work` as a job and returns its id at once. `work` runs on the pool and should
-    /// poll `Ctl::is_cancelled` in its inner loop and report `Ctl::set_progress`.
+    /// poll `Ctl::is_cancelled` in its inner loop and count finished units on `Ctl::done_counter`.
     pub fn submit<F, M>(&self, work: F, failure: M) -> Result<Uuid, QueueFull>
     where
         F: FnOnce(&Ctl) -> Result<R, E> + Send + 'static,

@@ -5,16 +5,17 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use tokio::sync::{OwnedSemaphorePermit, oneshot};
 
 /// Cancel flag and progress of one unit of work, shared between the request/job and the pool.
+/// Progress is counted in work units (calculation points) against an expected total.
 #[derive(Clone, Debug, Default)]
 pub struct Ctl {
     cancel: Arc<AtomicBool>,
-    /// Progress in 0..=1 as f64 bits.
-    progress: Arc<AtomicU64>,
+    done: Arc<AtomicUsize>,
+    total: Arc<AtomicUsize>,
 }
 
 impl Ctl {
@@ -35,17 +36,25 @@ impl Ctl {
         &self.cancel
     }
 
-    pub fn set_progress(&self, p: f64) {
-        let p = if p.is_finite() {
-            p.clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        self.progress.store(p.to_bits(), Ordering::Relaxed);
+    /// The counter the engine increments once per unit done.
+    pub fn done_counter(&self) -> &AtomicUsize {
+        &self.done
     }
 
+    /// Sets the expected number of units (0 = unknown).
+    pub fn set_total(&self, n: usize) {
+        self.total.store(n, Ordering::Relaxed);
+    }
+
+    /// Fraction done in 0..1; stays below 1 until the work has really finished, because the
+    /// total is an estimate and the last step (building the result) is not counted.
     pub fn progress(&self) -> f64 {
-        f64::from_bits(self.progress.load(Ordering::Relaxed))
+        let total = self.total.load(Ordering::Relaxed);
+        if total == 0 {
+            return 0.0;
+        }
+        let done = self.done.load(Ordering::Relaxed);
+        (done as f64 / total as f64).clamp(0.0, 0.99)
     }
 }
 
@@ -186,5 +195,21 @@ mod tests {
             let _g = CancelOnDrop(ctl.clone());
         }
         assert!(ctl.is_cancelled());
+    }
+}
+
+#[cfg(test)]
+mod progress_tests {
+    use super::*;
+
+    #[test]
+    fn progress_is_a_fraction_below_one() {
+        let c = Ctl::new();
+        assert_eq!(c.progress(), 0.0);
+        c.set_total(200);
+        c.done_counter().fetch_add(50, Ordering::Relaxed);
+        assert_eq!(c.progress(), 0.25);
+        c.done_counter().fetch_add(500, Ordering::Relaxed);
+        assert_eq!(c.progress(), 0.99);
     }
 }

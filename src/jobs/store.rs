@@ -164,9 +164,6 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
         e.result = result;
         e.error = error;
         e.finished = Some((Instant::now(), SystemTime::now()));
-        if status == JobStatus::Done {
-            e.ctl.set_progress(1.0);
-        }
         g.active -= 1;
         g.finished_order.push_back(id);
     }

@@ -1,0 +1,418 @@
+//! The evaluation result as JSON: one entry per strip (`areas`), luminance for carriageways,
+//! illuminance for every strip, compliance where a class is given, and the conventions used.
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::calc::{self, Evaluation, Grid};
+use crate::scheme::{Direction, StripKind};
+
+/// A grid of point values: `values[i][j]` is the value at (`x[i]`, `y[j]`).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[schema(example = json!({"x": [1.5, 4.5], "y": [0.58, 1.75, 2.92], "values": [[0.41, 0.44, 0.39], [0.37, 0.40, 0.36]]}))]
+pub struct GridDto {
+    /// Positions along the road, m.
+    pub x: Vec<f64>,
+    /// Positions across the road, m.
+    pub y: Vec<f64>,
+    /// Values (cd/m² for luminance, lx for illuminance); `values[i][j]` at (x[i], y[j]).
+    pub values: Vec<Vec<f64>>,
+}
+
+impl From<&Grid> for GridDto {
+    fn from(g: &Grid) -> Self {
+        GridDto {
+            x: g.x.clone(),
+            y: g.y.clone(),
+            values: g.values.clone(),
+        }
+    }
+}
+
+/// Luminance results of one observer.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ObserverResultDto {
+    /// Eye position [x, y, z], m.
+    pub position: [f64; 3],
+    /// Viewing direction, `+x` or `-x`.
+    pub direction: String,
+    /// Lane (0 = lowest y) the observer stands in.
+    pub lane: Option<usize>,
+    /// Average luminance L̄, cd/m² (maintained).
+    pub lav: f64,
+    /// Minimum and maximum luminance, cd/m².
+    pub lmin: f64,
+    pub lmax: f64,
+    /// Overall uniformity Uo = L_min / L̄.
+    pub uo: f64,
+    /// Longitudinal uniformity Ul along the centre line of the observer's lane.
+    pub ul: Option<f64>,
+    /// Threshold increment fTI, % (worst position of the moving observer).
+    pub ti: Option<f64>,
+    /// Veiling luminance L_v at the worst TI position, cd/m².
+    pub lv: Option<f64>,
+    /// Average luminance with MF = 1 (initial), cd/m².
+    pub lav_initial: f64,
+    /// Luminance grid, cd/m² (maintained; omitted with `include_grids: false`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridDto>,
+}
+
+/// EIR at one edge of a carriageway.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct EirEdgeDto {
+    /// y of the edge, m.
+    pub edge_y: f64,
+    /// Width of the strips used on each side, m.
+    pub width: f64,
+    /// Average horizontal illuminance just outside and just inside the edge, lx.
+    pub e_outside: f64,
+    pub e_inside: f64,
+    /// Edge illuminance ratio E_outside / E_inside.
+    pub eir: f64,
+    /// The strip beyond this edge, and its class.
+    pub adjacent_strip: Option<String>,
+    pub adjacent_class: Option<String>,
+}
+
+/// Luminance results of a carriageway (worst over its observers).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct LuminanceDto {
+    /// Lowest average luminance L̄ over the observers, cd/m² (maintained).
+    pub lav: f64,
+    /// Lowest overall uniformity Uo.
+    pub uo: f64,
+    /// Lowest longitudinal uniformity Ul.
+    pub ul: Option<f64>,
+    /// Highest threshold increment fTI, %.
+    pub ti: Option<f64>,
+    /// Lowest edge illuminance ratio of the two edges.
+    pub eir: f64,
+    /// Surround ratio SR = (Ē_out,low + Ē_out,high) / (Ē_in,low + Ē_in,high).
+    pub sr: f64,
+    /// Both edges.
+    pub eir_edges: Vec<EirEdgeDto>,
+    /// Surface (r-table) used.
+    pub surface: String,
+    pub observers: Vec<ObserverResultDto>,
+}
+
+/// Illuminance results of a strip.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct IlluminanceDto {
+    /// Average, minimum, maximum horizontal illuminance, lx (maintained).
+    pub eav: f64,
+    pub emin: f64,
+    pub emax: f64,
+    /// Uniformity E_min / Ē.
+    pub uo: f64,
+    /// Average and minimum hemispherical illuminance, lx.
+    pub ehs_av: f64,
+    pub ehs_min: f64,
+    /// Minimum semicylindrical illuminance (both directions), lx.
+    pub esc_min: f64,
+    /// Minimum vertical illuminance (both directions), lx.
+    pub ev_min: f64,
+    /// Average horizontal illuminance with MF = 1 (initial), lx.
+    pub eav_initial: f64,
+    /// Horizontal illuminance grid, lx (maintained; omitted with `include_grids: false`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grid: Option<GridDto>,
+}
+
+/// One criterion of a class checked against the computed value.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[schema(example = json!({"metric": "Lav", "op": ">=", "required": 0.75, "value": 0.81, "unit": "cd/m²",
+    "pass": true, "margin": 0.08, "worst_observer": 0, "counts": true, "confidence": "H", "note": ""}))]
+pub struct CriterionDto {
+    /// Quantity symbol (`Lav`, `Uo`, `Ul`, `TI`, `EIR`, `Eav`, `Emin`, `Uo_E` …).
+    pub metric: String,
+    /// `>=` or `<=`.
+    pub op: String,
+    /// Required value (unit of the quantity).
+    pub required: f64,
+    /// Computed value; absent when the evaluation does not give it (the criterion then fails).
+    pub value: Option<f64>,
+    /// Unit of the quantity.
+    pub unit: String,
+    pub pass: bool,
+    /// Signed relative distance to the limit, positive on the good side.
+    pub margin: Option<f64>,
+    /// Observer (index in the carriageway's `observers`) that gave the worst value.
+    pub worst_observer: Option<usize>,
+    /// False for advisory criteria (they never fail the class).
+    pub counts: bool,
+    /// Confidence in the requirement value: `H` (checked), `M` or `L` (see STANDARDS).
+    pub confidence: String,
+    pub note: String,
+}
+
+/// Compliance of an area with its class.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ComplianceDto {
+    /// Standard edition id (for example `en13201-2_2015`).
+    pub standard: String,
+    pub class: String,
+    /// True when every counting criterion passes.
+    pub pass: bool,
+    /// False for classes whose performance the standard does not determine (P7, HS4).
+    pub performance_determined: bool,
+    pub criteria: Vec<CriterionDto>,
+    /// Skipped criteria, relaxations, advisories that fired.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
+}
+
+/// Results of one strip of the profile.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct AreaDto {
+    pub id: String,
+    /// Strip kind (`carriageway`, `footway` …).
+    pub kind: String,
+    pub class: Option<String>,
+    /// Edges across the road, m.
+    pub y0: f64,
+    pub y1: f64,
+    /// Carriageways with a surface.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub luminance: Option<LuminanceDto>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub illuminance: Option<IlluminanceDto>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub compliance: Option<ComplianceDto>,
+}
+
+/// A luminaire row as used (after expanding arrangements and resolving orientation).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct RowUsedDto {
+    /// `rows[i]` or `arrangements[i]`.
+    pub origin: String,
+    /// Position across, m; offset, spacing and height, m.
+    pub y: f64,
+    pub x_offset: f64,
+    pub spacing: f64,
+    pub height: f64,
+    /// Rotation ψ used, degrees.
+    pub rotation: f64,
+    /// Street-side C used, degrees (when the row faces a side).
+    pub street_side_c: Option<f64>,
+    /// Tilt applied to the intensity table, degrees (tilt in application − during measurement).
+    pub tilt_applied: f64,
+    pub flux_factor: f64,
+    pub maintenance_factor: f64,
+    pub power_w: f64,
+    /// Photometry name.
+    pub photometry: String,
+}
+
+/// The calculation field and grid actually used.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct FieldDto {
+    /// Field start and length along the road, m.
+    pub x0: f64,
+    pub length: f64,
+    /// Longitudinal points N and their spacing D, m.
+    pub n: usize,
+    pub d: f64,
+    /// TI observer step, m, and number of positions.
+    pub ti_step: f64,
+    pub ti_positions: usize,
+}
+
+/// Conventions, rules and interpolation used — enough to reproduce the numbers.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ConventionsDto {
+    /// Coordinate frame and angle conventions.
+    pub frame: String,
+    /// Units of every quantity.
+    pub units: String,
+    pub field: FieldDto,
+    /// r-table and I-table interpolation and behaviour beyond the tables.
+    pub r_table_interpolation: String,
+    pub r_table_beyond: String,
+    pub i_table_interpolation: String,
+    pub i_table_beyond: String,
+    /// Every rule value used (EN 13201-3 defaults unless overridden).
+    #[schema(value_type = Object)]
+    pub rules: serde_json::Value,
+}
+
+/// Result of one evaluation.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct EvaluationResult {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// One entry per strip of the profile, in profile order.
+    pub areas: Vec<AreaDto>,
+    pub rows: Vec<RowUsedDto>,
+    pub conventions: ConventionsDto,
+    /// Non-fatal remarks (ambiguous street side …).
+    pub warnings: Vec<String>,
+}
+
+pub fn kind_name(k: StripKind) -> &'static str {
+    match k {
+        StripKind::Carriageway => "carriageway",
+        StripKind::Footway => "footway",
+        StripKind::CycleTrack => "cycle_track",
+        StripKind::Median => "median",
+        StripKind::Verge => "verge",
+        StripKind::ParkingLane => "parking_lane",
+    }
+}
+
+fn dir_name(d: Direction) -> &'static str {
+    match d {
+        Direction::PosX => "+x",
+        Direction::NegX => "-x",
+    }
+}
+
+/// Builds the result (without compliance, which the caller adds).
+pub fn from_evaluation(
+    name: Option<String>,
+    scheme: &crate::scheme::Scheme,
+    ev: &Evaluation,
+    include_grids: bool,
+) -> EvaluationResult {
+    let mut areas: Vec<AreaDto> = scheme
+        .strips
+        .iter()
+        .map(|s| AreaDto {
+            id: s.id.clone(),
+            kind: kind_name(s.kind).into(),
+            class: s.class.clone(),
+            y0: s.y0,
+            y1: s.y1,
+            luminance: None,
+            illuminance: None,
+            compliance: None,
+        })
+        .collect();
+    for c in &ev.carriageways {
+        let observers = c
+            .observers
+            .iter()
+            .map(|o| ObserverResultDto {
+                position: [o.observer.x, o.observer.y, o.observer.z],
+                direction: dir_name(o.observer.direction).into(),
+                lane: o.observer.lane,
+                lav: o.metrics.lav,
+                lmin: o.metrics.lmin,
+                lmax: o.metrics.lmax,
+                uo: o.metrics.uo,
+                ul: o.metrics.ul,
+                ti: o.ti.as_ref().and_then(|t| t.ti),
+                lv: o.ti.as_ref().map(|t| t.lv),
+                lav_initial: o.metrics_initial.lav,
+                grid: include_grids.then(|| GridDto::from(&o.grid)),
+            })
+            .collect();
+        let edge = |e: &calc::EirEdge| EirEdgeDto {
+            edge_y: e.edge_y,
+            width: e.width_m,
+            e_outside: e.e_outside,
+            e_inside: e.e_inside,
+            eir: e.eir,
+            adjacent_strip: e.adjacent_strip.clone(),
+            adjacent_class: e.adjacent_class.clone(),
+        };
+        if let Some(a) = areas.get_mut(c.strip) {
+            a.luminance = Some(LuminanceDto {
+                lav: c.worst.lav,
+                uo: c.worst.uo,
+                ul: c.worst.ul,
+                ti: c.worst.ti,
+                eir: c.eir.low_y.eir.min(c.eir.high_y.eir),
+                sr: c.eir.sr,
+                eir_edges: vec![edge(&c.eir.low_y), edge(&c.eir.high_y)],
+                surface: c.surface.clone(),
+                observers,
+            });
+        }
+    }
+    for s in &ev.strips {
+        if let Some(a) = areas.get_mut(s.strip) {
+            let m = &s.metrics;
+            a.illuminance = Some(IlluminanceDto {
+                eav: m.eav,
+                emin: m.emin,
+                emax: m.emax,
+                uo: m.uo,
+                ehs_av: m.ehs_av,
+                ehs_min: m.ehs_min,
+                esc_min: m.esc_min,
+                ev_min: m.ev_min,
+                eav_initial: s.metrics_initial.eav,
+                grid: include_grids.then(|| GridDto::from(&s.grids.eh)),
+            });
+        }
+    }
+    let r = &ev.rules;
+    EvaluationResult {
+        name,
+        areas,
+        rows: ev
+            .rows
+            .iter()
+            .map(|r| RowUsedDto {
+                origin: r.origin.clone(),
+                y: r.y_m,
+                x_offset: r.x_offset_m,
+                spacing: r.spacing_m,
+                height: r.height_m,
+                rotation: r.rotation_deg,
+                street_side_c: r.street_side_c_deg,
+                tilt_applied: r.tilt_delta_deg,
+                flux_factor: r.flux_factor,
+                maintenance_factor: r.maintenance_factor,
+                power_w: r.power_w,
+                photometry: r.photometry.clone(),
+            })
+            .collect(),
+        conventions: ConventionsDto {
+            frame: ev.conventions.to_string(),
+            units: "lengths m, angles degrees, intensity cd, illuminance lx, luminance cd/m², TI %, power W".into(),
+            field: FieldDto {
+                x0: r.field_x0,
+                length: r.field_length_m,
+                n: r.n,
+                d: r.d_m,
+                ti_step: r.ti_step_m,
+                ti_positions: r.ti_positions,
+            },
+            r_table_interpolation: format!("{:?}", r.rules.interpolation).to_lowercase(),
+            r_table_beyond: r.r_table_beyond.to_string(),
+            i_table_interpolation: r.i_table_interpolation.to_string(),
+            i_table_beyond: r.i_table_beyond.to_string(),
+            rules: rules_json(&r.rules),
+        },
+        warnings: ev.warnings.clone(),
+    }
+}
+
+/// Every rule value, with the request's field names.
+fn rules_json(r: &crate::scheme::Rules) -> serde_json::Value {
+    let t = &r.ti;
+    serde_json::json!({
+        "n": r.n, "d": r.d_m, "n_default": r.n_default, "n_threshold": r.n_threshold_m,
+        "d_max": r.d_max_m, "field_length": r.field_length_m, "reference_row": r.reference_row,
+        "points_per_lane": r.points_per_lane,
+        "illuminance_points_across": r.illum_points_across,
+        "illuminance_min_points": r.illum_n_min, "illuminance_d_max": r.illum_d_max_m,
+        "observer_distance": r.observer_distance_m, "eye_height": r.eye_height_m,
+        "two_way_observers": format!("{:?}", r.two_way_observers),
+        "window_towards": r.window_towards_h, "window_beyond": r.window_beyond_h,
+        "window_lateral": r.window_lateral_h, "illuminance_window": r.illum_window_h,
+        "vertical_plane_height": r.vertical_plane_height_m, "eir_max_width": r.eir_max_width_m,
+        "undefined_cells": format!("{:?}", r.undefined_cells),
+        "ti": {
+            "enabled": t.enabled, "age": t.age_years,
+            "first_position_factor": t.first_position_factor, "step": t.step_m,
+            "positions": t.positions, "screen_angle": t.screen_angle_deg,
+            "screening": format!("{:?}", t.screening), "sight_down": t.sight_down_deg,
+            "theta_min": t.theta_min_deg, "theta_max": t.theta_max_deg,
+            "max_distance": t.max_distance_m, "state": format!("{:?}", t.state),
+        }
+    })
+}

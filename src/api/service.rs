@@ -1,0 +1,174 @@
+//! The evaluation pipeline shared by POST /v1/evaluate, POST /v1/jobs and `roadlux evaluate`:
+//! request → engine spec → validated scheme → evaluation → compliance → result DTO.
+//! Runs on the calculation pool (never on a tokio worker).
+
+use std::sync::Arc;
+
+use crate::api::dto::photometry::PhotometrySummary;
+use crate::api::dto::result::{
+    self, ComplianceDto, CriterionDto, EvaluationResult,
+};
+use crate::api::dto::scheme::{Resolver, SchemeRequest, json_path_of_engine, to_spec};
+use crate::api::error::FieldError;
+use crate::api::store::LruStore;
+use crate::calc::{self, Control};
+use crate::compliance::{self, AssessOptions};
+use crate::config::Limits;
+use crate::jobs::Ctl;
+use crate::photometry::Photometry;
+use crate::scheme::{self, Scheme, StripKind};
+use crate::surface::{self, RTable, Surface};
+
+pub struct StoredPhotometry {
+    pub photometry: Arc<Photometry>,
+    pub summary: PhotometrySummary,
+}
+
+pub struct StoredSurface {
+    pub table: Arc<RTable>,
+}
+
+/// Uploaded photometry and r-tables (bounded, LRU) plus the built-in tables.
+pub struct Catalog {
+    pub photometry: LruStore<StoredPhotometry>,
+    pub surfaces: LruStore<StoredSurface>,
+}
+
+impl Catalog {
+    pub fn new(limits: &Limits) -> Self {
+        Catalog {
+            photometry: LruStore::new(limits.photometry_store_max, limits.photometry_store_bytes),
+            surfaces: LruStore::new(limits.surface_store_max, limits.surface_store_bytes),
+        }
+    }
+
+    /// A built-in table by name, else an uploaded one by id.
+    pub fn table(&self, name: &str) -> Option<Arc<RTable>> {
+        surface::builtin(name).or_else(|| self.surfaces.get(name).map(|s| s.table.clone()))
+    }
+}
+
+impl Resolver for Catalog {
+    fn photometry(&self, id: &str) -> Option<Arc<Photometry>> {
+        self.photometry.get(id).map(|s| s.photometry.clone())
+    }
+
+    fn surface(&self, name: &str) -> Option<Surface> {
+        self.table(name).map(Surface::Table)
+    }
+}
+
+/// Why an evaluation gave no result.
+#[derive(Debug)]
+pub enum EvalFailure {
+    /// The scheme is invalid (each error has its JSON path).
+    Invalid(Vec<FieldError>),
+    Cancelled,
+}
+
+/// Evaluates one scheme. `ctl` carries the cancel flag (checked inside the engine's parallel
+/// loops) and the progress counter.
+pub fn evaluate(
+    req: &SchemeRequest,
+    catalog: &dyn Resolver,
+    limits: &Limits,
+    ctl: &Ctl,
+) -> Result<EvaluationResult, EvalFailure> {
+    let spec = to_spec(req, catalog).map_err(EvalFailure::Invalid)?;
+    let engine_limits = scheme::Limits {
+        max_points: limits.max_points,
+        max_luminaires: limits.max_luminaires,
+    };
+    let resolve = |name: &str| catalog.surface(name);
+    let scheme = Scheme::new_with(spec, engine_limits, &resolve).map_err(|errs| {
+        EvalFailure::Invalid(
+            errs.into_iter()
+                .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message))
+                .collect(),
+        )
+    })?;
+    let opts = AssessOptions {
+        standard: req.standard.clone(),
+        ..AssessOptions::default()
+    };
+    // Unknown classes are a bad request: reject before any calculation.
+    compliance::resolve_classes(&scheme, &opts).map_err(|ps| {
+        EvalFailure::Invalid(
+            ps.into_iter()
+                .map(|p| FieldError::new(p.path, p.message))
+                .collect(),
+        )
+    })?;
+    ctl.set_total(expected_points(&scheme));
+    let control = Control {
+        cancel: ctl.cancel_flag(),
+        progress: Some(ctl.done_counter()),
+    };
+    let ev = calc::evaluate(&scheme, &control).map_err(|_| EvalFailure::Cancelled)?;
+    let mut out = result::from_evaluation(
+        req.name.clone(),
+        &scheme,
+        &ev,
+        req.include_grids.unwrap_or(true),
+    );
+    match compliance::assess(&scheme, &ev, &opts) {
+        Ok(list) => {
+            for a in list {
+                if let Some(area) = out.areas.get_mut(a.strip) {
+                    area.compliance = Some(compliance_dto(&a));
+                }
+            }
+        }
+        Err(ps) => {
+            for p in ps {
+                out.warnings
+                    .push(format!("compliance not checked: {}: {}", p.path, p.message));
+            }
+        }
+    }
+    Ok(out)
+}
+
+fn compliance_dto(a: &compliance::AreaCompliance) -> ComplianceDto {
+    let c = &a.check;
+    ComplianceDto {
+        standard: c.standard_id.clone(),
+        class: c.class.clone(),
+        pass: c.pass,
+        performance_determined: c.performance_determined,
+        criteria: c
+            .criteria
+            .iter()
+            .map(|k| CriterionDto {
+                metric: k.criterion.to_string(),
+                op: k.op.symbol().to_string(),
+                required: k.required,
+                value: k.value,
+                unit: k.unit.to_string(),
+                pass: k.pass,
+                margin: k.margin,
+                worst_observer: k.worst_observer,
+                counts: k.counts,
+                confidence: k.confidence.as_str().to_string(),
+                note: k.note.clone(),
+            })
+            .collect(),
+        notes: c.notes.clone(),
+    }
+}
+
+/// Points the engine counts on its progress counter (luminance points once each, illuminance
+/// points of every strip, and the EIR strips); an estimate used only for `progress`.
+fn expected_points(s: &Scheme) -> usize {
+    let n = s.field.n;
+    let mut total = 0usize;
+    for strip in &s.strips {
+        total += n * scheme::illuminance_n_across(strip.width(), &s.rules);
+        if strip.kind == StripKind::Carriageway {
+            total += n * calc::luminance_points_across(strip, &s.rules).len();
+            let eir_w = s.rules.eir_max_width_m.min(strip.width() / 2.0);
+            total += 4 * n * scheme::illuminance_n_across(eir_w, &s.rules);
+        }
+    }
+    total
+}

@@ -94,6 +94,12 @@ impl ApiError {
         self
     }
 
+    /// Replaces the problem kind (`urn:roadlux:problem:<kind>`).
+    pub fn kind(mut self, kind: &str) -> Self {
+        self.problem.type_uri = format!("urn:roadlux:problem:{kind}");
+        self
+    }
+
     pub fn retry_after(mut self, s: u64) -> Self {
         self.retry_after_s = Some(s);
         self

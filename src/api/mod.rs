@@ -2,12 +2,14 @@
 //! knows HTTP/JSON; it converts to and from the engine types and hands calculations to `jobs`.
 
 pub mod cli;
+pub mod dto;
 pub mod error;
 pub mod extract;
 pub mod metrics;
 pub mod middleware;
 pub mod openapi;
 pub mod routes;
+pub mod service;
 pub mod store;
 
 use std::sync::Arc;
@@ -23,6 +25,7 @@ use crate::config::Limits;
 use crate::jobs::{Jobs, Pool};
 use error::Problem;
 use metrics::{JobGauges, Metrics};
+use service::Catalog;
 
 /// A finished job's result: the evaluation response as JSON, shared between GETs.
 pub type JobResult = Arc<serde_json::Value>;
@@ -35,6 +38,8 @@ pub struct AppState {
     /// Permits for synchronous evaluations; each permit moves into its pool job.
     pub eval_permits: Arc<Semaphore>,
     pub jobs: Jobs<JobResult, Problem>,
+    /// Uploaded photometry and r-tables.
+    pub catalog: Catalog,
     /// False once shutdown has begun (readyz answers 503).
     pub ready: AtomicBool,
 }
@@ -54,6 +59,7 @@ impl AppState {
         Ok(AppState {
             eval_permits: Arc::new(Semaphore::new(limits.max_concurrent_evaluations)),
             metrics: Metrics::default(),
+            catalog: Catalog::new(&limits),
             pool,
             jobs,
             ready: AtomicBool::new(true),
@@ -70,9 +76,9 @@ impl AppState {
             failed: c.failed as u64,
             cancelled: c.cancelled as u64,
             pool_busy: self.pool.busy() as u64,
-            photometry_entries: 0,
-            photometry_bytes: 0,
-            surface_entries: 0,
+            photometry_entries: self.catalog.photometry.len() as u64,
+            photometry_bytes: self.catalog.photometry.bytes() as u64,
+            surface_entries: self.catalog.surfaces.len() as u64,
         }
     }
 }
@@ -83,6 +89,15 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
         .routes(routes!(routes::system::healthz))
         .routes(routes!(routes::system::readyz))
         .routes(routes!(routes::system::metrics))
+        .routes(routes!(routes::photometry::upload))
+        .routes(routes!(routes::photometry::get_one))
+        .routes(routes!(routes::surfaces::list, routes::surfaces::upload))
+        .routes(routes!(routes::surfaces::get_one))
+        .routes(routes!(routes::evaluate::evaluate))
+        .routes(routes!(routes::jobs::submit))
+        .routes(routes!(routes::jobs::get_one, routes::jobs::cancel))
+        .routes(routes!(routes::classes::list))
+        .routes(routes!(routes::classes::get_one))
 }
 
 /// The OpenAPI document (also committed as openapi/openapi.json).

@@ -5,9 +5,7 @@
 use std::sync::Arc;
 
 use crate::api::dto::photometry::PhotometrySummary;
-use crate::api::dto::result::{
-    self, ComplianceDto, CriterionDto, EvaluationResult,
-};
+use crate::api::dto::result::{self, ComplianceDto, CriterionDto, EvaluationResult};
 use crate::api::dto::scheme::{Resolver, SchemeRequest, json_path_of_engine, to_spec};
 use crate::api::error::FieldError;
 use crate::api::store::LruStore;
@@ -66,52 +64,64 @@ pub enum EvalFailure {
     Cancelled,
 }
 
-/// Evaluates one scheme. `ctl` carries the cancel flag (checked inside the engine's parallel
-/// loops) and the progress counter.
-pub fn evaluate(
+/// A validated scheme, ready to evaluate.
+pub struct Prepared {
+    pub scheme: Scheme,
+    pub standard: Option<String>,
+    pub name: Option<String>,
+    pub include_grids: bool,
+}
+
+/// Converts and validates a request: every problem (JSON path + message), or a scheme
+/// that can be evaluated. Unknown classes are rejected here, before any calculation.
+pub fn prepare(
     req: &SchemeRequest,
     catalog: &dyn Resolver,
     limits: &Limits,
-    ctl: &Ctl,
-) -> Result<EvaluationResult, EvalFailure> {
-    let spec = to_spec(req, catalog).map_err(EvalFailure::Invalid)?;
+) -> Result<Prepared, Vec<FieldError>> {
+    let spec = to_spec(req, catalog)?;
     let engine_limits = scheme::Limits {
         max_points: limits.max_points,
         max_luminaires: limits.max_luminaires,
     };
     let resolve = |name: &str| catalog.surface(name);
     let scheme = Scheme::new_with(spec, engine_limits, &resolve).map_err(|errs| {
-        EvalFailure::Invalid(
-            errs.into_iter()
-                .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message))
-                .collect(),
-        )
+        errs.into_iter()
+            .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message))
+            .collect::<Vec<_>>()
     })?;
     let opts = AssessOptions {
         standard: req.standard.clone(),
         ..AssessOptions::default()
     };
-    // Unknown classes are a bad request: reject before any calculation.
     compliance::resolve_classes(&scheme, &opts).map_err(|ps| {
-        EvalFailure::Invalid(
-            ps.into_iter()
-                .map(|p| FieldError::new(p.path, p.message))
-                .collect(),
-        )
+        ps.into_iter()
+            .map(|p| FieldError::new(p.path, p.message))
+            .collect::<Vec<_>>()
     })?;
-    ctl.set_total(expected_points(&scheme));
+    Ok(Prepared {
+        scheme,
+        standard: req.standard.clone(),
+        name: req.name.clone(),
+        include_grids: req.include_grids.unwrap_or(true),
+    })
+}
+
+/// Evaluates a prepared scheme. `ctl` carries the cancel flag (checked inside the engine's
+/// parallel loops) and the progress counter.
+pub fn run(p: &Prepared, ctl: &Ctl) -> Result<EvaluationResult, EvalFailure> {
+    ctl.set_total(expected_points(&p.scheme));
     let control = Control {
         cancel: ctl.cancel_flag(),
         progress: Some(ctl.done_counter()),
     };
-    let ev = calc::evaluate(&scheme, &control).map_err(|_| EvalFailure::Cancelled)?;
-    let mut out = result::from_evaluation(
-        req.name.clone(),
-        &scheme,
-        &ev,
-        req.include_grids.unwrap_or(true),
-    );
-    match compliance::assess(&scheme, &ev, &opts) {
+    let ev = calc::evaluate(&p.scheme, &control).map_err(|_| EvalFailure::Cancelled)?;
+    let mut out = result::from_evaluation(p.name.clone(), &p.scheme, &ev, p.include_grids);
+    let opts = AssessOptions {
+        standard: p.standard.clone(),
+        ..AssessOptions::default()
+    };
+    match compliance::assess(&p.scheme, &ev, &opts) {
         Ok(list) => {
             for a in list {
                 if let Some(area) = out.areas.get_mut(a.strip) {
@@ -127,6 +137,17 @@ pub fn evaluate(
         }
     }
     Ok(out)
+}
+
+/// Both steps.
+pub fn evaluate(
+    req: &SchemeRequest,
+    catalog: &dyn Resolver,
+    limits: &Limits,
+    ctl: &Ctl,
+) -> Result<EvaluationResult, EvalFailure> {
+    let p = prepare(req, catalog, limits).map_err(EvalFailure::Invalid)?;
+    run(&p, ctl)
 }
 
 fn compliance_dto(a: &compliance::AreaCompliance) -> ComplianceDto {

@@ -6,6 +6,12 @@ use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
+/// The binary under test. `ROADLUX_TEST_BIN` overrides it (useful when several checkouts
+/// share one target directory and the uplifted binary may belong to another one).
+pub fn bin() -> String {
+    std::env::var("ROADLUX_TEST_BIN").unwrap_or_else(|_| env!("CARGO_BIN_EXE_roadlux").to_string())
+}
+
 pub struct Server {
     child: Option<Child>,
     pub base: String,
@@ -21,7 +27,7 @@ impl Server {
 
     /// Starts a server with extra environment variables (ROADLUX_* limits).
     pub fn start_with(env: &[(&str, &str)]) -> Server {
-        let mut cmd = Command::new(env!("CARGO_BIN_EXE_roadlux"));
+        let mut cmd = Command::new(bin());
         cmd.args(["serve", "--addr", "127.0.0.1:0"])
             .stdin(Stdio::null())
             .stdout(Stdio::piped())

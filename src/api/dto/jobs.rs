@@ -5,8 +5,8 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::api::error::Problem;
 use crate::api::dto::result::EvaluationResult;
+use crate::api::error::Problem;
 use crate::jobs::JobStatus;
 
 /// Job state.

@@ -483,7 +483,13 @@ pub fn to_spec(
     let mut rows = Vec::with_capacity(req.rows.len());
     for (i, r) in req.rows.iter().enumerate() {
         let p = format!("rows[{i}]");
-        if let Some(ph) = photometry_of(&r.photometry, r.tilt, &format!("{p}.photometry"), res, &mut errors) {
+        if let Some(ph) = photometry_of(
+            &r.photometry,
+            r.tilt,
+            &format!("{p}.photometry"),
+            res,
+            &mut errors,
+        ) {
             rows.push(RowSpec {
                 photometry: ph,
                 y_m: r.y,
@@ -515,7 +521,13 @@ pub fn to_spec(
     let mut arrangements = Vec::with_capacity(req.arrangements.len());
     for (i, a) in req.arrangements.iter().enumerate() {
         let p = format!("arrangements[{i}]");
-        if let Some(ph) = photometry_of(&a.photometry, a.tilt, &format!("{p}.photometry"), res, &mut errors) {
+        if let Some(ph) = photometry_of(
+            &a.photometry,
+            a.tilt,
+            &format!("{p}.photometry"),
+            res,
+            &mut errors,
+        ) {
             let mut row = RowSpec::new(ph, 0.0, a.spacing, a.height);
             row.x_offset_m = a.x_offset;
             row.tilt_deg = a.tilt;
@@ -593,10 +605,15 @@ fn surface_object(
     res: &dyn Resolver,
     errors: &mut Vec<FieldError>,
 ) -> SurfaceRef {
-    let given = [o.name.is_some(), o.id.is_some(), o.data.is_some(), o.lambertian_q.is_some()]
-        .iter()
-        .filter(|b| **b)
-        .count();
+    let given = [
+        o.name.is_some(),
+        o.id.is_some(),
+        o.data.is_some(),
+        o.lambertian_q.is_some(),
+    ]
+    .iter()
+    .filter(|b| **b)
+    .count();
     if given != 1 {
         errors.push(FieldError::new(
             p,
@@ -625,7 +642,11 @@ fn surface_object(
     if let Some(text) = &o.data {
         return match surface::parse(text) {
             Ok(t) => SurfaceRef::Resolved {
-                name: if t.name.is_empty() { "inline".into() } else { t.name.clone() },
+                name: if t.name.is_empty() {
+                    "inline".into()
+                } else {
+                    t.name.clone()
+                },
                 surface: Surface::Table(Arc::new(t)),
             },
             Err(e) => {
@@ -810,9 +831,7 @@ pub fn json_path_of_engine(path: &str) -> String {
         .replace(".orientation.rotation", ".rotation")
         .replace(".orientation.street_side_c", ".street_side_c")
         .replace(".k_range", ".last")
-        .replace("rules.ti.theta", "rules.ti.theta_min")
-        .replace("rules.illuminance_window", "rules.illuminance_window")
-        .replace("rules.d_max", "rules.d_max");
+        .replace("rules.ti.theta", "rules.ti.theta_min");
     if let Some(stripped) = p.strip_suffix(".power") {
         p = format!("{stripped}.power_w");
     }

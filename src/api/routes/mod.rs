@@ -1,3 +1,8 @@
 //! One file per resource.
 
+pub mod classes;
+pub mod evaluate;
+pub mod jobs;
+pub mod photometry;
+pub mod surfaces;
 pub mod system;

@@ -1,0 +1,176 @@
+//! POST /v1/photometry, GET /v1/photometry/{id}.
+
+use std::sync::Arc;
+
+use axum::Json;
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use utoipa::{IntoParams, ToSchema};
+
+use crate::api::AppState;
+use crate::api::dto::photometry::{PhotometrySummary, report_errors, summary};
+use crate::api::error::{ApiError, Problem};
+use crate::api::extract::{RawBody, decode_text, parse_json};
+use crate::api::service::StoredPhotometry;
+use crate::api::store::content_id;
+use crate::photometry::{self, ParseOptions};
+
+/// Options of a raw-text upload.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct UploadQuery {
+    /// Lamp tilt angle in application, degrees, at which an IES TILT table's multiplying
+    /// factor is applied (default: no factor applied).
+    pub tilt_angle: Option<f64>,
+}
+
+/// JSON form of an upload (Content-Type: application/json), for files that need a tilt file.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PhotometryUpload {
+    /// The IES LM-63 or EULUMDAT file text.
+    pub text: String,
+    /// Contents of the tilt file named by `TILT=<file>` in an IES file.
+    #[serde(default)]
+    pub tilt_data: Option<String>,
+    /// Lamp tilt angle in application, degrees (see the query parameter).
+    #[serde(default)]
+    pub tilt_angle: Option<f64>,
+}
+
+/// Upload an IES LM-63 or EULUMDAT file.
+///
+/// The body is the raw file text (any Content-Type except JSON; the format is detected from
+/// the content), or JSON `{"text", "tilt_data"?, "tilt_angle"?}`. The id is the SHA-256 of the
+/// bytes (plus tilt options when given), so uploading the same file again returns the same id
+/// (200 instead of 201) and stores it once.
+///
+/// The store is bounded: at most 256 files and 64 MiB of source text by default
+/// (`ROADLUX_PHOTOMETRY_STORE_MAX`, `ROADLUX_PHOTOMETRY_STORE_BYTES`); the least recently used
+/// file is evicted first, after which its id answers 404 and must be uploaded again.
+#[utoipa::path(post, path = "/v1/photometry", tag = "photometry", params(UploadQuery),
+    request_body(content(
+        (String = "text/plain", example = json!("IESNA:LM-63-2002\n…")),
+        (PhotometryUpload = "application/json"))),
+    responses(
+        (status = 201, description = "Stored", body = PhotometrySummary,
+            headers(("Location" = String, description = "/v1/photometry/{id}"))),
+        (status = 200, description = "Already stored (same content)", body = PhotometrySummary),
+        (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The file was rejected; `errors` lists each problem with its line", body = Problem, content_type = "application/problem+json")))]
+pub async fn upload(
+    State(s): State<Arc<AppState>>,
+    Query(q): Query<UploadQuery>,
+    headers: HeaderMap,
+    RawBody(bytes): RawBody,
+) -> Result<Response, ApiError> {
+    let is_json = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.to_ascii_lowercase().contains("json"));
+    let (text, opts, id) = if is_json {
+        let u: PhotometryUpload = parse_json(&bytes)?;
+        let mut key = u.text.as_bytes().to_vec();
+        if u.tilt_data.is_some() || u.tilt_angle.is_some() {
+            key.extend_from_slice(
+                format!(
+                    "\0tilt_data={:?}\0tilt_angle={:?}",
+                    u.tilt_data, u.tilt_angle
+                )
+                .as_bytes(),
+            );
+        }
+        let opts = ParseOptions {
+            tilt_data: u.tilt_data,
+            tilt_angle_deg: u.tilt_angle,
+        };
+        (u.text, opts, content_id(&key))
+    } else {
+        let mut key = bytes.to_vec();
+        if let Some(a) = q.tilt_angle {
+            key.extend_from_slice(format!("\0tilt_angle={a:?}").as_bytes());
+        }
+        let opts = ParseOptions {
+            tilt_data: None,
+            tilt_angle_deg: q.tilt_angle,
+        };
+        (decode_text(&bytes), opts, content_id(&key))
+    };
+    let size = text.len();
+    if !s.catalog.photometry.fits(size) {
+        return Err(ApiError::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "body-too-large",
+            "Photometry file too large for the store",
+            format!(
+                "the file has {size} bytes; the photometry store holds at most {} bytes",
+                s.catalog.photometry.max_bytes()
+            ),
+        ));
+    }
+    if let Some(found) = s.catalog.photometry.get(&id) {
+        return Ok(answer(StatusCode::OK, &found.summary));
+    }
+    let id2 = id.clone();
+    let parsed = s
+        .pool
+        .run(None, move || {
+            photometry::parse(&text, &opts).map(|p| {
+                let sm = summary(id2, &p.photometry, &p.report);
+                (p.photometry, sm)
+            })
+        })
+        .await
+        .map_err(|e| ApiError::internal(format!("the photometry reader failed: {e:?}")))?;
+    match parsed {
+        Ok((p, sm)) => {
+            let ins = s.catalog.photometry.insert(id, size, || StoredPhotometry {
+                photometry: Arc::new(p),
+                summary: sm,
+            });
+            let code = if ins.created {
+                StatusCode::CREATED
+            } else {
+                StatusCode::OK
+            };
+            Ok(answer(code, &ins.value.summary))
+        }
+        Err(f) => Err(ApiError::invalid(
+            "The photometry file was rejected",
+            report_errors(&f.report, ""),
+        )
+        .kind("invalid-photometry")),
+    }
+}
+
+fn answer(code: StatusCode, sm: &PhotometrySummary) -> Response {
+    let mut res = (code, Json(sm)).into_response();
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/photometry/{}", sm.id)) {
+        res.headers_mut().insert(header::LOCATION, v);
+    }
+    res
+}
+
+/// A stored photometry file's summary.
+#[utoipa::path(get, path = "/v1/photometry/{id}", tag = "photometry",
+    params(("id" = String, Path, description = "Id returned by POST /v1/photometry")),
+    responses(
+        (status = 200, description = "Summary", body = PhotometrySummary),
+        (status = 404, description = "Unknown or evicted id", body = Problem, content_type = "application/problem+json")))]
+pub async fn get_one(
+    State(s): State<Arc<AppState>>,
+    Path(id): Path<String>,
+) -> Result<Json<PhotometrySummary>, ApiError> {
+    s.catalog
+        .photometry
+        .get(&id)
+        .map(|p| Json(p.summary.clone()))
+        .ok_or_else(|| {
+            ApiError::not_found(
+                "Photometry",
+                format!("no photometry with id \"{id}\"; it was never uploaded or has been evicted from the bounded store"),
+            )
+        })
+}

@@ -67,7 +67,8 @@ lantern = ldt("Street lantern 6000 lm", 6000, 42)
 with open(os.path.join(HERE, "photometry", "street-lantern.ldt"), "w", newline="") as f:
     f.write(lantern)
 
-# 1. Two-lane M-class street with footways: one row on the south kerb, overhanging 0.5 m.
+# 1. Two-lane M-class street with footways: one row on the south kerb, overhanging 0.5 m;
+#    flux_factor 2 = the 12 000 lm package of the lantern. Meets M4 and P3.
 write("two-lane-m-class.json", {
     "name": "Two-lane M4 street with footways",
     "profile": [
@@ -77,31 +78,32 @@ write("two-lane-m-class.json", {
     ],
     "rows": [{
         "photometry": {"ldt": lantern},
-        "y": 2.5, "x_offset": 0.0, "spacing": 32.0, "height": 8.0, "tilt": 0.0,
-        "maintenance_factor": 0.8, "flux_factor": 1.0, "power_w": 42.0,
+        "y": 2.5, "x_offset": 0.0, "spacing": 27.0, "height": 10.0, "tilt": 0.0,
+        "maintenance_factor": 0.8, "flux_factor": 2.0, "power_w": 84.0,
     }],
 })
 
-# 2. Dual carriageway, twin central luminaires in a 3 m median.
+# 2. Dual carriageway, twin central luminaires in a 3 m median. Meets M3 on both.
 write("dual-carriageway-twin-central.json", {
-    "name": "Dual carriageway, twin central, M2",
+    "name": "Dual carriageway, twin central, M3",
     "profile": [
         {"id": "verge-south", "kind": "verge", "width": 1.5},
         {"id": "eastbound", "kind": "carriageway", "width": 7.0, "lanes": 2, "traffic": "one_way",
-         "direction": "+x", "surface": "R3", "class": "M2"},
+         "direction": "+x", "surface": "R3", "class": "M3"},
         {"id": "median", "kind": "median", "width": 3.0},
         {"id": "westbound", "kind": "carriageway", "width": 7.0, "lanes": 2, "traffic": "one_way",
-         "direction": "-x", "surface": "R3", "class": "M2"},
+         "direction": "-x", "surface": "R3", "class": "M3"},
         {"id": "verge-north", "kind": "verge", "width": 1.5},
     ],
     "arrangements": [{
         "kind": "twin_central", "carriageway": "eastbound", "second_carriageway": "westbound",
-        "arm": 2.5, "photometry": {"ldt": lantern}, "spacing": 36.0, "height": 10.0,
-        "tilt": 5.0, "maintenance_factor": 0.8, "flux_factor": 1.6, "power_w": 65.0,
+        "arm": 2.0, "photometry": {"ldt": lantern}, "spacing": 33.0, "height": 12.0,
+        "tilt": 5.0, "maintenance_factor": 0.8, "flux_factor": 2.5, "power_w": 105.0,
     }],
 })
 
-# 3. P-class residential street: illuminance classes only, low mounting, dimmed.
+# 3. P-class residential street: illuminance classes only, low mounting, dimmed to 80 %.
+#    Meets P4 on the street and both footways.
 write("residential-p-class.json", {
     "name": "Residential street, P4",
     "profile": [
@@ -111,8 +113,8 @@ write("residential-p-class.json", {
     ],
     "rows": [{
         "photometry": {"ldt": lantern},
-        "y": 1.5, "spacing": 28.0, "height": 5.0, "maintenance_factor": 0.85,
-        "flux_factor": 0.35, "power_w": 16.0,
+        "y": 1.5, "spacing": 25.0, "height": 6.0, "maintenance_factor": 0.85,
+        "flux_factor": 0.8, "power_w": 34.0,
     }],
     "rules": {"ti": {"enabled": False}},
 })

@@ -31,6 +31,8 @@ enum Command {
     Evaluate {
         /// Scheme JSON file (`-` for standard input).
         scheme: String,
+        #[command(flatten)]
+        limits: roadlux::config::Limits,
     },
     /// Parse an IES or LDT file and print its summary and validation report as JSON.
     Photometry {
@@ -51,7 +53,9 @@ fn main() -> ExitCode {
     match cli.command {
         None => serve(cli.serve),
         Some(Command::Serve(c)) => serve(c),
-        Some(Command::Evaluate { scheme }) => print_result(roadlux::api::cli::evaluate(&scheme)),
+        Some(Command::Evaluate { scheme, limits }) => {
+            print_result(roadlux::api::cli::evaluate(&scheme, &limits))
+        }
         Some(Command::Photometry { file }) => print_result(roadlux::api::cli::photometry(&file)),
         Some(Command::Healthcheck { addr }) => healthcheck(addr),
         Some(Command::Openapi) => match roadlux::api::openapi().to_pretty_json() {

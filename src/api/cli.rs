@@ -32,12 +32,12 @@ fn problem_text(e: ApiError) -> String {
 
 /// `roadlux evaluate FILE`: the result JSON (pretty), or the problem for bad input.
 /// Photometry must be inline (`{"ies": …}` / `{"ldt": …}`): there is no store offline.
-pub fn evaluate(path: &str) -> Result<String, String> {
+pub fn evaluate(path: &str, limits: &Limits) -> Result<String, String> {
+    limits.check()?;
     let bytes = read_input(path)?;
     let req: SchemeRequest = parse_json(&bytes).map_err(problem_text)?;
-    let limits = Limits::default();
-    let catalog = Catalog::new(&limits);
-    match service::evaluate(&req, &catalog, &limits, &Ctl::new()) {
+    let catalog = Catalog::new(limits);
+    match service::evaluate(&req, &catalog, limits, &Ctl::new()) {
         Ok(r) => serde_json::to_string_pretty(&r).map_err(|e| e.to_string()),
         Err(EvalFailure::Invalid(errors)) => Err(problem_text(ApiError::invalid(
             "The scheme is not valid",

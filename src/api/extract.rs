@@ -74,12 +74,18 @@ fn malformed(e: &serde_json::Error) -> ApiError {
     )
 }
 
-/// serde_json appends " at line L column C"; the path says more, so drop it from field errors.
+/// serde_json appends " at line L column C"; the path says more, so drop it from field errors,
+/// and name Rust types in words.
 fn strip_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg.to_string(),
-    }
+    let m = match msg.rfind(" at line ") {
+        Some(i) => &msg[..i],
+        None => msg,
+    };
+    m.replace("expected f64", "expected a number")
+        .replace("expected usize", "expected a whole number ≥ 0")
+        .replace("expected u64", "expected a whole number ≥ 0")
+        .replace("expected i64", "expected a whole number")
+        .replace("expected a boolean", "expected true or false")
 }
 
 /// The raw body bytes, with the body limit turned into a 413 problem.

@@ -79,32 +79,36 @@ pub fn prepare(
     catalog: &dyn Resolver,
     limits: &Limits,
 ) -> Result<Prepared, Vec<FieldError>> {
-    let spec = to_spec(req, catalog)?;
+    let (spec, mut errors) = to_spec(req, catalog);
     let engine_limits = scheme::Limits {
         max_points: limits.max_points,
         max_luminaires: limits.max_luminaires,
     };
     let resolve = |name: &str| catalog.surface(name);
-    let scheme = Scheme::new_with(spec, engine_limits, &resolve).map_err(|errs| {
-        errs.into_iter()
-            .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message))
-            .collect::<Vec<_>>()
-    })?;
-    let opts = AssessOptions {
-        standard: req.standard.clone(),
-        ..AssessOptions::default()
-    };
-    compliance::resolve_classes(&scheme, &opts).map_err(|ps| {
-        ps.into_iter()
-            .map(|p| FieldError::new(p.path, p.message))
-            .collect::<Vec<_>>()
-    })?;
-    Ok(Prepared {
-        scheme,
-        standard: req.standard.clone(),
-        name: req.name.clone(),
-        include_grids: req.include_grids.unwrap_or(true),
-    })
+    match Scheme::new_with(spec, engine_limits, &resolve) {
+        Err(errs) => errors.extend(
+            errs.into_iter()
+                .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message)),
+        ),
+        Ok(scheme) => {
+            let opts = AssessOptions {
+                standard: req.standard.clone(),
+                ..AssessOptions::default()
+            };
+            if let Err(ps) = compliance::resolve_classes(&scheme, &opts) {
+                errors.extend(ps.into_iter().map(|p| FieldError::new(p.path, p.message)));
+            }
+            if errors.is_empty() {
+                return Ok(Prepared {
+                    scheme,
+                    standard: req.standard.clone(),
+                    name: req.name.clone(),
+                    include_grids: req.include_grids.unwrap_or(true),
+                });
+            }
+        }
+    }
+    Err(errors)
 }
 
 /// Evaluates a prepared scheme. `ctl` carries the cancel flag (checked inside the engine's

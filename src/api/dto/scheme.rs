@@ -194,6 +194,10 @@ pub struct PhotometryRefDto {
     /// Contents of the tilt file for an inline IES file that says `TILT=<file>`.
     #[serde(default)]
     pub tilt_data: Option<String>,
+    /// Lamp tilt angle, degrees, at which an inline IES file's TILT factor is applied
+    /// (default: no factor). Uploaded files take it as a query parameter of the upload.
+    #[serde(default)]
+    pub lamp_tilt: Option<f64>,
 }
 
 /// Which side a luminaire's street side faces.
@@ -470,11 +474,18 @@ pub trait Resolver {
     fn surface(&self, name: &str) -> Option<Surface>;
 }
 
-/// Converts the request into the engine's spec, or lists every problem with its JSON path.
-pub fn to_spec(
-    req: &SchemeRequest,
-    res: &dyn Resolver,
-) -> Result<scheme::SchemeSpec, Vec<FieldError>> {
+/// Stands in for photometry that could not be resolved, so that the engine can still validate
+/// the rest of the scheme and every problem is reported at once. Never evaluated.
+fn placeholder() -> Arc<Photometry> {
+    static P: std::sync::OnceLock<Arc<Photometry>> = std::sync::OnceLock::new();
+    P.get_or_init(|| Arc::new(Photometry::analytic("unresolved photometry", |_, _| 0.0)))
+        .clone()
+}
+
+/// Converts the request into the engine's spec. Problems found here (unknown ids, unreadable
+/// inline files) come back with their JSON paths next to a spec that uses placeholders, so
+/// the engine's own validation can add its findings; the spec must not be evaluated then.
+pub fn to_spec(req: &SchemeRequest, res: &dyn Resolver) -> (scheme::SchemeSpec, Vec<FieldError>) {
     let mut errors = Vec::new();
     let mut profile = Vec::with_capacity(req.profile.len());
     for (i, s) in req.profile.iter().enumerate() {
@@ -483,13 +494,9 @@ pub fn to_spec(
     let mut rows = Vec::with_capacity(req.rows.len());
     for (i, r) in req.rows.iter().enumerate() {
         let p = format!("rows[{i}]");
-        if let Some(ph) = photometry_of(
-            &r.photometry,
-            r.tilt,
-            &format!("{p}.photometry"),
-            res,
-            &mut errors,
-        ) {
+        let ph = photometry_of(&r.photometry, &format!("{p}.photometry"), res, &mut errors)
+            .unwrap_or_else(placeholder);
+        {
             rows.push(RowSpec {
                 photometry: ph,
                 y_m: r.y,
@@ -521,13 +528,9 @@ pub fn to_spec(
     let mut arrangements = Vec::with_capacity(req.arrangements.len());
     for (i, a) in req.arrangements.iter().enumerate() {
         let p = format!("arrangements[{i}]");
-        if let Some(ph) = photometry_of(
-            &a.photometry,
-            a.tilt,
-            &format!("{p}.photometry"),
-            res,
-            &mut errors,
-        ) {
+        let ph = photometry_of(&a.photometry, &format!("{p}.photometry"), res, &mut errors)
+            .unwrap_or_else(placeholder);
+        {
             let mut row = RowSpec::new(ph, 0.0, a.spacing, a.height);
             row.x_offset_m = a.x_offset;
             row.tilt_deg = a.tilt;
@@ -555,15 +558,13 @@ pub fn to_spec(
         }
     }
     let rules = rules(&req.rules);
-    if !errors.is_empty() {
-        return Err(errors);
-    }
-    Ok(scheme::SchemeSpec {
+    let spec = scheme::SchemeSpec {
         profile,
         rows,
         arrangements,
         rules,
-    })
+    };
+    (spec, errors)
 }
 
 fn strip(s: &StripDto, p: &str, res: &dyn Resolver, errors: &mut Vec<FieldError>) -> StripSpec {
@@ -599,6 +600,14 @@ fn strip(s: &StripDto, p: &str, res: &dyn Resolver, errors: &mut Vec<FieldError>
     }
 }
 
+/// Stands in for a surface that could not be resolved (see `placeholder`).
+fn unresolved_surface() -> SurfaceRef {
+    SurfaceRef::Resolved {
+        name: "unresolved surface".into(),
+        surface: Surface::Lambertian { q: 0.07 },
+    }
+}
+
 fn surface_object(
     o: &SurfaceObjectDto,
     p: &str,
@@ -619,7 +628,7 @@ fn surface_object(
             p,
             "give exactly one of \"name\", \"id\", \"data\" or \"lambertian_q\"",
         ));
-        return SurfaceRef::None;
+        return unresolved_surface();
     }
     if let Some(n) = &o.name {
         return SurfaceRef::Named(n.clone());
@@ -635,7 +644,7 @@ fn surface_object(
                     format!("{p}.id"),
                     format!("no uploaded surface with id \"{id}\" (it may have been evicted; upload it again with POST /v1/surfaces)"),
                 ));
-                SurfaceRef::None
+                unresolved_surface()
             }
         };
     }
@@ -655,7 +664,7 @@ fn surface_object(
                     line: Some(e.line),
                     message: e.message,
                 });
-                SurfaceRef::None
+                unresolved_surface()
             }
         };
     }
@@ -665,7 +674,7 @@ fn surface_object(
             format!("{p}.lambertian_q"),
             format!("must be a luminance coefficient > 0 sr⁻¹, got {q}"),
         ));
-        return SurfaceRef::None;
+        return unresolved_surface();
     }
     SurfaceRef::Resolved {
         name: format!("Lambertian q = {q}"),
@@ -675,7 +684,6 @@ fn surface_object(
 
 fn photometry_of(
     r: &PhotometryRefDto,
-    tilt_deg: f64,
     p: &str,
     res: &dyn Resolver,
     errors: &mut Vec<FieldError>,
@@ -708,7 +716,7 @@ fn photometry_of(
     };
     let opts = ParseOptions {
         tilt_data: r.tilt_data.clone(),
-        tilt_angle_deg: Some(tilt_deg),
+        tilt_angle_deg: r.lamp_tilt,
     };
     match photometry::parse(text, &opts) {
         Ok(parsed) if parsed.photometry.format != want => {

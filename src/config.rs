@@ -60,9 +60,15 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_MAX_COMBINATIONS", default_value_t = 256)]
     pub max_combinations: usize,
 
-    /// Threads of the dedicated calculation pool (0 = one per CPU core).
+    /// Threads of the pool for synchronous work (POST /v1/evaluate, uploads, job validation);
+    /// 0 = one per CPU core.
     #[arg(long, env = "ROADLUX_WORKERS", default_value_t = 0)]
     pub workers: usize,
+
+    /// Threads of the separate pool that runs background jobs, so that long jobs never hold
+    /// up synchronous requests; 0 = one per CPU core.
+    #[arg(long, env = "ROADLUX_JOB_WORKERS", default_value_t = 0)]
+    pub job_workers: usize,
 
     /// Synchronous evaluations (POST /v1/evaluate) allowed in flight at once; more get 503.
     #[arg(long, env = "ROADLUX_MAX_CONCURRENT_EVALUATIONS", default_value_t = 16)]
@@ -118,6 +124,7 @@ impl Default for Limits {
             max_luminaires: 2_000,
             max_combinations: 256,
             workers: 0,
+            job_workers: 0,
             max_concurrent_evaluations: 16,
             request_timeout_s: 10.0,
             job_queue_len: 64,
@@ -135,13 +142,11 @@ impl Default for Limits {
 
 impl Limits {
     pub fn worker_threads(&self) -> usize {
-        if self.workers > 0 {
-            self.workers
-        } else {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(2)
-        }
+        threads_or_cores(self.workers)
+    }
+
+    pub fn job_worker_threads(&self) -> usize {
+        threads_or_cores(self.job_workers)
     }
 
     pub fn request_timeout(&self) -> Duration {
@@ -189,6 +194,16 @@ impl Limits {
             }
         }
         Ok(())
+    }
+}
+
+fn threads_or_cores(n: usize) -> usize {
+    if n > 0 {
+        n
+    } else {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(2)
     }
 }
 

@@ -131,7 +131,12 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
     let local: SocketAddr = listener.local_addr().map_err(|e| e.to_string())?;
     // Tests and scripts read this line to learn the port.
     println!("roadlux listening on http://{local}");
-    tracing::info!(addr = %local, workers = state.pool.threads(), "listening");
+    tracing::info!(
+        addr = %local,
+        workers = state.pool.threads(),
+        job_workers = state.job_pool.threads(),
+        "listening"
+    );
     serve(listener, state, shutdown_signal(), Duration::from_secs(10))
         .await
         .map_err(|e| e.to_string())

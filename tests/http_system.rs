@@ -51,7 +51,7 @@ async fn healthz_readyz_metrics() {
     assert!(text.contains(r#"roadlux_http_request_duration_seconds_count{route="/healthz"} 1"#));
     for name in [
         "roadlux_jobs{status=\"queued\"}",
-        "roadlux_pool_busy",
+        "roadlux_pool_busy{pool=\"jobs\"}",
         "roadlux_evaluations_total{outcome=\"ok\"}",
     ] {
         assert!(text.contains(name), "missing {name}");

@@ -51,7 +51,8 @@ pub struct JobGauges {
     pub done: u64,
     pub failed: u64,
     pub cancelled: u64,
-    pub pool_busy: u64,
+    pub pool_busy_sync: u64,
+    pub pool_busy_jobs: u64,
     pub photometry_entries: u64,
     pub photometry_bytes: u64,
     pub surface_entries: u64,
@@ -170,10 +171,19 @@ impl Metrics {
             let _ = writeln!(out, "roadlux_jobs{{status=\"{name}\"}} {v}");
         }
         out.push_str(
-            "# HELP roadlux_pool_busy Calculations currently executing on the rayon pool.\n",
+            "# HELP roadlux_pool_busy Calculations executing or waiting per rayon pool.\n",
         );
         out.push_str("# TYPE roadlux_pool_busy gauge\n");
-        let _ = writeln!(out, "roadlux_pool_busy {}", jobs.pool_busy);
+        let _ = writeln!(
+            out,
+            "roadlux_pool_busy{{pool=\"sync\"}} {}",
+            jobs.pool_busy_sync
+        );
+        let _ = writeln!(
+            out,
+            "roadlux_pool_busy{{pool=\"jobs\"}} {}",
+            jobs.pool_busy_jobs
+        );
         out.push_str(
             "# HELP roadlux_store_entries Entries in the photometry and surface stores.\n",
         );
@@ -219,7 +229,8 @@ mod tests {
             done: 0,
             failed: 0,
             cancelled: 0,
-            pool_busy: 0,
+            pool_busy_sync: 0,
+            pool_busy_jobs: 0,
             photometry_entries: 0,
             photometry_bytes: 0,
             surface_entries: 0,

@@ -34,7 +34,9 @@ pub type JobResult = Arc<serde_json::Value>;
 pub struct AppState {
     pub limits: Limits,
     pub metrics: Metrics,
+    /// Pool for synchronous work; background jobs run on their own pool inside `jobs`.
     pub pool: Arc<Pool>,
+    pub job_pool: Arc<Pool>,
     /// Permits for synchronous evaluations; each permit moves into its pool job.
     pub eval_permits: Arc<Semaphore>,
     pub jobs: Jobs<JobResult, Problem>,
@@ -47,9 +49,10 @@ pub struct AppState {
 impl AppState {
     pub fn new(limits: Limits) -> Result<Self, String> {
         limits.check()?;
-        let pool = Arc::new(Pool::new(limits.worker_threads())?);
+        let pool = Arc::new(Pool::new(limits.worker_threads(), "roadlux-sync")?);
+        let job_pool = Arc::new(Pool::new(limits.job_worker_threads(), "roadlux-job")?);
         let jobs = Jobs::new(
-            pool.clone(),
+            job_pool.clone(),
             limits.job_queue_len,
             limits.job_concurrency,
             limits.job_max_runtime(),
@@ -61,6 +64,7 @@ impl AppState {
             metrics: Metrics::default(),
             catalog: Catalog::new(&limits),
             pool,
+            job_pool,
             jobs,
             ready: AtomicBool::new(true),
             limits,
@@ -75,7 +79,8 @@ impl AppState {
             done: c.done as u64,
             failed: c.failed as u64,
             cancelled: c.cancelled as u64,
-            pool_busy: self.pool.busy() as u64,
+            pool_busy_sync: self.pool.busy() as u64,
+            pool_busy_jobs: self.job_pool.busy() as u64,
             photometry_entries: self.catalog.photometry.len() as u64,
             photometry_bytes: self.catalog.photometry.bytes() as u64,
             surface_entries: self.catalog.surfaces.len() as u64,

@@ -83,10 +83,11 @@ pub struct Pool {
 }
 
 impl Pool {
-    pub fn new(threads: usize) -> Result<Self, String> {
+    pub fn new(threads: usize, name: &str) -> Result<Self, String> {
+        let name = name.to_string();
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
-            .thread_name(|i| format!("roadlux-calc-{i}"))
+            .thread_name(move |i| format!("{name}-{i}"))
             .build()
             .map_err(|e| format!("cannot start the calculation pool: {e}"))?;
         Ok(Pool {
@@ -147,7 +148,7 @@ mod tests {
 
     #[tokio::test]
     async fn permit_is_released_when_work_ends_not_when_caller_leaves() {
-        let pool = Arc::new(Pool::new(1).unwrap());
+        let pool = Arc::new(Pool::new(1, "test").unwrap());
         let sem = Arc::new(Semaphore::new(1));
         let permit = sem.clone().try_acquire_owned().unwrap();
         let ctl = Ctl::new();
@@ -178,7 +179,7 @@ mod tests {
 
     #[tokio::test]
     async fn panic_becomes_an_error() {
-        let pool = Pool::new(1).unwrap();
+        let pool = Pool::new(1, "test").unwrap();
         let r: Result<(), _> = pool.run(None, || panic!("boom")).await;
         match r {
             Err(PoolError::Panicked(m)) => assert_eq!(m, "boom"),

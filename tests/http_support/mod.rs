@@ -182,3 +182,56 @@ pub fn error_paths(p: &serde_json::Value) -> Vec<String> {
 pub fn repo_file(rel: &str) -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
+
+/// An example scheme from examples/.
+pub fn example(name: &str) -> serde_json::Value {
+    let text = std::fs::read_to_string(repo_file(&format!("examples/{name}.json"))).unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The two-lane example with a very fine grid: seconds of work in a debug build, so that
+/// cancellation and queueing can be observed. `n` longitudinal points, `ppl` per lane.
+pub fn heavy_scheme(n: usize, ppl: usize) -> serde_json::Value {
+    let mut s = example("two-lane-m-class");
+    s["rules"] = serde_json::json!({"n": n, "points_per_lane": ppl});
+    s["include_grids"] = serde_json::json!(false);
+    s
+}
+
+/// Polls GET /v1/jobs/{id} until `done(status)` or the deadline; returns the last body.
+pub async fn wait_job(
+    s: &Server,
+    id: &str,
+    deadline: Duration,
+    done: impl Fn(&str) -> bool,
+) -> serde_json::Value {
+    let t0 = std::time::Instant::now();
+    loop {
+        let v: serde_json::Value = s
+            .get(&format!("/v1/jobs/{id}"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if done(v["status"].as_str().unwrap_or("")) || t0.elapsed() > deadline {
+            return v;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// Waits until /metrics shows no calculation on the pool; returns how long that took.
+pub async fn wait_pool_idle(s: &Server, deadline: Duration) -> Option<Duration> {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < deadline {
+        if s.metric(r#"roadlux_pool_busy{pool="sync"}"#).await == Some(0.0)
+            && s.metric(r#"roadlux_pool_busy{pool="jobs"}"#).await == Some(0.0)
+        {
+            return Some(t0.elapsed());
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    None
+}

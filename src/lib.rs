@@ -9,5 +9,6 @@ pub mod calc;
 pub mod compliance;
 pub mod jobs;
 pub mod photometry;
+pub mod radiance;
 pub mod scheme;
 pub mod surface;

@@ -1,0 +1,380 @@
+//! A road scene in plain geometric terms and its Radiance files. [`super::export`] builds a
+//! [`SceneSpec`] from a validated scheme; this module only writes text.
+
+use super::luminaire::{
+    LUMINAIRE_CAL, PlacedLuminaire, Window, intensity_data_file, luminaire_cal,
+    luminaire_primitives,
+};
+use super::rtable::{AlphaMode, RTABLE_CAL, num, plasdata_material, rtable_cal, rtable_data_file};
+use crate::photometry::IntensityTable;
+use crate::surface::RTable;
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+/// How a strip reflects.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StripMaterial {
+    /// An r-table road (`plasdata`).
+    Table {
+        table: Arc<RTable>,
+        alpha: AlphaMode,
+    },
+    /// A Lambertian surface of reflectance ρ (Radiance `plastic`): L = ρ·E/π, i.e. q = ρ/π.
+    Lambertian { reflectance: f64 },
+}
+
+/// One strip of the cross-section, a rectangle on z = 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneStrip {
+    pub id: String,
+    pub y0: f64,
+    pub y1: f64,
+    pub material: StripMaterial,
+}
+
+/// One luminaire of the scene with what the windows need.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneLuminaire {
+    /// Index into [`SceneSpec::photometries`].
+    pub photometry: usize,
+    pub placed: PlacedLuminaire,
+    /// Height H above the road, m (the windows are in multiples of H).
+    pub height_m: f64,
+}
+
+/// Luminance window in multiples of each luminaire's H (STANDARDS.md §4.4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LuminanceWindow {
+    pub towards_h: f64,
+    pub beyond_h: f64,
+    pub lateral_h: Option<f64>,
+}
+
+/// One luminance calculation: an observer and the points it looks at, in the engine's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LuminanceRun {
+    /// File-safe name (`L_<carriageway>_obs<k>`).
+    pub name: String,
+    /// Eye position, m.
+    pub eye: [f64; 3],
+    /// +1 looking towards +x, −1 towards −x.
+    pub direction: f64,
+    /// Road points (x, y), m.
+    pub points: Vec<[f64; 2]>,
+    pub window: Option<LuminanceWindow>,
+}
+
+/// One horizontal-illuminance calculation on the road (z = 0), in the engine's order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IlluminanceRun {
+    pub name: String,
+    pub points: Vec<[f64; 2]>,
+    /// Radial window in multiples of H; None = every luminaire.
+    pub reach_h: Option<f64>,
+}
+
+/// A complete scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneSpec {
+    pub title: String,
+    /// Length of road modelled, m (x from, x to).
+    pub x_range: (f64, f64),
+    pub strips: Vec<SceneStrip>,
+    /// (file-safe name, table) per distinct photometry.
+    pub photometries: Vec<(String, IntensityTable)>,
+    pub luminaires: Vec<SceneLuminaire>,
+    pub luminance: Vec<LuminanceRun>,
+    pub illuminance: Vec<IlluminanceRun>,
+    /// Radius of each light sphere, m.
+    pub source_radius_m: f64,
+    /// Free text for the README (rules used, state, provenance).
+    pub notes: Vec<String>,
+}
+
+/// rtrace options of `run.sh`: direct light only (no ambient bounce, ambient value 0), no
+/// jitter or source subdivision (the source is sampled at its centre, as the engine's point
+/// source), every source tested, no virtual sources.
+pub const RTRACE_OPTIONS: &str = "-h -ab 0 -av 0 0 0 -dj 0 -ds 0 -dt 0 -dc 1 -dr 0 -lr 1";
+
+/// Make `s` a safe file-name part: ASCII letters, digits, '-' and '_'.
+pub fn safe_name(s: &str) -> String {
+    let t: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if t.is_empty() { "x".into() } else { t }
+}
+
+fn window_tag(w: &Option<LuminanceWindow>, dir: f64) -> String {
+    match w {
+        None => "all".into(),
+        Some(w) => format!(
+            "L{}_{}_{}_{}",
+            if dir > 0.0 { "pos" } else { "neg" },
+            num(w.towards_h),
+            num(w.beyond_h),
+            w.lateral_h.map(num).unwrap_or_else(|| "none".into())
+        )
+        .replace('.', "p")
+        .replace('-', "m"),
+    }
+}
+
+fn reach_tag(r: Option<f64>) -> String {
+    match r {
+        None => "all".into(),
+        Some(r) => format!("E_{}", num(r)).replace('.', "p"),
+    }
+}
+
+/// Write every file of the scene: (relative path, contents).
+pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
+    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+    files.push((RTABLE_CAL.into(), rtable_cal().into_bytes()));
+    files.push((LUMINAIRE_CAL.into(), luminaire_cal().into_bytes()));
+
+    // ---- surfaces and road geometry
+    let mut road = String::new();
+    let _ = writeln!(
+        road,
+        "# road surface of \"{}\": one polygon per strip on z = 0, x {} .. {} m",
+        s.title.replace('\n', " "),
+        num(s.x_range.0),
+        num(s.x_range.1)
+    );
+    let mut tables: Vec<(Arc<RTable>, String)> = Vec::new();
+    for (i, st) in s.strips.iter().enumerate() {
+        let mat = format!("mat_{}_{}", i, safe_name(&st.id));
+        match &st.material {
+            StripMaterial::Table { table, alpha } => {
+                let file = match tables
+                    .iter()
+                    .find(|(t, _)| Arc::ptr_eq(t, table) || **t == **table)
+                {
+                    Some((_, f)) => f.clone(),
+                    None => {
+                        let f = format!("surfaces/{}_{}.dat", tables.len(), safe_name(&table.name));
+                        files.push((f.clone(), rtable_data_file(table).into_bytes()));
+                        tables.push((table.clone(), f.clone()));
+                        f
+                    }
+                };
+                let spec = table
+                    .q0_nominal
+                    .map(|q0| (std::f64::consts::PI * q0).clamp(0.01, 1.0))
+                    .unwrap_or(0.2);
+                road.push_str(&plasdata_material(&mat, &file, table, spec, *alpha));
+            }
+            StripMaterial::Lambertian { reflectance } => {
+                let _ = writeln!(
+                    road,
+                    "# Lambertian, reflectance {rho} (q = rho/pi)\nvoid plastic {mat}\n0\n0\n5 {rho} {rho} {rho} 0 0",
+                    rho = num(*reflectance)
+                );
+            }
+        }
+        let (x0, x1) = s.x_range;
+        let _ = writeln!(
+            road,
+            "\n{mat} polygon strip_{i}_{id}\n0\n0\n12\n  {x0} {y0} 0\n  {x1} {y0} 0\n  {x1} {y1} 0\n  {x0} {y1} 0\n",
+            id = safe_name(&st.id),
+            x0 = num(x0),
+            x1 = num(x1),
+            y0 = num(st.y0),
+            y1 = num(st.y1),
+        );
+    }
+    files.push(("road.rad".into(), road.into_bytes()));
+
+    // ---- photometry data files
+    let mut phot_files = Vec::new();
+    for (name, t) in &s.photometries {
+        let f = format!("photometry/{}.dat", safe_name(name));
+        files.push((f.clone(), intensity_data_file(t, name).into_bytes()));
+        let g = t.gamma_angles();
+        phot_files.push((f, (g[0], g[g.len() - 1]), g.len() == 1));
+    }
+
+    // ---- luminaire files, one per window variant
+    let luminaire_file = |w: &dyn Fn(&SceneLuminaire) -> Window| -> String {
+        let mut out =
+            String::from("# luminaires (brightdata over the engine's intensity tables)\n");
+        for (k, l) in s.luminaires.iter().enumerate() {
+            let (file, gr, one_d) = &phot_files[l.photometry];
+            out.push_str(&luminaire_primitives(
+                &format!("lum{k}"),
+                &l.placed,
+                file,
+                *gr,
+                *one_d,
+                s.source_radius_m,
+                w(l),
+            ));
+        }
+        out
+    };
+    let mut variants: Vec<String> = Vec::new();
+    files.push((
+        "luminaires/all.rad".into(),
+        luminaire_file(&|_| Window::All).into_bytes(),
+    ));
+    variants.push("all".into());
+    for run in &s.luminance {
+        let tag = window_tag(&run.window, run.direction);
+        if variants.contains(&tag) {
+            continue;
+        }
+        let w = run.window.unwrap();
+        let dir = run.direction;
+        files.push((
+            format!("luminaires/{tag}.rad"),
+            luminaire_file(&|l: &SceneLuminaire| {
+                let (lo, hi) = if dir > 0.0 {
+                    (-w.towards_h * l.height_m, w.beyond_h * l.height_m)
+                } else {
+                    (-w.beyond_h * l.height_m, w.towards_h * l.height_m)
+                };
+                Window::Longitudinal {
+                    lo,
+                    hi,
+                    lateral: w.lateral_h.map(|k| k * l.height_m),
+                }
+            })
+            .into_bytes(),
+        ));
+        variants.push(tag);
+    }
+    for run in &s.illuminance {
+        let tag = reach_tag(run.reach_h);
+        if variants.contains(&tag) {
+            continue;
+        }
+        let k = run.reach_h.unwrap();
+        files.push((
+            format!("luminaires/{tag}.rad"),
+            luminaire_file(&|l: &SceneLuminaire| Window::Radial {
+                reach: k * l.height_m,
+            })
+            .into_bytes(),
+        ));
+        variants.push(tag);
+    }
+
+    // ---- points, views, run.sh
+    let mut run = String::new();
+    let _ = write!(
+        run,
+        r#"#!/bin/sh
+# Computes the engine's luminance and illuminance grids with Radiance, direct light only.
+# Needs rtrace, oconv and rcalc on PATH (e.g. `pip install pyradiance`, its bin directory).
+# Results: results/<run>.txt with columns x y value (cd/m2 or lx), in the engine's order.
+set -eu
+cd "$(dirname "$0")"
+if [ -z "${{RAYPATH:-}}" ]; then
+  echo "run.sh: RAYPATH is not set; set it to the Radiance library directory (rayinit.cal)" >&2
+  exit 2
+fi
+RAYPATH=".:$RAYPATH"; export RAYPATH
+RTOPTS="${{RTOPTS:-{opts}}}"
+TO_PHOT='$1=$1;$2=$2;$3=179*(.265*$4+.670*$5+.065*$6)'
+mkdir -p octrees results
+for v in {variants}; do
+  oconv road.rad "luminaires/$v.rad" > "octrees/$v.oct"
+done
+"#,
+        opts = RTRACE_OPTIONS,
+        variants = variants.join(" "),
+    );
+    let mut manifest = String::from("# kind name octree points\n");
+    for l in &s.luminance {
+        let name = safe_name(&l.name);
+        let mut pts = String::new();
+        for p in &l.points {
+            let _ = writeln!(
+                pts,
+                "{} {} {} {} {} {}",
+                num(l.eye[0]),
+                num(l.eye[1]),
+                num(l.eye[2]),
+                num(p[0] - l.eye[0]),
+                num(p[1] - l.eye[1]),
+                num(-l.eye[2])
+            );
+        }
+        files.push((format!("points/{name}.pts"), pts.into_bytes()));
+        let tag = window_tag(&l.window, l.direction);
+        let _ = writeln!(
+            run,
+            "rtrace $RTOPTS -opv octrees/{tag}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
+        );
+        let _ = writeln!(manifest, "luminance {name} {tag} {}", l.points.len());
+        // a view file per observer: towards the middle of its points
+        let (mut cx, mut cy) = (0.0, 0.0);
+        for p in &l.points {
+            cx += p[0];
+            cy += p[1];
+        }
+        let n = l.points.len().max(1) as f64;
+        let (cx, cy) = (cx / n, cy / n);
+        files.push((
+            format!("views/{name}.vf"),
+            format!(
+                "rview -vtv -vp {} {} {} -vd {} {} {} -vu 0 0 1 -vh 24 -vv 12\n",
+                num(l.eye[0]),
+                num(l.eye[1]),
+                num(l.eye[2]),
+                num(cx - l.eye[0]),
+                num(cy - l.eye[1]),
+                num(-l.eye[2])
+            )
+            .into_bytes(),
+        ));
+    }
+    for e in &s.illuminance {
+        let name = safe_name(&e.name);
+        let mut pts = String::new();
+        for p in &e.points {
+            let _ = writeln!(pts, "{} {} 0 0 0 1", num(p[0]), num(p[1]));
+        }
+        files.push((format!("points/{name}.pts"), pts.into_bytes()));
+        let tag = reach_tag(e.reach_h);
+        let _ = writeln!(
+            run,
+            "rtrace -I $RTOPTS -opv octrees/{tag}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
+        );
+        let _ = writeln!(manifest, "illuminance {name} {tag} {}", e.points.len());
+    }
+    files.push(("run.sh".into(), run.into_bytes()));
+    files.push(("manifest.txt".into(), manifest.into_bytes()));
+
+    let mut readme = format!(
+        "Radiance model of \"{}\" exported by roadlux.\n\n\
+         Run:   RAYPATH=<radiance lib dir> sh run.sh      (results/ in the engine's order)\n\
+         Render: oconv road.rad luminaires/all.rad > all.oct; rpict -vf views/<run>.vf -ab 0 all.oct > view.hdr\n\n\
+         road.rad            strips as polygons; r-table roads as plasdata over surfaces/*.dat with {}\n\
+         luminaires/all.rad  every luminaire lights every point (physical scene)\n\
+         luminaires/L*.rad   the engine's luminance window (5H/12H by default, STANDARDS.md 4.4)\n\
+         luminaires/E*.rad   the engine's illuminance window (horizontal distance <= k H)\n\
+         photometry/*.dat    intensity tables (cd, as rated) over (C, gamma) for {}\n\
+         points/*.pts        rtrace input: luminance rays from the observer's eye to each grid point,\n\
+                             illuminance points (x y 0, normal up) for rtrace -I\n\
+         views/*.vf          one view per observer\n\
+         Luminance uses r at the table's reference alpha (EN convention, alpha = 1 deg) unless the\n\
+         material's alpha mode is 1; values are direct light only (-ab 0).\n",
+        s.title.replace('\n', " "),
+        RTABLE_CAL,
+        LUMINAIRE_CAL
+    );
+    for n in &s.notes {
+        readme.push_str(n);
+        readme.push('\n');
+    }
+    files.push(("README.txt".into(), readme.into_bytes()));
+    files
+}

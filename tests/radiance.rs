@@ -1,0 +1,578 @@
+//! Radiance cross-checks. The tests that run rtrace are `#[ignore]`d (they need Radiance);
+//! `.ci/radiance.sh` installs it from pyradiance and runs them with `--include-ignored`.
+//! Radiance is found through `RADIANCE_BIN` (directory holding rtrace) or `PATH`; `RAYPATH`
+//! defaults to `<bin>/../lib`. When a Radiance test is run and Radiance is missing, it fails.
+
+use roadlux::photometry::IntensityTable;
+use roadlux::radiance::{
+    AlphaMode, IlluminanceRun, LuminanceRun, LuminanceWindow, PlacedLuminaire, SceneLuminaire,
+    SceneSpec, SceneStrip, StripMaterial, write_scene,
+};
+use roadlux::surface::{AlphaPlane, RTable};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::Arc;
+
+// ---------------------------------------------------------------- Radiance runner
+
+fn radiance_bin() -> PathBuf {
+    if let Ok(b) = std::env::var("RADIANCE_BIN") {
+        let p = PathBuf::from(b);
+        assert!(
+            p.join("rtrace").exists(),
+            "RADIANCE_BIN={} has no rtrace",
+            p.display()
+        );
+        return p;
+    }
+    let path = std::env::var("PATH").unwrap_or_default();
+    for d in std::env::split_paths(&path) {
+        if d.join("rtrace").exists() {
+            return d;
+        }
+    }
+    panic!("Radiance not found: set RADIANCE_BIN or put rtrace on PATH (.ci/radiance.sh does)");
+}
+
+fn raypath(bin: &Path) -> String {
+    if let Ok(r) = std::env::var("RAYPATH") {
+        return r;
+    }
+    let lib = bin.join("../lib");
+    assert!(
+        lib.join("rayinit.cal").exists(),
+        "RAYPATH unset and {} has no rayinit.cal",
+        lib.display()
+    );
+    lib.to_string_lossy().into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("roadlux-radiance-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Write the files into a fresh directory, run `run.sh`, return results per run name.
+fn run_export(
+    name: &str,
+    files: &[(String, Vec<u8>)],
+) -> std::collections::BTreeMap<String, Vec<[f64; 3]>> {
+    let bin = radiance_bin();
+    let dir = scratch(name);
+    for (p, b) in files {
+        let f = dir.join(p);
+        std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+        std::fs::write(&f, b).unwrap();
+    }
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let out = Command::new("sh")
+        .arg(dir.join("run.sh"))
+        .env("PATH", path)
+        .env("RAYPATH", raypath(&bin))
+        .output()
+        .expect("sh run.sh");
+    assert!(
+        out.status.success(),
+        "run.sh failed in {}:\n{}",
+        dir.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut res = std::collections::BTreeMap::new();
+    let manifest = std::fs::read_to_string(dir.join("manifest.txt")).unwrap();
+    for line in manifest.lines().filter(|l| !l.starts_with('#')) {
+        let f: Vec<&str> = line.split_whitespace().collect();
+        let txt =
+            std::fs::read_to_string(dir.join("results").join(format!("{}.txt", f[1]))).unwrap();
+        let rows: Vec<[f64; 3]> = txt
+            .lines()
+            .map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [v[0], v[1], v[2]]
+            })
+            .collect();
+        assert_eq!(
+            rows.len(),
+            f[3].parse::<usize>().unwrap(),
+            "{}: row count",
+            f[1]
+        );
+        res.insert(f[1].to_string(), rows);
+    }
+    res
+}
+
+// ---------------------------------------------------------------- fixtures
+
+fn fixture(p: &str) -> String {
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/radiance")
+            .join(p),
+    )
+    .unwrap()
+}
+
+/// A CSV r-table (r × 10⁴, rows tan ε, columns β) as an RTable.
+fn csv_table(name: &str) -> RTable {
+    let txt = fixture(&format!("{name}.csv"));
+    let mut lines = txt.lines();
+    let beta: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .skip(1)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let (mut tan, mut r) = (Vec::new(), Vec::new());
+    for l in lines.filter(|l| !l.trim().is_empty()) {
+        let mut it = l.split(',');
+        tan.push(it.next().unwrap().parse::<f64>().unwrap());
+        r.extend(it.map(|v| v.parse::<f64>().unwrap() * 1e-4));
+    }
+    let mut t = RTable::new(name, tan, beta, vec![AlphaPlane { alpha_deg: 1.0, r }]).unwrap();
+    t.q0_nominal = Some(0.07);
+    t
+}
+
+/// r × 10⁴ at a node of the CSV (row tan ε, column β), read directly from the fixture.
+fn csv_cell(name: &str, tan: f64, beta: f64) -> f64 {
+    let txt = fixture(&format!("{name}.csv"));
+    let mut lines = txt.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = head
+        .iter()
+        .position(|h| h.parse::<f64>().ok() == Some(beta))
+        .unwrap();
+    for l in lines {
+        let v: Vec<&str> = l.split(',').collect();
+        if v[0].parse::<f64>().unwrap() == tan {
+            return v[col].parse().unwrap();
+        }
+    }
+    panic!("no cell {tan} {beta}");
+}
+
+fn isotropic(cd: f64) -> IntensityTable {
+    IntensityTable::new(vec![0.0], vec![0.0, 180.0], vec![cd, cd]).unwrap()
+}
+
+fn one_luminaire_scene(
+    title: &str,
+    table: IntensityTable,
+    placed: PlacedLuminaire,
+    material: StripMaterial,
+    luminance: Vec<LuminanceRun>,
+    illuminance: Vec<IlluminanceRun>,
+) -> SceneSpec {
+    let h = placed.position[2];
+    SceneSpec {
+        title: title.into(),
+        x_range: (-300.0, 300.0),
+        strips: vec![SceneStrip {
+            id: "road".into(),
+            y0: -100.0,
+            y1: 100.0,
+            material,
+        }],
+        photometries: vec![("lum".into(), table)],
+        luminaires: vec![SceneLuminaire {
+            photometry: 0,
+            placed,
+            height_m: h,
+        }],
+        luminance,
+        illuminance,
+        source_radius_m: 0.01,
+        notes: vec![],
+    }
+}
+
+fn at_origin(h: f64) -> PlacedLuminaire {
+    PlacedLuminaire {
+        position: [0.0, 0.0, h],
+        rotation_deg: 0.0,
+        tilt_deg: 0.0,
+        multiplier: 1.0,
+    }
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    if b == 0.0 {
+        a.abs()
+    } else {
+        (a - b).abs() / b.abs()
+    }
+}
+
+// ---------------------------------------------------------------- file-level tests (no Radiance)
+
+#[test]
+fn rtable_data_file_has_tan_axis_first_and_values_in_table_order() {
+    let t = csv_table("R3");
+    let s = roadlux::radiance::rtable::rtable_data_file(&t);
+    let body: Vec<&str> = s.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(body[0], "2");
+    // first axis: the 29 tan ε values (fix 2 and 3 of the talk), second: the 20 β values
+    let a1: Vec<f64> = body[1]
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let a2: Vec<f64> = body[2]
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(&a1[..3], &[0.0, 0.0, 29.0]);
+    assert_eq!(a1[3 + 28], 12.0);
+    assert_eq!(a1[3 + 9], 2.5);
+    assert_eq!(&a2[..3], &[0.0, 0.0, 20.0]);
+    assert_eq!(a2[3 + 19], 180.0);
+    // row tan ε = 0.25 is the second value row and equals the CSV row
+    let row: Vec<f64> = body[4]
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(row.len(), 20);
+    assert_eq!(row[0], csv_cell("R3", 0.25, 0.0));
+    assert_eq!(row[19], csv_cell("R3", 0.25, 180.0));
+    assert_eq!(body.len(), 3 + 29);
+}
+
+#[test]
+fn multi_plane_table_is_3d_without_padding() {
+    let tan = vec![0.0, 1.0];
+    let beta = vec![0.0, 180.0];
+    let planes = vec![
+        AlphaPlane {
+            alpha_deg: 1.0,
+            r: vec![0.01, 0.02, 0.03, 0.04],
+        },
+        AlphaPlane {
+            alpha_deg: 3.0,
+            r: vec![0.05, 0.06, 0.07, 0.08],
+        },
+    ];
+    let t = RTable::new("two", tan, beta, planes).unwrap();
+    let s = roadlux::radiance::rtable::rtable_data_file(&t);
+    let body: Vec<&str> = s.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(body[0], "3");
+    assert_eq!(body[1], "0 0 2 1 3");
+    assert_eq!(body[4], "100 200");
+    assert_eq!(body[2], "0 0 2 0 1");
+    assert_eq!(body[7], "700 800");
+    assert_eq!(body.len(), 8);
+}
+
+#[test]
+fn luminaire_data_file_is_c_major() {
+    let t = IntensityTable::new(
+        vec![0.0, 90.0, 180.0, 270.0],
+        vec![0.0, 45.0, 90.0],
+        (0..12).map(|i| i as f64).collect(),
+    )
+    .unwrap();
+    let s = roadlux::radiance::luminaire::intensity_data_file(&t, "t");
+    let body: Vec<&str> = s.lines().filter(|l| !l.starts_with('#')).collect();
+    assert_eq!(body[0], "2");
+    assert_eq!(body[1], "0 0 5");
+    assert_eq!(body[2], "0 90 180 270 360");
+    assert_eq!(body[3], "0 0 3");
+    assert_eq!(body[4], "0 45 90");
+    assert_eq!(body[5], "0 1 2");
+    assert_eq!(body[8], "9 10 11");
+    // closing plane C = 360 repeats C = 0
+    assert_eq!(body[9], "0 1 2");
+}
+
+// ---------------------------------------------------------------- rtrace against closed forms
+
+fn lum_run(name: &str, eye: [f64; 2], points: Vec<[f64; 2]>) -> LuminanceRun {
+    LuminanceRun {
+        name: name.into(),
+        eye: [eye[0], eye[1], 1.5],
+        direction: 1.0,
+        points,
+        window: None,
+    }
+}
+
+/// A point at horizontal distance `tan·H` from the foot of a luminaire at the origin, seen by an
+/// observer 60 m back along +x, with the plan angle β between observer → point and
+/// point → foot (STANDARDS.md §1.3).
+fn point_at(beta_deg: f64, tan: f64, h: f64) -> ([f64; 2], [f64; 2]) {
+    let b = beta_deg.to_radians();
+    let d = tan * h;
+    let p = [-d * b.cos(), -d * b.sin()];
+    (p, [p[0] - 60.0, p[1]])
+}
+
+fn bilinear_cells(name: &str, t0: f64, t1: f64, ft: f64, b0: f64, b1: f64, fb: f64) -> f64 {
+    let c = |t, b| csv_cell(name, t, b);
+    let a = c(t0, b0) + (c(t0, b1) - c(t0, b0)) * fb;
+    let e = c(t1, b0) + (c(t1, b1) - c(t1, b0)) * fb;
+    (a + (e - a) * ft) * 1e-4
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn rtrace_road_luminance_matches_table_r_on_and_between_nodes() {
+    for (name, expected) in [
+        // TESTCASES.md A2: I = 1000 cd, H = 10 m, L = I·r/H²
+        ("R3", [0.2940, 0.3620, 0.1000, 0.1000, 0.3260]),
+        ("C2", [0.3290, 0.3720, 0.1280, 0.1300, 0.3180]),
+    ] {
+        let mut runs = vec![
+            lum_run(
+                "a2_axis",
+                [-60.0, 0.0],
+                vec![[0.0, 0.0], [-10.0, 0.0], [10.0, 0.0], [-20.0, 0.0]],
+            ),
+            lum_run("a2_lateral", [-60.0, 10.0], vec![[0.0, 10.0]]),
+        ];
+        // off-node points: r from the four surrounding cells (bilinear in β and tan ε, §3.2)
+        let off = [
+            (
+                7.5,
+                0.375,
+                bilinear_cells(name, 0.25, 0.5, 0.5, 5.0, 10.0, 0.5),
+            ),
+            (
+                100.0,
+                3.2,
+                bilinear_cells(name, 3.0, 3.5, 0.4, 90.0, 105.0, 2.0 / 3.0),
+            ),
+            (
+                0.0,
+                11.75,
+                bilinear_cells(name, 11.5, 12.0, 0.5, 0.0, 2.0, 0.0),
+            ),
+            (0.0, 12.5, 0.0), // beyond the table: r = 0 (§3.3; fix 4 of the talk)
+        ];
+        let mut off_expected = Vec::new();
+        for (k, (b, t, r)) in off.iter().enumerate() {
+            let (p, eye) = point_at(*b, *t, 10.0);
+            runs.push(lum_run(&format!("off{k}"), eye, vec![p]));
+            off_expected.push(10.0 * r);
+        }
+        // β = 210° folds to 150° (r(β) = r(360° − β))
+        let (p, eye) = point_at(210.0, 1.0, 10.0);
+        runs.push(lum_run("fold", eye, vec![p]));
+        let fold_expected = 10.0 * csv_cell(name, 1.0, 150.0) * 1e-4;
+
+        let table = Arc::new(csv_table(name));
+        let scene = one_luminaire_scene(
+            name,
+            isotropic(1000.0),
+            at_origin(10.0),
+            StripMaterial::Table {
+                table,
+                alpha: AlphaMode::Reference,
+            },
+            runs,
+            vec![],
+        );
+        let res = run_export(&format!("rtable-{name}"), &write_scene(&scene));
+        let mut got: Vec<f64> = res["a2_axis"].iter().map(|r| r[2]).collect();
+        got.insert(3, res["a2_lateral"][0][2]);
+        for (g, e) in got.iter().zip(expected) {
+            println!("{name} A2: radiance {g:.6} expected {e:.6}");
+            assert!(rel(*g, e) < 1e-4, "{name}: {g} vs {e}");
+        }
+        for (k, e) in off_expected.iter().enumerate() {
+            let g = res[&format!("off{k}")][0][2];
+            println!("{name} off-node {k}: radiance {g:.6} expected {e:.6}");
+            assert!(
+                if *e == 0.0 {
+                    g == 0.0
+                } else {
+                    rel(g, *e) < 1e-4
+                },
+                "{name} off{k}: {g} vs {e}"
+            );
+        }
+        let g = res["fold"][0][2];
+        assert!(
+            rel(g, fold_expected) < 1e-4,
+            "{name} fold: {g} vs {fold_expected}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn rtrace_illuminance_and_lambertian_identity() {
+    // TESTCASES.md A1 (E = I cos³ε / H²) and A3 (Lambertian: L = Q·E, Q = ρ/π)
+    let pts = vec![[0.0, 0.0], [-10.0, 0.0], [0.0, 10.0], [-20.0, 0.0]];
+    let e_expected = [10.0, 3.5355339, 3.5355339, 0.8944272];
+    let scene = one_luminaire_scene(
+        "A1",
+        isotropic(1000.0),
+        at_origin(10.0),
+        StripMaterial::Lambertian { reflectance: 0.2 },
+        vec![lum_run(
+            "lamb",
+            [-60.0, 0.0],
+            vec![[-10.0, 0.0], [-20.0, 0.0]],
+        )],
+        vec![IlluminanceRun {
+            name: "e".into(),
+            points: pts,
+            reach_h: None,
+        }],
+    );
+    let res = run_export("a1", &write_scene(&scene));
+    for (g, e) in res["e"].iter().zip(e_expected) {
+        println!("E: radiance {:.6} expected {e:.6}", g[2]);
+        assert!(rel(g[2], e) < 1e-4, "{} vs {e}", g[2]);
+    }
+    let q = 0.2 / std::f64::consts::PI;
+    for (g, e) in res["lamb"].iter().zip([3.5355339 * q, 0.8944272 * q]) {
+        assert!(rel(g[2], e) < 1e-4, "{} vs {e}", g[2]);
+    }
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn rtrace_rotated_tilted_asymmetric_luminaire() {
+    // An asymmetric analytic table; expected E from the frame recipe of STANDARDS.md §1.2
+    // written out here, the table's bilinear look-up and E = I·H/d³ (§2).
+    let table = IntensityTable::from_fn(5.0, 2.5, |c, g| {
+        1000.0 * (1.0 + 0.6 * c.to_radians().cos() * g.to_radians().sin()) + 4.0 * g + 0.5 * c
+    });
+    let (psi, delta, h) = (30.0_f64, 10.0_f64, 10.0);
+    let placed = PlacedLuminaire {
+        position: [2.0, 1.0, h],
+        rotation_deg: psi,
+        tilt_deg: delta,
+        multiplier: 0.8,
+    };
+    let pts = vec![
+        [5.0, 3.0],
+        [-7.0, 12.0],
+        [20.0, -4.0],
+        [2.0, 1.0],
+        [-3.0, -9.0],
+        [2.5, 30.0],
+    ];
+    let (sp, cp) = psi.to_radians().sin_cos();
+    let (sd, cd) = delta.to_radians().sin_cos();
+    let e0 = [cp, sp, 0.0];
+    let e90 = [-sp * cd, cp * cd, sd];
+    let n = [-sp * sd, cp * sd, -cd];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let expected: Vec<f64> = pts
+        .iter()
+        .map(|p| {
+            let v = [p[0] - 2.0, p[1] - 1.0, -h];
+            let d = dot(v, v).sqrt();
+            let gamma = (dot(v, n) / d).clamp(-1.0, 1.0).acos().to_degrees();
+            let c = dot(v, e90).atan2(dot(v, e0)).to_degrees().rem_euclid(360.0);
+            0.8 * table.intensity(c, gamma) * h / (d * d * d)
+        })
+        .collect();
+    let scene = one_luminaire_scene(
+        "rot",
+        table,
+        placed,
+        StripMaterial::Lambertian { reflectance: 0.2 },
+        vec![],
+        vec![IlluminanceRun {
+            name: "e".into(),
+            points: pts,
+            reach_h: None,
+        }],
+    );
+    let res = run_export("rot", &write_scene(&scene));
+    for (g, e) in res["e"].iter().zip(&expected) {
+        println!("rotated: radiance {:.6} expected {e:.6}", g[2]);
+        assert!(rel(g[2], *e) < 1e-4, "{} vs {e}", g[2]);
+    }
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn rtrace_windows_select_luminaires_like_the_engine() {
+    // Luminaire A at x = 0, B at x = 121 (beyond 12H = 120 m of the point at x = 0 for an observer
+    // looking +x, and beyond the 5H = 50 m illuminance reach): with the windows only A counts.
+    let h = 10.0;
+    let lum = |x: f64| SceneLuminaire {
+        photometry: 0,
+        placed: PlacedLuminaire {
+            position: [x, 0.0, h],
+            rotation_deg: 0.0,
+            tilt_deg: 0.0,
+            multiplier: 1.0,
+        },
+        height_m: h,
+    };
+    let win = LuminanceWindow {
+        towards_h: 5.0,
+        beyond_h: 12.0,
+        lateral_h: None,
+    };
+    let mut scene = one_luminaire_scene(
+        "win",
+        isotropic(1000.0),
+        at_origin(h),
+        StripMaterial::Lambertian { reflectance: 0.2 },
+        vec![
+            LuminanceRun {
+                window: Some(win),
+                ..lum_run("lw", [-60.0, 0.0], vec![[0.0, 0.0], [2.0, 0.0]])
+            },
+            lum_run("la", [-60.0, 0.0], vec![[0.0, 0.0], [2.0, 0.0]]),
+        ],
+        vec![
+            IlluminanceRun {
+                name: "ew".into(),
+                points: vec![[0.0, 0.0], [-71.0, 0.0]],
+                reach_h: Some(5.0),
+            },
+            IlluminanceRun {
+                name: "ea".into(),
+                points: vec![[0.0, 0.0]],
+                reach_h: None,
+            },
+        ],
+    );
+    scene.luminaires = vec![lum(0.0), lum(121.0), lum(-50.0)];
+    let res = run_export("win", &write_scene(&scene));
+    let q = 0.2 / std::f64::consts::PI;
+    let e = |dx: f64| 1000.0 * h / (dx * dx + h * h).powf(1.5);
+    // window: point 0 sees A (0) and the luminaire 50 m = 5H towards the observer, not B (121 m);
+    // point 2: B at 119 m ≤ 12H is in, the one at −52 m (> 5H towards the observer) is out.
+    let lw = [q * (e(0.0) + e(50.0)), q * (e(2.0) + e(119.0))];
+    let la = [
+        q * (e(0.0) + e(50.0) + e(121.0)),
+        q * (e(2.0) + e(52.0) + e(119.0)),
+    ];
+    for (k, ex) in lw.iter().enumerate() {
+        assert!(
+            rel(res["lw"][k][2], *ex) < 1e-4,
+            "lw{k}: {} vs {ex}",
+            res["lw"][k][2]
+        );
+        assert!(
+            rel(res["la"][k][2], la[k]) < 1e-4,
+            "la{k}: {} vs {}",
+            res["la"][k][2],
+            la[k]
+        );
+    }
+    // illuminance reach 5H radial: point 0 sees A and the one at −50 (= 5H, included); point −71
+    // sees nothing within 50 m except the one at −50 (21 m).
+    let ew = [e(0.0) + e(50.0), e(21.0)];
+    for (k, ex) in ew.iter().enumerate() {
+        assert!(
+            rel(res["ew"][k][2], *ex) < 1e-4,
+            "ew{k}: {} vs {ex}",
+            res["ew"][k][2]
+        );
+    }
+    assert!(rel(res["ea"][0][2], e(0.0) + e(50.0) + e(121.0)) < 1e-4);
+}

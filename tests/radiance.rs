@@ -298,6 +298,7 @@ fn lum_run(name: &str, eye: [f64; 2], points: Vec<[f64; 2]>) -> LuminanceRun {
         direction: 1.0,
         points,
         window: None,
+        real_alpha: false,
     }
 }
 

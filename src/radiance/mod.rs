@@ -12,10 +12,12 @@
 //!   `rtrace -I` at the illuminance points, results in the engine's order.
 //!
 //! Engine module: plain text generation, no I/O.
+pub mod export;
 pub mod luminaire;
 pub mod rtable;
 pub mod scene;
 
+pub use export::{ExportError, ExportOptions, export, luminance_run_name, scene_of};
 pub use luminaire::{PlacedLuminaire, Window};
 pub use rtable::AlphaMode;
 pub use scene::{

@@ -62,6 +62,8 @@ pub struct LuminanceRun {
     /// Road points (x, y), m.
     pub points: Vec<[f64; 2]>,
     pub window: Option<LuminanceWindow>,
+    /// Use r at the real observation angle (multi-plane tables) instead of the reference plane.
+    pub real_alpha: bool,
 }
 
 /// One horizontal-illuminance calculation on the road (z = 0), in the engine's order.
@@ -71,6 +73,10 @@ pub struct IlluminanceRun {
     pub points: Vec<[f64; 2]>,
     /// Radial window in multiples of H; None = every luminaire.
     pub reach_h: Option<f64>,
+    /// Height of the measuring points above the road, m (0 = on the road).
+    pub height_m: f64,
+    /// Normal of the measuring plane (unit vector): (0, 0, 1) horizontal, (±1, 0, 0) vertical.
+    pub normal: [f64; 3],
 }
 
 /// A complete scene.
@@ -140,57 +146,14 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
     files.push((LUMINAIRE_CAL.into(), luminaire_cal().into_bytes()));
 
     // ---- surfaces and road geometry
-    let mut road = String::new();
-    let _ = writeln!(
-        road,
-        "# road surface of \"{}\": one polygon per strip on z = 0, x {} .. {} m",
-        s.title.replace('\n', " "),
-        num(s.x_range.0),
-        num(s.x_range.1)
-    );
     let mut tables: Vec<(Arc<RTable>, String)> = Vec::new();
-    for (i, st) in s.strips.iter().enumerate() {
-        let mat = format!("mat_{}_{}", i, safe_name(&st.id));
-        match &st.material {
-            StripMaterial::Table { table, alpha } => {
-                let file = match tables
-                    .iter()
-                    .find(|(t, _)| Arc::ptr_eq(t, table) || **t == **table)
-                {
-                    Some((_, f)) => f.clone(),
-                    None => {
-                        let f = format!("surfaces/{}_{}.dat", tables.len(), safe_name(&table.name));
-                        files.push((f.clone(), rtable_data_file(table).into_bytes()));
-                        tables.push((table.clone(), f.clone()));
-                        f
-                    }
-                };
-                let spec = table
-                    .q0_nominal
-                    .map(|q0| (std::f64::consts::PI * q0).clamp(0.01, 1.0))
-                    .unwrap_or(0.2);
-                road.push_str(&plasdata_material(&mat, &file, table, spec, *alpha));
-            }
-            StripMaterial::Lambertian { reflectance } => {
-                let _ = writeln!(
-                    road,
-                    "# Lambertian, reflectance {rho} (q = rho/pi)\nvoid plastic {mat}\n0\n0\n5 {rho} {rho} {rho} 0 0",
-                    rho = num(*reflectance)
-                );
-            }
-        }
-        let (x0, x1) = s.x_range;
-        let _ = writeln!(
-            road,
-            "\n{mat} polygon strip_{i}_{id}\n0\n0\n12\n  {x0} {y0} 0\n  {x1} {y0} 0\n  {x1} {y1} 0\n  {x0} {y1} 0\n",
-            id = safe_name(&st.id),
-            x0 = num(x0),
-            x1 = num(x1),
-            y0 = num(st.y0),
-            y1 = num(st.y1),
-        );
-    }
+    let road = road_file(s, None, &mut tables, &mut files);
     files.push(("road.rad".into(), road.into_bytes()));
+    let needs_alpha = s.luminance.iter().any(|l| l.real_alpha);
+    if needs_alpha {
+        let road = road_file(s, Some(AlphaMode::Real), &mut tables, &mut files);
+        files.push(("road_alpha.rad".into(), road.into_bytes()));
+    }
 
     // ---- photometry data files
     let mut phot_files = Vec::new();
@@ -284,13 +247,22 @@ RAYPATH=".:$RAYPATH"; export RAYPATH
 RTOPTS="${{RTOPTS:-{opts}}}"
 TO_PHOT='$1=$1;$2=$2;$3=179*(.265*$4+.670*$5+.065*$6)'
 mkdir -p octrees results
-for v in {variants}; do
-  oconv road.rad "luminaires/$v.rad" > "octrees/$v.oct"
-done
 "#,
         opts = RTRACE_OPTIONS,
-        variants = variants.join(" "),
     );
+    let mut octrees: Vec<(String, String)> = Vec::new();
+    let mut octree = |run: &mut String, road: &str, lum: &str| -> String {
+        let name = format!("{road}_{lum}");
+        if !octrees.iter().any(|(r, l)| r == road && l == lum) {
+            let _ = writeln!(
+                run,
+                "oconv {road}.rad luminaires/{lum}.rad > octrees/{name}.oct"
+            );
+            octrees.push((road.to_string(), lum.to_string()));
+        }
+        name
+    };
+    octree(&mut run, "road", "all");
     let mut manifest = String::from("# kind name octree points\n");
     for l in &s.luminance {
         let name = safe_name(&l.name);
@@ -309,9 +281,14 @@ done
         }
         files.push((format!("points/{name}.pts"), pts.into_bytes()));
         let tag = window_tag(&l.window, l.direction);
+        let oct = octree(
+            &mut run,
+            if l.real_alpha { "road_alpha" } else { "road" },
+            &tag,
+        );
         let _ = writeln!(
             run,
-            "rtrace $RTOPTS -opv octrees/{tag}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
+            "rtrace $RTOPTS -opv octrees/{oct}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
         );
         let _ = writeln!(manifest, "luminance {name} {tag} {}", l.points.len());
         // a view file per observer: towards the middle of its points
@@ -340,13 +317,23 @@ done
         let name = safe_name(&e.name);
         let mut pts = String::new();
         for p in &e.points {
-            let _ = writeln!(pts, "{} {} 0 0 0 1", num(p[0]), num(p[1]));
+            let _ = writeln!(
+                pts,
+                "{} {} {} {} {} {}",
+                num(p[0]),
+                num(p[1]),
+                num(e.height_m),
+                num(e.normal[0]),
+                num(e.normal[1]),
+                num(e.normal[2])
+            );
         }
         files.push((format!("points/{name}.pts"), pts.into_bytes()));
         let tag = reach_tag(e.reach_h);
+        let oct = octree(&mut run, "road", &tag);
         let _ = writeln!(
             run,
-            "rtrace -I $RTOPTS -opv octrees/{tag}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
+            "rtrace -I $RTOPTS -opv octrees/{oct}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
         );
         let _ = writeln!(manifest, "illuminance {name} {tag} {}", e.points.len());
     }
@@ -377,4 +364,75 @@ done
     }
     files.push(("README.txt".into(), readme.into_bytes()));
     files
+}
+
+/// road.rad: one polygon per strip and its material; r-table data files are added to `files`
+/// once per distinct table. `alpha` overrides the α mode of every r-table material.
+fn road_file(
+    s: &SceneSpec,
+    alpha_override: Option<AlphaMode>,
+    tables: &mut Vec<(Arc<RTable>, String)>,
+    files: &mut Vec<(String, Vec<u8>)>,
+) -> String {
+    let mut road = String::new();
+    let _ = writeln!(
+        road,
+        "# road surface of \"{}\": one polygon per strip on z = 0, x {} .. {} m{}",
+        s.title.replace('\n', " "),
+        num(s.x_range.0),
+        num(s.x_range.1),
+        if alpha_override == Some(AlphaMode::Real) {
+            "; r at the real observation angle"
+        } else {
+            ""
+        }
+    );
+    for (i, st) in s.strips.iter().enumerate() {
+        let mat = format!("mat_{}_{}", i, safe_name(&st.id));
+        match &st.material {
+            StripMaterial::Table { table, alpha } => {
+                let file = match tables
+                    .iter()
+                    .find(|(t, _)| Arc::ptr_eq(t, table) || **t == **table)
+                {
+                    Some((_, f)) => f.clone(),
+                    None => {
+                        let f = format!("surfaces/{}_{}.dat", tables.len(), safe_name(&table.name));
+                        files.push((f.clone(), rtable_data_file(table).into_bytes()));
+                        tables.push((table.clone(), f.clone()));
+                        f
+                    }
+                };
+                let spec = table
+                    .q0_nominal
+                    .map(|q0| (std::f64::consts::PI * q0).clamp(0.01, 1.0))
+                    .unwrap_or(0.2);
+                road.push_str(&plasdata_material(
+                    &mat,
+                    &file,
+                    table,
+                    spec,
+                    alpha_override.unwrap_or(*alpha),
+                ));
+            }
+            StripMaterial::Lambertian { reflectance } => {
+                let _ = writeln!(
+                    road,
+                    "# Lambertian, reflectance {rho} (q = rho/pi)\nvoid plastic {mat}\n0\n0\n5 {rho} {rho} {rho} 0 0",
+                    rho = num(*reflectance)
+                );
+            }
+        }
+        let (x0, x1) = s.x_range;
+        let _ = writeln!(
+            road,
+            "\n{mat} polygon strip_{i}_{id}\n0\n0\n12\n  {x0} {y0} 0\n  {x1} {y0} 0\n  {x1} {y1} 0\n  {x0} {y1} 0\n",
+            id = safe_name(&st.id),
+            x0 = num(x0),
+            x1 = num(x1),
+            y0 = num(st.y0),
+            y1 = num(st.y1),
+        );
+    }
+    road
 }

@@ -1,0 +1,340 @@
+//! From a validated [`Scheme`] to the Radiance scene: the same strips, luminaires (position,
+//! rotation, tilt, flux factor, MF), observers, grids and luminaire windows as
+//! [`crate::calc::evaluate`], so `run.sh` reproduces the engine's grids point by point.
+
+use super::luminaire::PlacedLuminaire;
+use super::rtable::AlphaMode;
+use super::scene::{
+    IlluminanceRun, LuminanceRun, LuminanceWindow, SceneLuminaire, SceneSpec, SceneStrip,
+    StripMaterial, safe_name, write_scene,
+};
+use crate::calc::{luminance_points_across, observers_of};
+use crate::photometry::Photometry;
+use crate::scheme::{
+    Direction, Scheme, State, StripKind, centred_points, illuminance_n_across, k_span,
+};
+use crate::surface::Surface;
+use std::sync::Arc;
+
+/// Export choices; the defaults reproduce the engine's maintained EN 13201 grids.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportOptions {
+    /// Installation state of the intensities: maintained (× f_Φ × MF, the EN figures, default)
+    /// or initial (× f_Φ).
+    pub state: State,
+    /// Reflectance of strips without a surface of their own (Lambertian `plastic`) [0.2].
+    pub default_reflectance: f64,
+    /// Apply the engine's luminaire windows (STANDARDS.md §4.4) in the computed runs [true].
+    /// Without them every exported luminaire lights every point (a physical scene).
+    pub engine_windows: bool,
+    /// Also export luminance runs at the real observation angle for r-tables with several α
+    /// planes (the engine's informative `grid_real_alpha`) [true].
+    pub real_alpha_runs: bool,
+    /// Radius of the light spheres, m [0.01]; the engine's point source is the limit R → 0.
+    pub source_radius_m: f64,
+    /// Extra road length modelled beyond the luminaires and observers, m [20].
+    pub margin_m: f64,
+}
+
+impl Default for ExportOptions {
+    fn default() -> Self {
+        Self {
+            state: State::Maintained,
+            default_reflectance: 0.2,
+            engine_windows: true,
+            real_alpha_runs: true,
+            source_radius_m: 0.01,
+            margin_m: 20.0,
+        }
+    }
+}
+
+/// Why an export was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExportError {
+    /// Field the problem belongs to (JSON-style path).
+    pub path: String,
+    pub message: String,
+}
+
+impl std::fmt::Display for ExportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.path, self.message)
+    }
+}
+impl std::error::Error for ExportError {}
+
+/// Names of the luminance runs of one observer: `L_<carriageway>_obs<k>` (and `…_alpha` for the
+/// real-α run); illuminance: `E_<strip>`, `Ev_<strip>_pos_x` / `_neg_x` (vertical planes at
+/// the vertical-plane height facing +x / −x), `E_<carriageway>_eir_{lo,hi}_{out,in}`.
+pub fn luminance_run_name(carriageway: &str, observer: usize) -> String {
+    format!("L_{}_obs{}", safe_name(carriageway), observer)
+}
+
+/// Build the scene description of `scheme` (no files yet).
+pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, ExportError> {
+    if !(opt.source_radius_m.is_finite() && opt.source_radius_m > 0.0 && opt.source_radius_m < 1.0)
+    {
+        return Err(ExportError {
+            path: "source_radius".into(),
+            message: format!("must lie in (0, 1) m, got {}", opt.source_radius_m),
+        });
+    }
+    if !(opt.default_reflectance.is_finite() && (0.0..=1.0).contains(&opt.default_reflectance)) {
+        return Err(ExportError {
+            path: "default_reflectance".into(),
+            message: format!("must lie in [0, 1], got {}", opt.default_reflectance),
+        });
+    }
+    let rules = &scheme.rules;
+    let field = scheme.field;
+    let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+
+    // ---- strips
+    let mut strips = Vec::new();
+    for s in &scheme.strips {
+        let material = match &s.surface {
+            Some((_, Surface::Table(t))) => StripMaterial::Table {
+                table: t.clone(),
+                alpha: AlphaMode::Reference,
+            },
+            // q = ρ/π (STANDARDS.md §2: a Lambertian road has r = q cos³ε)
+            Some((_, Surface::Lambertian { q })) => StripMaterial::Lambertian {
+                reflectance: q * std::f64::consts::PI,
+            },
+            None => StripMaterial::Lambertian {
+                reflectance: opt.default_reflectance,
+            },
+        };
+        strips.push(SceneStrip {
+            id: s.id.clone(),
+            y0: s.y0,
+            y1: s.y1,
+            material,
+        });
+    }
+
+    // ---- luminaires: every one that any window of the engine can include
+    let mut photometries: Vec<(String, crate::photometry::IntensityTable)> = Vec::new();
+    let mut phot_ptrs: Vec<*const Photometry> = Vec::new();
+    let mut luminaires = Vec::new();
+    let (mut xmin, mut xmax) = (field.x0, field.x1());
+    for (ri, row) in scheme.rows.iter().enumerate() {
+        let spec = &row.spec;
+        let ptr = Arc::as_ptr(&spec.photometry);
+        let pi = match phot_ptrs.iter().position(|p| *p == ptr) {
+            Some(i) => i,
+            None => {
+                let base = if spec.photometry.meta.luminaire.trim().is_empty() {
+                    "luminaire".to_string()
+                } else {
+                    spec.photometry.meta.luminaire.clone()
+                };
+                photometries.push((
+                    format!("{}_{}", photometries.len(), safe_name(&base)),
+                    spec.photometry.table.clone(),
+                ));
+                phot_ptrs.push(ptr);
+                photometries.len() - 1
+            }
+        };
+        let h = spec.height_m;
+        let reach = rules
+            .window_beyond_h
+            .max(rules.window_towards_h)
+            .max(rules.illum_window_h)
+            * h
+            + 1.0;
+        let (k0, k1) = k_span(spec, field.x0 - reach, field.x1() + reach);
+        if k1 >= k0 && (k1 - k0 + 1) as usize > scheme.limits.max_luminaires {
+            return Err(ExportError {
+                path: format!("rows[{ri}]"),
+                message: format!(
+                    "{} luminaires exceed the limit of {}",
+                    k1 - k0 + 1,
+                    scheme.limits.max_luminaires
+                ),
+            });
+        }
+        let multiplier = match opt.state {
+            State::Initial => spec.flux_factor,
+            State::Maintained => spec.flux_factor * spec.maintenance_factor,
+        };
+        for k in k0..=k1 {
+            let x = spec.x_offset_m + k as f64 * spec.spacing_m;
+            xmin = xmin.min(x);
+            xmax = xmax.max(x);
+            luminaires.push(SceneLuminaire {
+                photometry: pi,
+                placed: PlacedLuminaire {
+                    position: [x, spec.y_m, h],
+                    rotation_deg: row.rotation_deg,
+                    tilt_deg: row.tilt_delta_deg,
+                    multiplier,
+                },
+                height_m: h,
+            });
+        }
+    }
+    if luminaires.len() > scheme.limits.max_luminaires {
+        return Err(ExportError {
+            path: "rows".into(),
+            message: format!(
+                "{} luminaires exceed the limit of {}",
+                luminaires.len(),
+                scheme.limits.max_luminaires
+            ),
+        });
+    }
+
+    // ---- luminance runs: per carriageway with a surface, per observer, engine order
+    let window = opt.engine_windows.then_some(LuminanceWindow {
+        towards_h: rules.window_towards_h,
+        beyond_h: rules.window_beyond_h,
+        lateral_h: rules.window_lateral_h,
+    });
+    let mut luminance = Vec::new();
+    for (si, strip) in scheme.carriageways() {
+        let Some((_, surface)) = &strip.surface else {
+            continue;
+        };
+        let ys = luminance_points_across(strip, rules);
+        let points: Vec<[f64; 2]> = xs
+            .iter()
+            .flat_map(|&x| ys.iter().map(move |&y| [x, y]))
+            .collect();
+        let multi_alpha = matches!(surface, Surface::Table(t) if t.planes().len() > 1);
+        for (o, obs) in observers_of(scheme, strip).iter().enumerate() {
+            xmin = xmin.min(obs.x);
+            xmax = xmax.max(obs.x);
+            let base = LuminanceRun {
+                name: luminance_run_name(&strip.id, o),
+                eye: [obs.x, obs.y, obs.z],
+                direction: match obs.direction {
+                    Direction::PosX => 1.0,
+                    Direction::NegX => -1.0,
+                },
+                points: points.clone(),
+                window,
+                real_alpha: false,
+            };
+            if multi_alpha && opt.real_alpha_runs {
+                luminance.push(LuminanceRun {
+                    name: format!("{}_alpha", base.name),
+                    real_alpha: true,
+                    ..base.clone()
+                });
+            }
+            luminance.push(base);
+        }
+        let _ = si;
+    }
+
+    // ---- illuminance runs: E_h per strip (and E_v at the vertical-plane height), EIR strips
+    let reach_h = opt.engine_windows.then_some(rules.illum_window_h);
+    let mut illuminance = Vec::new();
+    let grid = |y0: f64, w: f64, n: usize| -> Vec<[f64; 2]> {
+        let ys = centred_points(y0, w, n);
+        xs.iter()
+            .flat_map(|&x| ys.iter().map(move |&y| [x, y]))
+            .collect()
+    };
+    for s in &scheme.strips {
+        let pts = grid(s.y0, s.width(), illuminance_n_across(s.width(), rules));
+        illuminance.push(IlluminanceRun {
+            name: format!("E_{}", safe_name(&s.id)),
+            points: pts.clone(),
+            reach_h,
+            height_m: 0.0,
+            normal: [0.0, 0.0, 1.0],
+        });
+        if rules.vertical_plane_height_m > 0.0 {
+            for (tag, nx) in [("pos_x", 1.0), ("neg_x", -1.0)] {
+                illuminance.push(IlluminanceRun {
+                    name: format!("Ev_{}_{tag}", safe_name(&s.id)),
+                    points: pts.clone(),
+                    reach_h,
+                    height_m: rules.vertical_plane_height_m,
+                    normal: [nx, 0.0, 0.0],
+                });
+            }
+        }
+    }
+    for (_, strip) in scheme.carriageways() {
+        let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+        let n = illuminance_n_across(w, rules);
+        for (tag, y0) in [
+            ("lo_out", strip.y0 - w),
+            ("lo_in", strip.y0),
+            ("hi_in", strip.y1 - w),
+            ("hi_out", strip.y1),
+        ] {
+            illuminance.push(IlluminanceRun {
+                name: format!("E_{}_eir_{tag}", safe_name(&strip.id)),
+                points: grid(y0, w, n),
+                reach_h,
+                height_m: 0.0,
+                normal: [0.0, 0.0, 1.0],
+            });
+        }
+    }
+
+    let notes = vec![
+        format!(
+            "State: {}. Windows: {}. r-table interpolation: bilinear in (tan eps, beta) \
+             (engine rule {:?}); undefined cells: {:?}.",
+            match opt.state {
+                State::Initial => "initial (x flux factor)",
+                State::Maintained => "maintained (x flux factor x MF)",
+            },
+            if opt.engine_windows {
+                format!(
+                    "luminance {}H towards the observer / {}H beyond{}; illuminance {}H radial",
+                    rules.window_towards_h,
+                    rules.window_beyond_h,
+                    rules
+                        .window_lateral_h
+                        .map(|l| format!(", lateral {l}H"))
+                        .unwrap_or_default(),
+                    rules.illum_window_h
+                )
+            } else {
+                "none (every luminaire lights every point)".into()
+            },
+            rules.interpolation,
+            rules.undefined_cells
+        ),
+        format!(
+            "Field x {} .. {} m, N = {}, D = {} m.",
+            field.x0,
+            field.x1(),
+            field.n,
+            field.d
+        ),
+    ];
+    let kinds: Vec<&str> = scheme
+        .strips
+        .iter()
+        .map(|s| match s.kind {
+            StripKind::Carriageway => "carriageway",
+            k => k.name(),
+        })
+        .collect();
+    Ok(SceneSpec {
+        title: format!("roadlux scheme ({})", kinds.join(", ")),
+        x_range: (xmin - opt.margin_m, xmax + opt.margin_m),
+        strips,
+        photometries,
+        luminaires,
+        luminance,
+        illuminance,
+        source_radius_m: opt.source_radius_m,
+        notes,
+    })
+}
+
+/// Export `scheme` as a Radiance scene: (relative path, contents) for every file, to be written
+/// into a directory or packed into an archive. `run.sh` in it computes the engine's grids.
+pub fn export(scheme: &Scheme, opt: &ExportOptions) -> Result<Vec<(String, Vec<u8>)>, ExportError> {
+    Ok(write_scene(&scene_of(scheme, opt)?))
+}

@@ -424,6 +424,8 @@ fn rtrace_illuminance_and_lambertian_identity() {
             name: "e".into(),
             points: pts,
             reach_h: None,
+            height_m: 0.0,
+            normal: [0.0, 0.0, 1.0],
         }],
     );
     let res = run_export("a1", &write_scene(&scene));
@@ -486,6 +488,8 @@ fn rtrace_rotated_tilted_asymmetric_luminaire() {
             name: "e".into(),
             points: pts,
             reach_h: None,
+            height_m: 0.0,
+            normal: [0.0, 0.0, 1.0],
         }],
     );
     let res = run_export("rot", &write_scene(&scene));
@@ -533,11 +537,15 @@ fn rtrace_windows_select_luminaires_like_the_engine() {
                 name: "ew".into(),
                 points: vec![[0.0, 0.0], [-71.0, 0.0]],
                 reach_h: Some(5.0),
+                height_m: 0.0,
+                normal: [0.0, 0.0, 1.0],
             },
             IlluminanceRun {
                 name: "ea".into(),
                 points: vec![[0.0, 0.0]],
                 reach_h: None,
+                height_m: 0.0,
+                normal: [0.0, 0.0, 1.0],
             },
         ],
     );

@@ -585,3 +585,255 @@ fn rtrace_windows_select_luminaires_like_the_engine() {
     }
     assert!(rel(res["ea"][0][2], e(0.0) + e(50.0) + e(121.0)) < 1e-4);
 }
+
+// ---------------------------------------------------------------- engine vs Radiance on schemes
+
+use roadlux::calc::{Control, Evaluation, Grid, LuminanceMetrics, evaluate};
+use roadlux::photometry::{ParseOptions, Photometry};
+use roadlux::radiance::{ExportOptions, export, luminance_run_name};
+use roadlux::scheme::{
+    Arrangement, ArrangementKind, RowSpec, Scheme, SchemeSpec, StripKind, StripSpec,
+    TwoWayObservers,
+};
+use roadlux::surface::Surface;
+
+fn photometry(file: &str) -> Arc<Photometry> {
+    let parsed = roadlux::photometry::parse(&fixture(file), &ParseOptions::default())
+        .unwrap_or_else(|e| panic!("{file}: {:?}", e.report.errors));
+    Arc::new(parsed.photometry)
+}
+
+fn table_surface(name: &str) -> Surface {
+    let mut t = csv_table(name);
+    t.q0_nominal = None;
+    Surface::Table(Arc::new(t))
+}
+
+fn arrangement(kind: ArrangementKind, row: RowSpec, overhang: f64) -> Arrangement {
+    Arrangement {
+        kind,
+        carriageway: "road".into(),
+        second_carriageway: None,
+        row,
+        overhang_m: overhang,
+        setback_m: 0.0,
+        arm_m: 0.0,
+        pole_y_m: None,
+    }
+}
+
+/// Scheme 1 (issue 7): TRILUX 9701SG (IES with horizontal angles 90–270), single-sided, 1.5 m
+/// overhang, H 10 m, S 35 m, MF 0.8, R3 carriageway 7 m between two 2 m footways.
+fn scheme_trilux_single_sided(surface: Surface) -> Scheme {
+    let mut row = RowSpec::new(
+        photometry("trilux_9701sg_hit60_noversion_h90-270.ies"),
+        0.0,
+        35.0,
+        10.0,
+    );
+    row.maintenance_factor = 0.8;
+    let mut rules = roadlux::scheme::Rules::default();
+    rules.ti.enabled = false;
+    let spec = SchemeSpec {
+        profile: vec![
+            StripSpec::other("footway_low", StripKind::Footway, 2.0),
+            StripSpec::carriageway_with("road", 7.0, 2, "surface", surface),
+            StripSpec::other("footway_high", StripKind::Footway, 2.0),
+        ],
+        rows: vec![],
+        arrangements: vec![arrangement(ArrangementKind::SingleLeft, row, 1.5)],
+        rules,
+    };
+    Scheme::new(spec).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+/// Scheme 2 (issue 7): LEDiL STRADA-2X2MXS (EULUMDAT Isym 0, asymmetric street optic),
+/// staggered, 10° tilt, H 8 m, S 30 m, flux factor 12 (12 modules), MF 0.85; 2 × 3.5 m two-way
+/// carriageway with each lane's observer on its own traffic side (observers looking +x and −x).
+fn scheme_ledil_staggered_tilted() -> Scheme {
+    let mut row = RowSpec::new(
+        photometry("ledil_strada_2x2mxs_isym0_sim.ldt"),
+        0.0,
+        30.0,
+        8.0,
+    );
+    row.tilt_deg = 10.0;
+    row.flux_factor = 12.0;
+    row.maintenance_factor = 0.85;
+    let mut rules = roadlux::scheme::Rules::default();
+    rules.ti.enabled = false;
+    rules.two_way_observers = TwoWayObservers::FromTrafficSide;
+    let spec = SchemeSpec {
+        profile: vec![
+            StripSpec::other("verge_low", StripKind::Verge, 3.0),
+            StripSpec::carriageway_with("road", 7.0, 2, "C2", table_surface("C2")),
+            StripSpec::other("verge_high", StripKind::Verge, 3.0),
+        ],
+        rows: vec![],
+        arrangements: vec![arrangement(ArrangementKind::Staggered, row, 0.5)],
+        rules,
+    };
+    Scheme::new(spec).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+fn grid_like(g: &Grid, v: &[[f64; 3]]) -> Grid {
+    let ny = g.y.len();
+    Grid {
+        x: g.x.clone(),
+        y: g.y.clone(),
+        values: (0..g.x.len())
+            .map(|i| (0..ny).map(|j| v[i * ny + j][2]).collect())
+            .collect(),
+    }
+}
+
+/// Per-point and summary comparison; returns the largest per-point relative difference.
+fn compare_grid(label: &str, engine: &Grid, rad: &[[f64; 3]]) -> f64 {
+    let ny = engine.y.len();
+    assert_eq!(rad.len(), engine.x.len() * ny, "{label}: point count");
+    let mut worst: f64 = 0.0;
+    for (i, row) in engine.values.iter().enumerate() {
+        for (j, e) in row.iter().enumerate() {
+            let r = &rad[i * ny + j];
+            // the points come back in the engine's order, at the engine's coordinates
+            assert!(
+                (r[0] - engine.x[i]).abs() < 1e-3 && (r[1] - engine.y[j]).abs() < 1e-3,
+                "{label}: point order ({}, {}) vs ({}, {})",
+                r[0],
+                r[1],
+                engine.x[i],
+                engine.y[j]
+            );
+            let d = if *e == 0.0 && r[2] == 0.0 {
+                0.0
+            } else {
+                rel(r[2], *e)
+            };
+            println!(
+                "{label} x={:8.3} y={:6.3} engine={e:12.6} radiance={:12.6} diff={:+.4}%",
+                engine.x[i],
+                engine.y[j],
+                r[2],
+                100.0 * d
+            );
+            worst = worst.max(d);
+        }
+    }
+    println!("{label}: worst per-point difference {:.5} %", 100.0 * worst);
+    worst
+}
+
+fn check_scheme(
+    label: &str,
+    scheme: &Scheme,
+) -> (
+    Evaluation,
+    std::collections::BTreeMap<String, Vec<[f64; 3]>>,
+) {
+    let eval = evaluate(scheme, &Control::none()).unwrap();
+    let files = export(scheme, &ExportOptions::default()).unwrap();
+    let res = run_export(label, &files);
+    let mut worst_point: f64 = 0.0;
+    let mut worst_metric: f64 = 0.0;
+    for cw in &eval.carriageways {
+        for (o, obs) in cw.observers.iter().enumerate() {
+            let name = luminance_run_name(&cw.id, o);
+            let rad = &res[&name];
+            worst_point = worst_point.max(compare_grid(&format!("{label} {name}"), &obs.grid, rad));
+            let ul_col = obs.observer.lane.map(|j| j * 3 + 1);
+            let m = LuminanceMetrics::of(&grid_like(&obs.grid, rad), ul_col);
+            let e = &obs.metrics;
+            for (what, a, b) in [
+                ("Lav", m.lav, e.lav),
+                ("Uo", m.uo, e.uo),
+                ("Ul", m.ul.unwrap_or(0.0), e.ul.unwrap_or(0.0)),
+            ] {
+                let d = rel(a, b);
+                println!(
+                    "{label} {name} {what}: engine {b:.5} radiance {a:.5} diff {:+.4}%",
+                    100.0 * d
+                );
+                worst_metric = worst_metric.max(d);
+            }
+        }
+        for (tag, engine_mean) in [
+            ("lo_out", cw.eir.low_y.e_outside),
+            ("lo_in", cw.eir.low_y.e_inside),
+            ("hi_in", cw.eir.high_y.e_inside),
+            ("hi_out", cw.eir.high_y.e_outside),
+        ] {
+            let rad = &res[&format!("E_{}_eir_{tag}", cw.id)];
+            let m = rad.iter().map(|r| r[2]).sum::<f64>() / rad.len() as f64;
+            let d = rel(m, engine_mean);
+            println!(
+                "{label} EIR strip {tag}: engine {engine_mean:.5} radiance {m:.5} diff {:+.4}%",
+                100.0 * d
+            );
+            worst_metric = worst_metric.max(d);
+        }
+    }
+    for st in &eval.strips {
+        let rad = &res[&format!("E_{}", st.id)];
+        worst_point = worst_point.max(compare_grid(
+            &format!("{label} E_{}", st.id),
+            &st.grids.eh,
+            rad,
+        ));
+        let eav = rad.iter().map(|r| r[2]).sum::<f64>() / rad.len() as f64;
+        let d = rel(eav, st.metrics.eav);
+        println!(
+            "{label} E_{} Eav: engine {:.5} radiance {eav:.5} diff {:+.4}%",
+            st.id,
+            st.metrics.eav,
+            100.0 * d
+        );
+        worst_metric = worst_metric.max(d);
+        for (tag, g) in [
+            ("pos_x", &st.grids.ev_facing_pos_x),
+            ("neg_x", &st.grids.ev_facing_neg_x),
+        ] {
+            let rad = &res[&format!("Ev_{}_{tag}", st.id)];
+            worst_point =
+                worst_point.max(compare_grid(&format!("{label} Ev_{}_{tag}", st.id), g, rad));
+        }
+    }
+    println!(
+        "{label}: WORST per point {:.5} %, WORST metric {:.5} %",
+        100.0 * worst_point,
+        100.0 * worst_metric
+    );
+    assert!(
+        worst_point <= 0.005,
+        "{label}: a point differs by {:.4} % (> 0.5 %)",
+        100.0 * worst_point
+    );
+    assert!(
+        worst_metric <= 0.002,
+        "{label}: a metric differs by {:.4} % (> 0.2 %)",
+        100.0 * worst_metric
+    );
+    (eval, res)
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn engine_matches_radiance_trilux_single_sided_overhang() {
+    let scheme = scheme_trilux_single_sided(table_surface("R3"));
+    let (eval, _) = check_scheme("trilux", &scheme);
+    assert!(eval.carriageways[0].observers[0].metrics.lav > 0.1);
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn engine_matches_radiance_ledil_staggered_tilted() {
+    let scheme = scheme_ledil_staggered_tilted();
+    // both viewing directions are exercised
+    let dirs: Vec<_> = roadlux::calc::observers_of(&scheme, &scheme.strips[1])
+        .iter()
+        .map(|o| o.direction)
+        .collect();
+    assert_eq!(dirs.len(), 2);
+    assert_ne!(dirs[0], dirs[1]);
+    let (eval, _) = check_scheme("ledil", &scheme);
+    assert!(eval.carriageways[0].observers[0].metrics.lav > 0.1);
+}

@@ -837,3 +837,119 @@ fn engine_matches_radiance_ledil_staggered_tilted() {
     let (eval, _) = check_scheme("ledil", &scheme);
     assert!(eval.carriageways[0].observers[0].metrics.lav > 0.1);
 }
+
+// ---------------------------------------------------------------- ies2rad: an independent reader
+
+/// Run `ies2rad` on `ies_text`, place the luminaire at (0, 0, h) unrotated and return rtrace -I
+/// illuminances (lx) at `points` on the road.
+fn ies2rad_illuminance(label: &str, ies_text: &str, h: f64, points: &[[f64; 2]]) -> Vec<f64> {
+    let bin = radiance_bin();
+    let dir = scratch(label);
+    std::fs::write(dir.join("lum.ies"), ies_text).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let run = |cmd: &str, stdin: Option<String>| -> String {
+        use std::io::Write;
+        let mut c = Command::new("sh")
+            .arg("-c")
+            .arg(cmd)
+            .current_dir(&dir)
+            .env("PATH", &path)
+            .env("RAYPATH", format!(".:{}", raypath(&bin)))
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut si = c.stdin.take().unwrap();
+        if let Some(s) = stdin {
+            si.write_all(s.as_bytes()).unwrap();
+        }
+        drop(si);
+        let out = c.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    // -dm: metres; -t default: white lamp (no colour/efficacy scaling beyond 1/179)
+    run("ies2rad -dm -t default lum.ies", None);
+    std::fs::write(
+        dir.join("scene.rad"),
+        format!("!xform -t 0 0 {h} lum.rad\n"),
+    )
+    .unwrap();
+    run("oconv scene.rad > scene.oct", None);
+    let input: String = points
+        .iter()
+        .map(|p| format!("{} {} 0 0 0 1\n", p[0], p[1]))
+        .collect();
+    let out = run(
+        "rtrace -h -I -ab 0 -av 0 0 0 -dj 0 -ds 0 -dt 0 -dc 1 -dr 0 -ov scene.oct | rcalc -e '$1=179*(.265*$1+.670*$2+.065*$3)'",
+        Some(input),
+    );
+    out.lines().map(|l| l.trim().parse().unwrap()).collect()
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace, ies2rad); run by .ci/radiance.sh"]
+fn ies2rad_agrees_with_the_photometry_reader_and_writer_for_a_90_270_file() {
+    // ies2rad reads the TRILUX file (horizontal angles 90–270, candela multiplier 6.85) on its
+    // own; its light distribution must be the engine's unfolded table with C = H (IES
+    // horizontal angle, counter-clockwise from +x). The same for our full 0–360 LM-63-2002
+    // writer's output of that table.
+    let text = fixture("trilux_9701sg_hit60_noversion_h90-270.ies");
+    let p = photometry("trilux_9701sg_hit60_noversion_h90-270.ies");
+    let h = 10.0;
+    let mut points = Vec::new();
+    for r in [2.0, 10.0, 24.0] {
+        for k in 0..72 {
+            let a = (k as f64 * 5.0 + 2.5).to_radians();
+            points.push([r * a.cos(), r * a.sin()]);
+        }
+    }
+    // E = I(C, γ)·H/d³ with C the azimuth of the point turned by `turn` degrees
+    let expected = |turn: f64| -> Vec<f64> {
+        points
+            .iter()
+            .map(|q| {
+                let d2 = q[0] * q[0] + q[1] * q[1] + h * h;
+                let gamma = (q[0] * q[0] + q[1] * q[1]).sqrt().atan2(h).to_degrees();
+                let c = (q[1].atan2(q[0]).to_degrees() + turn).rem_euclid(360.0);
+                p.intensity(c, gamma) * h / (d2 * d2.sqrt())
+            })
+            .collect()
+    };
+    let mut worsts = Vec::new();
+    // The pitfall, measured: for a file whose horizontal angles run 90–270 ies2rad writes
+    // `src_phi2+90 … -rz -90`, which puts horizontal angle H at azimuth H − 180° — the
+    // luminaire comes out turned by 180° (street side to the house side). The same data written
+    // 0–360 by our writer come out at azimuth H, as the engine has them.
+    for (label, ies, turn) in [
+        ("original", text, 180.0),
+        ("write_ies", roadlux::photometry::write_ies(&p), 0.0),
+    ] {
+        let expected = expected(turn);
+        let got = ies2rad_illuminance(&format!("ies2rad-{label}"), &ies, h, &points);
+        let mut worst: f64 = 0.0;
+        for (g, e) in got.iter().zip(&expected) {
+            if std::env::var("RADIANCE_DEBUG").is_ok() {
+                println!("{label}: ies2rad {g:.6} engine {e:.6}");
+            }
+            worst = worst.max(if *e == 0.0 { g.abs() } else { rel(*g, *e) });
+        }
+        println!(
+            "ies2rad {label}: worst difference to the engine's table {:.4} %",
+            100.0 * worst
+        );
+        worsts.push((label, worst));
+    }
+    for (label, worst) in worsts {
+        assert!(worst < 1e-3, "ies2rad {label}: {:.4} %", 100.0 * worst);
+    }
+}

@@ -953,3 +953,66 @@ fn ies2rad_agrees_with_the_photometry_reader_and_writer_for_a_90_270_file() {
         assert!(worst < 1e-3, "ies2rad {label}: {:.4} %", 100.0 * worst);
     }
 }
+
+// ---------------------------------------------------------------- the talk's Ul comparison
+
+/// The 2004 talk's qualitative result (TESTCASES.md part 1 E): on one layout, Ul is higher for
+/// R3 and C1 than for a Lambertian 20 % grey road, and lowest for the wet W4. The talk's own
+/// geometry is not public; the layout here is scheme 1 (TRILUX, single-sided, H 10 m, S 35 m).
+/// Engine and Radiance must agree on every Ul (≤ 0.2 %); the ordering found is printed and
+/// documented in docs/README-radiance.md.
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn talk_ul_comparison_lambertian_r3_c1_w4() {
+    let mut rows = Vec::new();
+    for name in ["Lambertian 20 %", "R3", "C1", "W4"] {
+        let surface = if name.starts_with("Lambertian") {
+            Surface::Lambertian {
+                q: 0.2 / std::f64::consts::PI,
+            }
+        } else {
+            table_surface(name)
+        };
+        let scheme = scheme_trilux_single_sided(surface);
+        let eval = evaluate(&scheme, &Control::none()).unwrap();
+        let files = export(&scheme, &ExportOptions::default()).unwrap();
+        let res = run_export(&format!("talk-{}", safe(name)), &files);
+        let cw = &eval.carriageways[0];
+        let mut ul_engine = f64::INFINITY;
+        let mut ul_radiance = f64::INFINITY;
+        let mut lav = f64::INFINITY;
+        for (o, obs) in cw.observers.iter().enumerate() {
+            let rad = &res[&luminance_run_name(&cw.id, o)];
+            let ul_col = obs.observer.lane.map(|j| j * 3 + 1);
+            let m = LuminanceMetrics::of(&grid_like(&obs.grid, rad), ul_col);
+            ul_engine = ul_engine.min(obs.metrics.ul.unwrap());
+            ul_radiance = ul_radiance.min(m.ul.unwrap());
+            lav = lav.min(obs.metrics.lav);
+        }
+        println!(
+            "talk: {name:16} Lav {lav:.3} cd/m²  Ul engine {ul_engine:.4}  Ul radiance {ul_radiance:.4}"
+        );
+        assert!(
+            rel(ul_radiance, ul_engine) <= 0.002,
+            "{name}: Ul {ul_radiance} vs {ul_engine}"
+        );
+        rows.push((name, ul_engine));
+    }
+    let ul = |n: &str| rows.iter().find(|r| r.0 == n).unwrap().1;
+    let (r3, c1, w4, lamb) = (ul("R3"), ul("C1"), ul("W4"), ul("Lambertian 20 %"));
+    println!("talk ordering: R3 {r3:.4} and C1 {c1:.4} > Lambertian {lamb:.4} > W4 {w4:.4}");
+    assert!(
+        r3 > lamb && c1 > lamb,
+        "the talk found Ul(R3), Ul(C1) > Ul(Lambertian)"
+    );
+    assert!(
+        w4 < lamb && w4 < r3 && w4 < c1,
+        "the talk found Ul lowest for W4"
+    );
+}
+
+fn safe(s: &str) -> String {
+    s.chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}

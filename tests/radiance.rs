@@ -1016,3 +1016,58 @@ fn safe(s: &str) -> String {
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
         .collect()
 }
+
+// ---------------------------------------------------------------- α planes
+
+/// A table with two α planes (1° and 3°, one measured surface: tables/alpha of the research
+/// folder). Radiance's 3-D data interpolation (linear in α, clamped to the planes) at the real
+/// observation angle must equal the engine's informative real-α grid, and the reference-plane
+/// run its normative grid.
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn real_alpha_runs_match_the_engines_3d_lookup() {
+    let plane = |f: &str, alpha: f64| {
+        let t = csv_table(f);
+        AlphaPlane {
+            alpha_deg: alpha,
+            r: t.reference_plane().r.clone(),
+        }
+    };
+    let base = csv_table("brdf1345_alpha1");
+    let mut t = RTable::new(
+        "brdf1345",
+        base.tan_eps().to_vec(),
+        base.beta().to_vec(),
+        vec![plane("brdf1345_alpha1", 1.0), plane("brdf1345_alpha3", 3.0)],
+    )
+    .unwrap();
+    t.q0_nominal = None;
+    let mut scheme = scheme_trilux_single_sided(Surface::Table(Arc::new(t)));
+    // observers 30 m before the field: α from ≈ 2.9° down to ≈ 1.3°, between the planes
+    scheme.rules.observer_distance_m = 30.0;
+    let eval = evaluate(&scheme, &Control::none()).unwrap();
+    let res = run_export(
+        "alpha",
+        &export(&scheme, &ExportOptions::default()).unwrap(),
+    );
+    let cw = &eval.carriageways[0];
+    let mut moved: f64 = 0.0;
+    for (o, obs) in cw.observers.iter().enumerate() {
+        let name = luminance_run_name(&cw.id, o);
+        let real = obs.grid_real_alpha.as_ref().expect("engine real-α grid");
+        let w1 = compare_grid(&format!("alpha {name}"), &obs.grid, &res[&name]);
+        let w2 = compare_grid(
+            &format!("alpha {name}_alpha"),
+            real,
+            &res[&format!("{name}_alpha")],
+        );
+        assert!(w1 <= 0.005 && w2 <= 0.005, "{name}: {w1} / {w2}");
+        moved = moved.max(rel(real.mean(), obs.grid.mean()));
+    }
+    // the two α treatments really differ here, so the comparison above means something
+    println!(
+        "alpha: real-α Lav differs from α = 1° Lav by up to {:.2} %",
+        100.0 * moved
+    );
+    assert!(moved > 0.01);
+}

@@ -276,7 +276,7 @@ fn luminaire_data_file_is_c_major() {
         (0..12).map(|i| i as f64).collect(),
     )
     .unwrap();
-    let s = roadlux::radiance::luminaire::intensity_data_file(&t, "t");
+    let s = roadlux::radiance::luminaire::intensity_data_file(&t);
     let body: Vec<&str> = s.lines().filter(|l| !l.starts_with('#')).collect();
     assert_eq!(body[0], "2");
     assert_eq!(body[1], "0 0 5");

@@ -25,25 +25,11 @@ pub const WHITE_EFFICACY: f64 = 179.0;
 /// The intensity table as a Radiance data file: first axis C (degrees, 0–360 with the closing
 /// plane), second axis γ (degrees); values in cd, C-major with γ fastest — the layout of
 /// [`IntensityTable::values`]. A table with a single γ angle is written as a 1-D file over C.
-pub fn intensity_data_file(t: &IntensityTable, title: &str) -> String {
+/// No comments: older Radiance data-file readers refuse them.
+pub fn intensity_data_file(t: &IntensityTable) -> String {
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "# intensity table {} — cd, as rated (before flux factor and MF); roadlux export",
-        title.replace('\n', " ")
-    );
     let g = t.gamma_angles();
     let c = t.c_angles();
-    let _ = writeln!(
-        s,
-        "# axes: C deg [{} values]{}; linear interpolation = the engine's bilinear look-up",
-        c.len(),
-        if g.len() > 1 {
-            format!(", gamma deg [{} values], gamma fastest", g.len())
-        } else {
-            String::new()
-        }
-    );
     let _ = writeln!(s, "{}", if g.len() > 1 { 2 } else { 1 });
     let axis = |s: &mut String, v: &[f64]| {
         let _ = write!(s, "0 0 {}", v.len());

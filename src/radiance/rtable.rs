@@ -60,29 +60,11 @@ pub(crate) fn num(v: f64) -> String {
 /// The r-table as a Radiance data file: values r × 10⁴ (the published unit), axes tan ε then
 /// β in degrees (2-D), or α in degrees, tan ε, β (3-D, one block per α plane) when the table
 /// has several planes. Interpolation by Radiance is then linear in tan ε and β (STANDARDS.md
-/// §3.2, the engine's bilinear look-up) and, for 3-D, linear in α.
+/// §3.2, the engine's bilinear look-up) and, for 3-D, linear in α. No comments: older
+/// Radiance data-file readers do not accept them (the material in the .rad file describes it).
 pub fn rtable_data_file(t: &RTable) -> String {
     let mut s = String::new();
     let planes = t.planes();
-    let _ = writeln!(
-        s,
-        "# r-table {} — r x 1e4 (sr^-1 x 1e4); roadlux export",
-        t.name.replace('\n', " ")
-    );
-    if !t.provenance.is_empty() {
-        let _ = writeln!(s, "# source: {}", t.provenance.replace('\n', " "));
-    }
-    let _ = writeln!(
-        s,
-        "# axes: {}tan(epsilon) [{} values], beta deg [{} values]; beta fastest",
-        if planes.len() > 1 {
-            format!("alpha deg [{} values], ", planes.len())
-        } else {
-            String::new()
-        },
-        t.tan_eps().len(),
-        t.beta().len()
-    );
     let _ = writeln!(s, "{}", if planes.len() > 1 { 3 } else { 2 });
     let axis = |s: &mut String, v: &[f64]| {
         let _ = write!(s, "0 0 {}", v.len());
@@ -106,7 +88,6 @@ pub fn rtable_data_file(t: &RTable) -> String {
     };
     if planes.len() > 1 {
         for p in planes {
-            let _ = writeln!(s, "# alpha = {} deg", num(p.alpha_deg));
             write_plane(&mut s, &p.r);
         }
     } else {
@@ -137,8 +118,28 @@ pub fn plasdata_material(
     format!(
         "# road surface {tname}: plasdata over {data_file}; reals: 0 0 0 spec | tan_eps_max | \
          alpha mode (0 reference, 1 real) | alpha_ref | alpha_min | alpha_max\n\
+         # {data_file}: {dims}, values r x 1e4, beta fastest{prov}\n\
          void plasdata {name}\n{n_str} r_q {data_file} {cal} {idx}\n0\n9 0 0 0 {spec} {tmax} {mode} {aref} {amin} {amax}\n",
         tname = t.name.replace('\n', " "),
+        dims = if planes.len() > 1 {
+            format!(
+                "axes alpha deg [{}], tan(eps) [{}], beta deg [{}]",
+                planes.len(),
+                t.tan_eps().len(),
+                t.beta().len()
+            )
+        } else {
+            format!(
+                "axes tan(eps) [{}], beta deg [{}]",
+                t.tan_eps().len(),
+                t.beta().len()
+            )
+        },
+        prov = if t.provenance.is_empty() {
+            String::new()
+        } else {
+            format!("; source: {}", t.provenance.replace('\n', " "))
+        },
         cal = RTABLE_CAL,
         spec = num(spec),
         tmax = num(t.tan_max()),

@@ -159,7 +159,7 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
     let mut phot_files = Vec::new();
     for (name, t) in &s.photometries {
         let f = format!("photometry/{}.dat", safe_name(name));
-        files.push((f.clone(), intensity_data_file(t, name).into_bytes()));
+        files.push((f.clone(), intensity_data_file(t).into_bytes()));
         let g = t.gamma_angles();
         phot_files.push((f, (g[0], g[g.len() - 1]), g.len() == 1));
     }

@@ -321,6 +321,7 @@ fn bilinear_cells(name: &str, t0: f64, t1: f64, ft: f64, b0: f64, b1: f64, fb: f
 
 #[test]
 #[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+#[allow(clippy::approx_constant)] // 0.3180 is TESTCASES A2's C2 value, not 1/π
 fn rtrace_road_luminance_matches_table_r_on_and_between_nodes() {
     for (name, expected) in [
         // TESTCASES.md A2: I = 1000 cd, H = 10 m, L = I·r/H²

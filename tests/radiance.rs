@@ -190,6 +190,7 @@ fn one_luminaire_scene(
         illuminance,
         source_radius_m: 0.01,
         notes: vec![],
+        extra_files: vec![],
     }
 }
 
@@ -1071,4 +1072,175 @@ fn real_alpha_runs_match_the_engines_3d_lookup() {
         100.0 * moved
     );
     assert!(moved > 0.01);
+}
+
+// ---------------------------------------------------------------- export contents (no Radiance)
+
+fn file<'a>(files: &'a [(String, Vec<u8>)], name: &str) -> &'a str {
+    let f = files
+        .iter()
+        .find(|(p, _)| p == name)
+        .unwrap_or_else(|| panic!("no {name} in the export"));
+    std::str::from_utf8(&f.1).unwrap()
+}
+
+#[test]
+fn export_places_points_observers_and_luminaires_as_the_engine() {
+    let scheme = scheme_trilux_single_sided(table_surface("R3"));
+    let files = export(&scheme, &ExportOptions::default()).unwrap();
+    for f in [
+        "road.rad",
+        "run.sh",
+        "manifest.txt",
+        "README.txt",
+        "road_rtable.cal",
+        "luminaire.cal",
+        "luminaires/all.rad",
+        "points/L_road_obs0.pts",
+        "points/L_road_obs1.pts",
+        "views/L_road_obs0.vf",
+        "points/E_road.pts",
+        "points/E_road_eir_lo_out.pts",
+    ] {
+        file(&files, f);
+    }
+    assert!(
+        files
+            .iter()
+            .any(|(p, _)| p.starts_with("surfaces/") && p.ends_with(".dat"))
+    );
+    assert!(
+        files
+            .iter()
+            .any(|(p, _)| p.starts_with("photometry/") && p.ends_with(".ies"))
+    );
+
+    // luminance rays: from the observer's eye to the engine's grid points, in the engine's order
+    let strip = &scheme.strips[1];
+    let obs = roadlux::calc::observers_of(&scheme, strip);
+    let ys = roadlux::calc::luminance_points_across(strip, &scheme.rules);
+    let pts = file(&files, "points/L_road_obs1.pts");
+    let lines: Vec<Vec<f64>> = pts
+        .lines()
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(lines.len(), scheme.field.n * ys.len());
+    for (k, l) in lines.iter().enumerate() {
+        let (x, y) = (scheme.field.x(k / ys.len()), ys[k % ys.len()]);
+        assert!((l[0] - obs[1].x).abs() < 1e-9 && (l[1] - obs[1].y).abs() < 1e-9);
+        assert!((l[2] - 1.5).abs() < 1e-12);
+        // origin + direction lands on the road point (x, y, 0)
+        assert!((l[0] + l[3] - x).abs() < 1e-9 && (l[1] + l[4] - y).abs() < 1e-9);
+        assert!((l[2] + l[5]).abs() < 1e-12);
+    }
+
+    // luminaires: one row 1.5 m over the kerb, H = 10, spacing 35, rotation as the engine row
+    let row = &scheme.rows[0];
+    let all = file(&files, "luminaires/all.rad");
+    let spheres: Vec<Vec<f64>> = all
+        .split(" sphere ")
+        .skip(1)
+        .map(|b| {
+            let l = b.lines().nth(3).unwrap();
+            l.split_whitespace()
+                .skip(1)
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
+        .collect();
+    assert!(spheres.len() >= 2 * 12 * 10 / 35);
+    // the kerb of the carriageway (after the 2 m footway) + 1.5 m overhang
+    for s in &spheres {
+        assert!(
+            (s[1] - 3.5).abs() < 1e-12 && (s[2] - 10.0).abs() < 1e-12,
+            "{s:?}"
+        );
+        assert!((s[0] / 35.0 - (s[0] / 35.0).round()).abs() < 1e-9, "{s:?}");
+    }
+    let reals = format!(" {} {} ", row.rotation_deg, row.tilt_delta_deg);
+    assert!(
+        all.contains(&reals),
+        "rotation/tilt {reals} not in the brightdata reals"
+    );
+    // MF 0.8 in the brightdata multiplier: 0.8 / (179 π R²), R = 0.01 m
+    let a1 = 0.8 / (179.0 * std::f64::consts::PI * 1e-4);
+    let first: f64 = all
+        .lines()
+        .find(|l| l.starts_with("11 "))
+        .unwrap()
+        .split_whitespace()
+        .nth(1)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(rel(first, a1) < 1e-12);
+}
+
+#[test]
+fn exported_cal_states_every_fix_to_the_talk() {
+    let cal = roadlux::radiance::rtable::rtable_cal();
+    for needle in [
+        "RADIANS",
+        "Axis order",
+        "Interpolation variable",
+        "Cut-off",
+        "beta: the plan angle",
+        "alpha: the talk carried three alpha planes",
+    ] {
+        assert!(
+            cal.contains(needle),
+            "road_rtable.cal does not document: {needle}"
+        );
+    }
+}
+
+#[test]
+fn bad_inputs_are_refused_before_export() {
+    // a surface the resolver does not know: refused by the scheme, with the field's path
+    let mut bad = SchemeSpec {
+        profile: vec![StripSpec::carriageway("road", 7.0, 2, "R9")],
+        rows: vec![RowSpec::new(
+            photometry("ledil_strada_2x2mxs_isym0_sim.ldt"),
+            0.0,
+            30.0,
+            8.0,
+        )],
+        arrangements: vec![],
+        rules: roadlux::scheme::Rules::default(),
+    };
+    let e = Scheme::new(bad.clone()).unwrap_err();
+    assert!(e.iter().any(|e| e.path == "profile[0].surface"), "{e:?}");
+    // a photometry that does not parse is refused by the reader, naming a line
+    let broken = roadlux::photometry::parse(
+        "IESNA:LM-63-2002\nTILT=NONE\n1 1000 1\n",
+        &ParseOptions::default(),
+    );
+    assert!(broken.is_err());
+    // export options
+    bad.profile = vec![StripSpec::carriageway_with(
+        "road",
+        7.0,
+        2,
+        "C2",
+        table_surface("C2"),
+    )];
+    let scheme = Scheme::new(bad).unwrap();
+    let e = export(
+        &scheme,
+        &ExportOptions {
+            source_radius_m: 0.0,
+            ..ExportOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e.path, "source_radius");
+    let e = export(
+        &scheme,
+        &ExportOptions {
+            default_reflectance: 1.5,
+            ..ExportOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e.path, "default_reflectance");
 }

@@ -116,6 +116,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
 
     // ---- luminaires: every one that any window of the engine can include
     let mut photometries: Vec<(String, crate::photometry::IntensityTable)> = Vec::new();
+    let mut extra_files = Vec::new();
     let mut phot_ptrs: Vec<*const Photometry> = Vec::new();
     let mut luminaires = Vec::new();
     let (mut xmin, mut xmax) = (field.x0, field.x1());
@@ -130,10 +131,13 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
                 } else {
                     spec.photometry.meta.luminaire.clone()
                 };
-                photometries.push((
-                    format!("{}_{}", photometries.len(), safe_name(&base)),
-                    spec.photometry.table.clone(),
+                let name = format!("{}_{}", photometries.len(), safe_name(&base));
+                // informative: the same table as a full 0–360 LM-63-2002 file for ies2rad users
+                extra_files.push((
+                    format!("photometry/{name}.ies"),
+                    crate::photometry::write_ies(&spec.photometry).into_bytes(),
                 ));
+                photometries.push((name, spec.photometry.table.clone()));
                 phot_ptrs.push(ptr);
                 photometries.len() - 1
             }
@@ -330,6 +334,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         illuminance,
         source_radius_m: opt.source_radius_m,
         notes,
+        extra_files,
     })
 }
 

@@ -95,6 +95,8 @@ pub struct SceneSpec {
     pub source_radius_m: f64,
     /// Free text for the README (rules used, state, provenance).
     pub notes: Vec<String>,
+    /// Further files copied into the export as they are (e.g. the photometry as IES).
+    pub extra_files: Vec<(String, Vec<u8>)>,
 }
 
 /// rtrace options of `run.sh`: direct light only (no ambient bounce, ambient value 0), no
@@ -349,6 +351,11 @@ mkdir -p octrees results
          luminaires/L*.rad   the engine's luminance window (5H/12H by default, STANDARDS.md 4.4)\n\
          luminaires/E*.rad   the engine's illuminance window (horizontal distance <= k H)\n\
          photometry/*.dat    intensity tables (cd, as rated) over (C, gamma) for {}\n\
+         photometry/*.ies    the same tables as full 0-360 LM-63-2002 files (informative, not used\n\
+                             by the scene). With ies2rad: it scales by the candela multiplier, the\n\
+                             ballast factor and the lamp colour (use -t default), and turns files\n\
+                             whose horizontal angles run 90-270 by 180 degrees; these files are\n\
+                             0-360 so that last pitfall does not arise.\n\
          points/*.pts        rtrace input: luminance rays from the observer's eye to each grid point,\n\
                              illuminance points (x y 0, normal up) for rtrace -I\n\
          views/*.vf          one view per observer\n\
@@ -363,6 +370,7 @@ mkdir -p octrees results
         readme.push('\n');
     }
     files.push(("README.txt".into(), readme.into_bytes()));
+    files.extend(s.extra_files.iter().cloned());
     files
 }
 

@@ -1244,3 +1244,68 @@ fn bad_inputs_are_refused_before_export() {
     .unwrap_err();
     assert_eq!(e.path, "default_reflectance");
 }
+
+/// Scheme 3: a dual carriageway (one-way +x and one-way −x, 2 lanes each, R3 and C2) with twin
+/// central AEC ITALO luminaires (IES, absolute photometry, 0–360) on a 3 m median, arm 1.5 m,
+/// H 12 m, S 40 m (N = 14), tilt 5°, plus the optional lateral window ±5H and user-placed
+/// observers on the second carriageway. Each carriageway's observers look in its own direction.
+fn scheme_twin_central() -> Scheme {
+    let mut row = RowSpec::new(
+        photometry("aec_italo1_5p5_s05_3.140-3m.ies"),
+        0.0,
+        40.0,
+        12.0,
+    );
+    row.tilt_deg = 5.0;
+    row.maintenance_factor = 0.9;
+    let mut rules = roadlux::scheme::Rules::default();
+    rules.ti.enabled = false;
+    rules.window_lateral_h = Some(5.0);
+    rules.observers = vec![(
+        "west".into(),
+        vec![roadlux::scheme::ObserverSpec {
+            x: 120.0,
+            y: 12.25,
+            z: 1.5,
+            direction: roadlux::scheme::Direction::NegX,
+        }],
+    )];
+    let mut east = StripSpec::carriageway_with("east", 7.0, 2, "R3", table_surface("R3"));
+    east.traffic = roadlux::scheme::Traffic::OneWay(roadlux::scheme::Direction::PosX);
+    let mut west = StripSpec::carriageway_with("west", 7.0, 2, "C2", table_surface("C2"));
+    west.traffic = roadlux::scheme::Traffic::OneWay(roadlux::scheme::Direction::NegX);
+    let spec = SchemeSpec {
+        profile: vec![
+            StripSpec::other("verge_e", StripKind::Verge, 2.0),
+            east,
+            StripSpec::other("median", StripKind::Median, 3.0),
+            west,
+            StripSpec::other("verge_w", StripKind::Verge, 2.0),
+        ],
+        rows: vec![],
+        arrangements: vec![Arrangement {
+            kind: ArrangementKind::TwinCentral,
+            carriageway: "east".into(),
+            second_carriageway: Some("west".into()),
+            row,
+            overhang_m: 0.0,
+            setback_m: 0.0,
+            arm_m: 1.5,
+            pole_y_m: None,
+        }],
+        rules,
+    };
+    Scheme::new(spec).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn engine_matches_radiance_twin_central_dual_carriageway() {
+    let scheme = scheme_twin_central();
+    let (eval, _) = check_scheme("twin", &scheme);
+    assert_eq!(eval.carriageways.len(), 2);
+    assert_eq!(eval.carriageways[1].observers.len(), 1);
+    for cw in &eval.carriageways {
+        assert!(cw.observers[0].metrics.lav > 0.1, "{}", cw.id);
+    }
+}

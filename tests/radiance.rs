@@ -1309,3 +1309,33 @@ fn engine_matches_radiance_twin_central_dual_carriageway() {
         assert!(cw.observers[0].metrics.lav > 0.1, "{}", cw.id);
     }
 }
+
+#[test]
+fn tar_archive_unpacks_with_system_tar_into_the_same_files() {
+    let scheme = scheme_ledil_staggered_tilted();
+    let files = export(&scheme, &ExportOptions::default()).unwrap();
+    let t = roadlux::radiance::tar("roadlux-radiance", &files).unwrap();
+    let dir = scratch("tar");
+    std::fs::write(dir.join("x.tar"), &t).unwrap();
+    let out = Command::new("tar")
+        .arg("-xf")
+        .arg("x.tar")
+        .current_dir(&dir)
+        .output()
+        .expect("tar");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for (p, b) in &files {
+        let got = std::fs::read(dir.join("roadlux-radiance").join(p)).unwrap();
+        assert_eq!(&got, b, "{p}");
+    }
+    // and the directory writer gives the same tree
+    let d2 = scratch("dir");
+    roadlux::radiance::write_files(&d2, &files).unwrap();
+    for (p, b) in &files {
+        assert_eq!(&std::fs::read(d2.join(p)).unwrap(), b, "{p}");
+    }
+}

@@ -12,11 +12,13 @@
 //!   `rtrace -I` at the illuminance points, results in the engine's order.
 //!
 //! Engine module: plain text generation, no I/O.
+pub mod archive;
 pub mod export;
 pub mod luminaire;
 pub mod rtable;
 pub mod scene;
 
+pub use archive::{tar, write_files};
 pub use export::{ExportError, ExportOptions, export, luminance_run_name, scene_of};
 pub use luminaire::{PlacedLuminaire, Window};
 pub use rtable::AlphaMode;

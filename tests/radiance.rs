@@ -1339,3 +1339,39 @@ fn tar_archive_unpacks_with_system_tar_into_the_same_files() {
         assert_eq!(&std::fs::read(d2.join(p)).unwrap(), b, "{p}");
     }
 }
+
+/// What the engine's 5H/12H and 5H windows leave out (STANDARDS.md §4.4): the physical scene
+/// (every luminaire lights every point) can only be brighter, point by point; the sizes found
+/// are documented in docs/README-radiance.md.
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn physical_scene_is_never_darker_than_the_windowed_one() {
+    let scheme = scheme_trilux_single_sided(table_surface("R3"));
+    let win = run_export(
+        "win-on",
+        &export(&scheme, &ExportOptions::default()).unwrap(),
+    );
+    let all = run_export(
+        "win-off",
+        &export(
+            &scheme,
+            &ExportOptions {
+                engine_windows: false,
+                ..ExportOptions::default()
+            },
+        )
+        .unwrap(),
+    );
+    for run in ["L_road_obs0", "L_road_obs1", "E_road"] {
+        let (mut sw, mut sa) = (0.0, 0.0);
+        for (w, a) in win[run].iter().zip(&all[run]) {
+            assert!(a[2] >= w[2] * (1.0 - 1e-6), "{run}: {} < {}", a[2], w[2]);
+            sw += w[2];
+            sa += a[2];
+        }
+        println!(
+            "windows: {run} mean with all luminaires is {:+.3} % above the windowed mean",
+            100.0 * (sa / sw - 1.0)
+        );
+    }
+}

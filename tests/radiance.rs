@@ -375,6 +375,7 @@ fn rtrace_road_luminance_matches_table_r_on_and_between_nodes() {
             StripMaterial::Table {
                 table,
                 alpha: AlphaMode::Reference,
+                undefined: roadlux::surface::UndefinedCells::Zero,
             },
             runs,
             vec![],
@@ -1374,4 +1375,55 @@ fn physical_scene_is_never_darker_than_the_windowed_one() {
             100.0 * (sa / sw - 1.0)
         );
     }
+}
+
+/// The `clamp` rule for "not defined" cells (STANDARDS.md §3.3): the export fills the nodes as
+/// the engine does, so Radiance's interpolation reproduces the clamped grid. A wide road with
+/// low luminaires reaches R3's undefined cells (tan ε ≥ 5.5, β ≥ 45°).
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn clamped_undefined_cells_match_the_engine() {
+    let mut row = RowSpec::new(
+        photometry("aec_italo1_5p5_s05_3.140-3m.ies"),
+        0.0,
+        30.0,
+        5.0,
+    );
+    row.maintenance_factor = 0.8;
+    let mut rules = roadlux::scheme::Rules::default();
+    rules.ti.enabled = false;
+    rules.undefined_cells = roadlux::surface::UndefinedCells::ClampToLastDefined;
+    let spec = |rules: roadlux::scheme::Rules| SchemeSpec {
+        profile: vec![StripSpec::carriageway_with(
+            "road",
+            21.0,
+            6,
+            "R3",
+            table_surface("R3"),
+        )],
+        rows: vec![],
+        arrangements: vec![arrangement(ArrangementKind::SingleLeft, row.clone(), 0.0)],
+        rules,
+    };
+    let scheme = Scheme::new(spec(rules.clone())).unwrap();
+    let (eval, _) = check_scheme("clamp", &scheme);
+    rules.undefined_cells = roadlux::surface::UndefinedCells::Zero;
+    let zero = evaluate(&Scheme::new(spec(rules)).unwrap(), &Control::none()).unwrap();
+    let (a, b) = (
+        &eval.carriageways[0].observers,
+        &zero.carriageways[0].observers,
+    );
+    let moved = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| rel(x.metrics.lav, y.metrics.lav))
+        .fold(0.0, f64::max);
+    println!(
+        "clamp: Lav differs from the zero rule by up to {:.4} %",
+        100.0 * moved
+    );
+    assert!(
+        moved > 1e-6,
+        "the clamp rule changed nothing here: the test would not show a difference"
+    );
 }

@@ -97,6 +97,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             Some((_, Surface::Table(t))) => StripMaterial::Table {
                 table: t.clone(),
                 alpha: AlphaMode::Reference,
+                undefined: rules.undefined_cells,
             },
             // q = ρ/π (STANDARDS.md §2: a Lambertian road has r = q cos³ε)
             Some((_, Surface::Lambertian { q })) => StripMaterial::Lambertian {
@@ -316,6 +317,17 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             field.d
         ),
     ];
+    let mut notes = notes;
+    if rules.interpolation != crate::surface::RInterpolation::Bilinear {
+        // Radiance's data files interpolate linearly; the scene stays valid but run.sh then
+        // gives the bilinear values, not the engine's quadratic ones.
+        notes.push(
+            "WARNING: the scheme's rules ask for quadratic r-table interpolation; Radiance \
+             interpolates data files linearly, so run.sh reproduces the engine only at table \
+             nodes (re-evaluate with bilinear interpolation to compare point by point)."
+                .into(),
+        );
+    }
     let kinds: Vec<&str> = scheme
         .strips
         .iter()

@@ -27,7 +27,7 @@
 //!    the real angle between the line of sight and the road, clamped to the planes' range and
 //!    interpolated linearly in α — see [`AlphaMode`].
 
-use crate::surface::RTable;
+use crate::surface::{RTable, UndefinedCells};
 use std::fmt::Write as _;
 
 /// Which observation angle α the exported road material uses for a multi-plane r-table.
@@ -63,6 +63,28 @@ pub(crate) fn num(v: f64) -> String {
 /// §3.2, the engine's bilinear look-up) and, for 3-D, linear in α. No comments: older
 /// Radiance data-file readers do not accept them (the material in the .rad file describes it).
 pub fn rtable_data_file(t: &RTable) -> String {
+    rtable_data_file_with(t, UndefinedCells::Zero)
+}
+
+/// Replace, in every tan ε row, the trailing run of 0 ("not defined") cells by the last
+/// defined value of the row — the node fill of the `clamp` rule (STANDARDS.md §3.3), so that
+/// Radiance's linear interpolation over the filled nodes is the engine's clamped look-up.
+pub fn clamp_undefined(r: &[f64], n_beta: usize) -> Vec<f64> {
+    let mut out = r.to_vec();
+    for row in out.chunks_mut(n_beta) {
+        if let Some(last) = row.iter().rposition(|&v| v != 0.0) {
+            let v = row[last];
+            for c in &mut row[last + 1..] {
+                *c = v;
+            }
+        }
+    }
+    out
+}
+
+/// [`rtable_data_file`] with the given treatment of "not defined" cells (§3.3): `Zero` writes
+/// them as 0, `ClampToLastDefined` writes the row's last defined value.
+pub fn rtable_data_file_with(t: &RTable, undefined: UndefinedCells) -> String {
     let mut s = String::new();
     let planes = t.planes();
     let _ = writeln!(s, "{}", if planes.len() > 1 { 3 } else { 2 });
@@ -81,6 +103,10 @@ pub fn rtable_data_file(t: &RTable) -> String {
     axis(&mut s, t.beta());
     let nb = t.beta().len();
     let write_plane = |s: &mut String, r: &[f64]| {
+        let r = match undefined {
+            UndefinedCells::Zero => r.to_vec(),
+            UndefinedCells::ClampToLastDefined => clamp_undefined(r, nb),
+        };
         for row in r.chunks(nb) {
             let line: Vec<String> = row.iter().map(|v| num(v * 1e4)).collect();
             let _ = writeln!(s, "{}", line.join(" "));

@@ -5,9 +5,11 @@ use super::luminaire::{
     LUMINAIRE_CAL, PlacedLuminaire, Window, intensity_data_file, luminaire_cal,
     luminaire_primitives,
 };
-use super::rtable::{AlphaMode, RTABLE_CAL, num, plasdata_material, rtable_cal, rtable_data_file};
+use super::rtable::{
+    AlphaMode, RTABLE_CAL, num, plasdata_material, rtable_cal, rtable_data_file_with,
+};
 use crate::photometry::IntensityTable;
-use crate::surface::RTable;
+use crate::surface::{RTable, UndefinedCells};
 use std::fmt::Write as _;
 use std::sync::Arc;
 
@@ -18,6 +20,8 @@ pub enum StripMaterial {
     Table {
         table: Arc<RTable>,
         alpha: AlphaMode,
+        /// Treatment of "not defined" cells, as the engine's rules say (STANDARDS.md §3.3).
+        undefined: UndefinedCells,
     },
     /// A Lambertian surface of reflectance ρ (Radiance `plastic`): L = ρ·E/π, i.e. q = ρ/π.
     Lambertian { reflectance: f64 },
@@ -148,7 +152,7 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
     files.push((LUMINAIRE_CAL.into(), luminaire_cal().into_bytes()));
 
     // ---- surfaces and road geometry
-    let mut tables: Vec<(Arc<RTable>, String)> = Vec::new();
+    let mut tables: Vec<(Arc<RTable>, UndefinedCells, String)> = Vec::new();
     let road = road_file(s, None, &mut tables, &mut files);
     files.push(("road.rad".into(), road.into_bytes()));
     let needs_alpha = s.luminance.iter().any(|l| l.real_alpha);
@@ -379,7 +383,7 @@ mkdir -p octrees results
 fn road_file(
     s: &SceneSpec,
     alpha_override: Option<AlphaMode>,
-    tables: &mut Vec<(Arc<RTable>, String)>,
+    tables: &mut Vec<(Arc<RTable>, UndefinedCells, String)>,
     files: &mut Vec<(String, Vec<u8>)>,
 ) -> String {
     let mut road = String::new();
@@ -398,16 +402,23 @@ fn road_file(
     for (i, st) in s.strips.iter().enumerate() {
         let mat = format!("mat_{}_{}", i, safe_name(&st.id));
         match &st.material {
-            StripMaterial::Table { table, alpha } => {
+            StripMaterial::Table {
+                table,
+                alpha,
+                undefined,
+            } => {
                 let file = match tables
                     .iter()
-                    .find(|(t, _)| Arc::ptr_eq(t, table) || **t == **table)
+                    .find(|(t, u, _)| (Arc::ptr_eq(t, table) || **t == **table) && u == undefined)
                 {
-                    Some((_, f)) => f.clone(),
+                    Some((_, _, f)) => f.clone(),
                     None => {
                         let f = format!("surfaces/{}_{}.dat", tables.len(), safe_name(&table.name));
-                        files.push((f.clone(), rtable_data_file(table).into_bytes()));
-                        tables.push((table.clone(), f.clone()));
+                        files.push((
+                            f.clone(),
+                            rtable_data_file_with(table, *undefined).into_bytes(),
+                        ));
+                        tables.push((table.clone(), *undefined, f.clone()));
                         f
                     }
                 };

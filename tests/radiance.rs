@@ -185,9 +185,11 @@ fn one_luminaire_scene(
             photometry: 0,
             placed,
             height_m: h,
+            ti_multiplier: 1.0,
         }],
         luminance,
         illuminance,
+        veiling: vec![],
         source_radius_m: 0.01,
         notes: vec![],
         extra_files: vec![],
@@ -517,6 +519,7 @@ fn rtrace_windows_select_luminaires_like_the_engine() {
             multiplier: 1.0,
         },
         height_m: h,
+        ti_multiplier: 1.0,
     };
     let win = LuminanceWindow {
         towards_h: 5.0,
@@ -1167,7 +1170,7 @@ fn export_places_points_observers_and_luminaires_as_the_engine() {
     let a1 = 0.8 / (179.0 * std::f64::consts::PI * 1e-4);
     let first: f64 = all
         .lines()
-        .find(|l| l.starts_with("11 "))
+        .find(|l| l.starts_with("17 "))
         .unwrap()
         .split_whitespace()
         .nth(1)
@@ -1426,4 +1429,72 @@ fn clamped_undefined_cells_match_the_engine() {
         moved > 1e-6,
         "the clamp rule changed nothing here: the test would not show a difference"
     );
+}
+
+// ---------------------------------------------------------------- TI: veiling luminance
+
+/// The moving TI observer (STANDARDS.md §4.6, §5): per eye position, rtrace -I with the line of
+/// sight as normal over luminaires weighted by k_age/θ² gives L_v; it must equal the engine's
+/// L_v per position (≤ 0.5 %), and fTI = 65·L_v/L̄^0.8 with the engine's L̄ its fTI (≤ 0.2 %).
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn veiling_luminance_and_ti_match_the_engine() {
+    let mut schemes = vec![
+        ("trilux", scheme_trilux_single_sided(table_surface("R3"))),
+        ("ledil", scheme_ledil_staggered_tilted()),
+    ];
+    for (_, s) in &mut schemes {
+        s.rules.ti.enabled = true;
+    }
+    // the second one with the true-elevation screening and a 70-year-old observer
+    schemes[1].1.rules.ti.screening = roadlux::scheme::Screening::TrueElevation;
+    schemes[1].1.rules.ti.age_years = 70.0;
+    for (label, scheme) in &schemes {
+        let eval = evaluate(scheme, &Control::none()).unwrap();
+        let res = run_export(
+            &format!("ti-{label}"),
+            &export(scheme, &ExportOptions::default()).unwrap(),
+        );
+        for cw in &eval.carriageways {
+            for (o, obs) in cw.observers.iter().enumerate() {
+                let ti = obs.ti.as_ref().expect("engine TI");
+                let rad = &res[&format!("TI_{}_obs{o}", cw.id)];
+                assert_eq!(rad.len(), ti.positions.len());
+                let mut worst: f64 = 0.0;
+                let mut best: f64 = 0.0;
+                for (p, r) in ti.positions.iter().zip(rad) {
+                    assert!(
+                        (p.x - r[0]).abs() < 1e-3 && (p.y - r[1]).abs() < 1e-3,
+                        "{label}: eye position ({}, {}) vs ({}, {})",
+                        p.x,
+                        p.y,
+                        r[0],
+                        r[1]
+                    );
+                    let d = rel(r[2], p.lv);
+                    println!(
+                        "{label} TI obs{o} eye x={:8.3}: Lv engine {:.6} radiance {:.6} diff {:+.4}%",
+                        p.x,
+                        p.lv,
+                        r[2],
+                        100.0 * d
+                    );
+                    worst = worst.max(d);
+                    best = best.max(roadlux::calc::f_ti(r[2], ti.lav).unwrap());
+                }
+                let e = ti.ti.unwrap();
+                println!(
+                    "{label} TI obs{o}: fTI engine {e:.4} % radiance {best:.4} %; worst Lv {:.5} %",
+                    100.0 * worst
+                );
+                assert!(
+                    worst <= 0.005,
+                    "{label} obs{o}: L_v differs by {:.4} %",
+                    100.0 * worst
+                );
+                assert!(rel(best, e) <= 0.002, "{label} obs{o}: fTI {best} vs {e}");
+                assert!(e > 0.5, "{label}: TI should be non-trivial, got {e}");
+            }
+        }
+    }
 }

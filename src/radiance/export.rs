@@ -6,12 +6,12 @@ use super::luminaire::PlacedLuminaire;
 use super::rtable::AlphaMode;
 use super::scene::{
     IlluminanceRun, LuminanceRun, LuminanceWindow, SceneLuminaire, SceneSpec, SceneStrip,
-    StripMaterial, safe_name, write_scene,
+    StripMaterial, VeilingRules, VeilingRun, safe_name, write_scene,
 };
 use crate::calc::{luminance_points_across, observers_of};
 use crate::photometry::Photometry;
 use crate::scheme::{
-    Direction, Scheme, State, StripKind, centred_points, illuminance_n_across, k_span,
+    Direction, Scheme, Screening, State, StripKind, centred_points, illuminance_n_across, k_span,
 };
 use crate::surface::Surface;
 use std::sync::Arc;
@@ -121,6 +121,13 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
     let mut phot_ptrs: Vec<*const Photometry> = Vec::new();
     let mut luminaires = Vec::new();
     let (mut xmin, mut xmax) = (field.x0, field.x1());
+    // TI path (STANDARDS.md §4.6): first eye factor·(H_ref − eye) before the field start, then
+    // `positions` steps of `step` in the viewing direction
+    let h_ref = scheme.rows[rules.reference_row].spec.height_m;
+    let ti_step = rules.ti.step_m.unwrap_or(field.d);
+    let ti_positions = rules.ti.positions.unwrap_or(field.n);
+    let ti_back = rules.ti.first_position_factor * (h_ref - rules.eye_height_m).max(0.0)
+        + ti_step * ti_positions as f64;
     for (ri, row) in scheme.rows.iter().enumerate() {
         let spec = &row.spec;
         let ptr = Arc::as_ptr(&spec.photometry);
@@ -150,7 +157,14 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             .max(rules.illum_window_h)
             * h
             + 1.0;
-        let (k0, k1) = k_span(spec, field.x0 - reach, field.x1() + reach);
+        let (mut lo, mut hi) = (field.x0 - reach, field.x1() + reach);
+        if rules.ti.enabled {
+            // the moving TI observer counts luminaires up to max_distance ahead of its eye
+            let back = rules.observer_distance_m.max(ti_back);
+            lo = lo.min(field.x0 - back - rules.ti.max_distance_m);
+            hi = hi.max(field.x1() + back + rules.ti.max_distance_m);
+        }
+        let (k0, k1) = k_span(spec, lo, hi);
         if k1 >= k0 && (k1 - k0 + 1) as usize > scheme.limits.max_luminaires {
             return Err(ExportError {
                 path: format!("rows[{ri}]"),
@@ -161,10 +175,12 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
                 ),
             });
         }
-        let multiplier = match opt.state {
+        let factor = |st: State| match st {
             State::Initial => spec.flux_factor,
             State::Maintained => spec.flux_factor * spec.maintenance_factor,
         };
+        let multiplier = factor(opt.state);
+        let ti_multiplier = factor(rules.ti.state);
         for k in k0..=k1 {
             let x = spec.x_offset_m + k as f64 * spec.spacing_m;
             xmin = xmin.min(x);
@@ -178,6 +194,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
                     multiplier,
                 },
                 height_m: h,
+                ti_multiplier,
             });
         }
     }
@@ -233,6 +250,46 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             luminance.push(base);
         }
         let _ = si;
+    }
+
+    // ---- veiling luminance of the moving TI observer, per luminance observer
+    let mut veiling = Vec::new();
+    if rules.ti.enabled {
+        let vr = VeilingRules {
+            k_age: crate::calc::age_factor(rules.ti.age_years),
+            theta_min_deg: rules.ti.theta_min_deg,
+            theta_max_deg: rules.ti.theta_max_deg,
+            screen_angle_deg: rules.ti.screen_angle_deg,
+            true_elevation: rules.ti.screening == Screening::TrueElevation,
+            max_distance_m: rules.ti.max_distance_m,
+            sight_down_deg: rules.ti.sight_down_deg,
+        };
+        for (_, strip) in scheme.carriageways() {
+            if strip.surface.is_none() {
+                continue;
+            }
+            for (o, obs) in observers_of(scheme, strip).iter().enumerate() {
+                let sigma = obs.direction.sign();
+                let start = match obs.direction {
+                    Direction::PosX => field.x0,
+                    Direction::NegX => field.x1(),
+                };
+                let first = start - sigma * rules.ti.first_position_factor * (h_ref - obs.z);
+                let eyes: Vec<[f64; 3]> = (0..ti_positions)
+                    .map(|i| [first + sigma * ti_step * i as f64, obs.y, obs.z])
+                    .collect();
+                for e in &eyes {
+                    xmin = xmin.min(e[0]);
+                    xmax = xmax.max(e[0]);
+                }
+                veiling.push(VeilingRun {
+                    name: format!("TI_{}_obs{o}", safe_name(&strip.id)),
+                    eyes,
+                    direction: sigma,
+                    rules: vr,
+                });
+            }
+        }
     }
 
     // ---- illuminance runs: E_h per strip (and E_v at the vertical-plane height), EIR strips
@@ -344,6 +401,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         luminaires,
         luminance,
         illuminance,
+        veiling,
         source_radius_m: opt.source_radius_m,
         notes,
         extra_files,

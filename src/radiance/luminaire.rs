@@ -87,6 +87,22 @@ pub enum Window {
     },
     /// Illuminance: horizontal distance point → luminaire foot ≤ reach m.
     Radial { reach: f64 },
+    /// Veiling luminance at an eye (STANDARDS.md §4.6, §5): the luminaire counts with weight
+    /// k_age/θ² (θ in degrees between the line of sight and the direction to it) when it is
+    /// ahead (0 < σ·(x_lum − x_eye) ≤ max_distance), not screened and θ_min ≤ θ ≤ θ_max. The
+    /// line of sight is (σ cos s, 0, −sin s) with s = `sight_down_deg`. rtrace -I at the eye with
+    /// that normal then returns L_v = Σ k_age·E_eye/θ².
+    Veiling {
+        sigma: f64,
+        k_age: f64,
+        theta_min_deg: f64,
+        theta_max_deg: f64,
+        tan_screen: f64,
+        /// Screening by the true elevation angle instead of the transverse plane.
+        true_elevation: bool,
+        max_distance_m: f64,
+        sight_down_deg: f64,
+    },
 }
 
 /// The `brightdata` modifier, `light` material and source sphere for one luminaire.
@@ -104,16 +120,43 @@ pub fn luminaire_primitives(
     let a1 = l.multiplier / (WHITE_EFFICACY * std::f64::consts::PI * radius_m * radius_m);
     let idx = if one_d { "l_c" } else { "l_c l_g" };
     let n_str = 3 + if one_d { 1 } else { 2 };
-    let (mode, w1, w2, w3) = match window {
-        Window::All => (0, 0.0, 0.0, 0.0),
-        Window::Longitudinal { lo, hi, lateral } => (1, lo, hi, lateral.unwrap_or(-1.0)),
-        Window::Radial { reach } => (2, reach, 0.0, 0.0),
+    // reals after A5: mode, foot (x, y), then the window's own values, padded to 12 so that
+    // every mode has the same argument count (the .cal never reads past arg(17))
+    let mut w: Vec<f64> = match window {
+        Window::All => vec![0.0],
+        Window::Longitudinal { lo, hi, lateral } => vec![1.0, lo, hi, lateral.unwrap_or(-1.0)],
+        Window::Radial { reach } => vec![2.0, reach],
+        Window::Veiling {
+            sigma,
+            k_age,
+            theta_min_deg,
+            theta_max_deg,
+            tan_screen,
+            true_elevation,
+            max_distance_m,
+            sight_down_deg,
+        } => vec![
+            3.0,
+            sigma,
+            k_age,
+            theta_min_deg,
+            theta_max_deg,
+            tan_screen,
+            if true_elevation { 1.0 } else { 0.0 },
+            max_distance_m,
+            sight_down_deg,
+        ],
     };
+    w.insert(1, l.position[0]);
+    w.insert(2, l.position[1]);
+    w.resize(11, 0.0);
+    w.push(l.position[2]);
+    let reals: Vec<String> = w.iter().map(|v| num(*v)).collect();
     format!(
         "# luminaire {id}: centre ({x}, {y}, {z}) m, rotation {psi} deg, tilt {del} deg, \
          multiplier {mult}\n\
          void brightdata {id}_dist\n{n_str} l_corr {data_file} {cal} {idx}\n0\n\
-         11 {a1} {psi} {del} {g0} {g1} {mode} {x} {y} {w1} {w2} {w3}\n\n\
+         17 {a1} {psi} {del} {g0} {g1} {reals}\n\n\
          {id}_dist light {id}_light\n0\n0\n3 1 1 1\n\n\
          {id}_light sphere {id}\n0\n0\n4 {x} {y} {z} {r}\n\n",
         x = num(l.position[0]),
@@ -126,9 +169,7 @@ pub fn luminaire_primitives(
         a1 = num(a1),
         g0 = num(gamma_range.0),
         g1 = num(gamma_range.1),
-        w1 = num(w1),
-        w2 = num(w2),
-        w3 = num(w3),
+        reals = reals.join(" "),
         r = num(radius_m),
     )
 }
@@ -140,7 +181,7 @@ pub fn luminaire_cal() -> String {
       void brightdata lum_dist
       5 l_corr table.dat luminaire.cal l_c l_g
       0
-      11 A1 PSI DELTA GMIN GMAX WMODE XL YL W1 W2 W3
+      17 A1 PSI DELTA GMIN GMAX WMODE XL YL W1 .. W8 ZL
   A1    = multiplier / (179 * PI * R^2): candela -> radiance of a light sphere of radius R
           (projected area PI R^2 in every direction; 179 lm/W = Radiance white efficacy)
   PSI   = rotation: angle of the C0 direction from +x, degrees  (STANDARDS.md 1.2 step 1)
@@ -150,7 +191,13 @@ pub fn luminaire_cal() -> String {
           (the origin of the shadow ray, P - D*Ts); XL, YL = luminaire foot, m:
           0 = every point (physical scene, renderings);
           1 = luminance window: W1 <= XL - x_point <= W2, and |y_point - YL| <= W3 if W3 >= 0;
-          2 = illuminance window: horizontal distance point -> foot <= W1.
+          2 = illuminance window: horizontal distance point -> foot <= W1;
+          3 = veiling luminance at the eye (STANDARDS.md 4.6, 5): weight W2/theta^2 with
+              W1 = sigma (viewing direction +1/-1), W2 = age factor, theta (deg) between the
+              line of sight (sigma cos W8, 0, -sin W8) and the direction to the luminaire,
+              counted for W3 <= theta <= W4, 0 < sigma (XL - x_eye) <= W7 and not screened:
+              ZL - z_eye > W5 * (sigma (XL - x_eye)), or W5 * horizontal distance if W6 = 1.
+          ZL = light-centre height, m.
 
   Frame (STANDARDS.md 1.2):  e_C0  = (cos psi, sin psi, 0)
                              e_C90 = (-sin psi cos delta, cos psi cos delta, sin delta)
@@ -172,7 +219,14 @@ l_dy = arg(8) - (Py - Dy*Ts);
 l_lat = if(arg(11) + .5, if(abs(l_dy) - arg(11) - 1e-6, 0, 1), 1);
 l_long = if(arg(9) - l_dx - 1e-6, 0, if(l_dx - arg(10) - 1e-6, 0, l_lat));
 l_rad = if(l_dx*l_dx + l_dy*l_dy - arg(9)*arg(9) - 1e-6, 0, 1);
-l_in = select(arg(6) + 1, 1, l_long, l_rad);
+l_ahead = arg(9)*l_dx;
+l_screen = if(arg(14) - .5, arg(13)*sqrt(l_dx*l_dx + l_dy*l_dy), arg(13)*l_ahead);
+l_hidden = arg(17) - (Pz - Dz*Ts) - l_screen;
+l_sd = arg(16)*DEGREE;
+l_theta = Acos(Dx*arg(9)*cos(l_sd) - Dz*sin(l_sd))/DEGREE;
+l_trange = if(arg(11) - l_theta, 0, if(l_theta - arg(12), 0, arg(10)/(l_theta*l_theta)));
+l_vl = if(l_ahead, if(l_ahead - arg(15) - 1e-6, 0, if(l_hidden, 0, l_trange)), 0);
+l_in = select(arg(6) + 1, 1, l_long, l_rad, l_vl);
 l_corr(v) = if(A4 - l_gamma - 1e-7, 0, if(l_gamma - A5 - 1e-7, 0, l_in*A1*v));
 "#
     .to_string()

@@ -24,5 +24,5 @@ pub use luminaire::{PlacedLuminaire, Window};
 pub use rtable::AlphaMode;
 pub use scene::{
     IlluminanceRun, LuminanceRun, LuminanceWindow, SceneLuminaire, SceneSpec, SceneStrip,
-    StripMaterial, write_scene,
+    StripMaterial, VeilingRules, VeilingRun, write_scene,
 };

@@ -44,6 +44,31 @@ pub struct SceneLuminaire {
     pub placed: PlacedLuminaire,
     /// Height H above the road, m (the windows are in multiples of H).
     pub height_m: f64,
+    /// Multiplier for the veiling-luminance runs (TI has its own installation state).
+    pub ti_multiplier: f64,
+}
+
+/// Veiling-luminance rule values (STANDARDS.md §4.6, §5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VeilingRules {
+    pub k_age: f64,
+    pub theta_min_deg: f64,
+    pub theta_max_deg: f64,
+    pub screen_angle_deg: f64,
+    pub true_elevation: bool,
+    pub max_distance_m: f64,
+    pub sight_down_deg: f64,
+}
+
+/// One moving TI observer: eye positions (engine order) looking along ±x, 1° down by default.
+/// `rtrace -I` at each eye, normal = line of sight, gives L_v (cd/m²).
+#[derive(Debug, Clone, PartialEq)]
+pub struct VeilingRun {
+    pub name: String,
+    pub eyes: Vec<[f64; 3]>,
+    /// +1 looking towards +x, −1 towards −x.
+    pub direction: f64,
+    pub rules: VeilingRules,
 }
 
 /// Luminance window in multiples of each luminaire's H (STANDARDS.md §4.4).
@@ -95,6 +120,7 @@ pub struct SceneSpec {
     pub luminaires: Vec<SceneLuminaire>,
     pub luminance: Vec<LuminanceRun>,
     pub illuminance: Vec<IlluminanceRun>,
+    pub veiling: Vec<VeilingRun>,
     /// Radius of each light sphere, m.
     pub source_radius_m: f64,
     /// Free text for the README (rules used, state, provenance).
@@ -234,6 +260,58 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
         ));
         variants.push(tag);
     }
+    let veil_tag = |v: &VeilingRun| {
+        format!(
+            "TI_{}_{}_{}_{}_{}_{}_{}_{}",
+            if v.direction > 0.0 { "pos" } else { "neg" },
+            num(v.rules.k_age),
+            num(v.rules.theta_min_deg),
+            num(v.rules.theta_max_deg),
+            num(v.rules.screen_angle_deg),
+            v.rules.true_elevation as u8,
+            num(v.rules.max_distance_m),
+            num(v.rules.sight_down_deg)
+        )
+        .replace('.', "p")
+        .replace('-', "m")
+    };
+    for v in &s.veiling {
+        let tag = veil_tag(v);
+        if variants.contains(&tag) {
+            continue;
+        }
+        let r = v.rules;
+        let sigma = v.direction;
+        let mut out =
+            String::from("# luminaires weighted for the veiling luminance (STANDARDS.md 4.6, 5)\n");
+        for (k, l) in s.luminaires.iter().enumerate() {
+            let (file, gr, one_d) = &phot_files[l.photometry];
+            let placed = PlacedLuminaire {
+                multiplier: l.ti_multiplier,
+                ..l.placed.clone()
+            };
+            out.push_str(&luminaire_primitives(
+                &format!("lum{k}"),
+                &placed,
+                file,
+                *gr,
+                *one_d,
+                s.source_radius_m,
+                Window::Veiling {
+                    sigma,
+                    k_age: r.k_age,
+                    theta_min_deg: r.theta_min_deg,
+                    theta_max_deg: r.theta_max_deg,
+                    tan_screen: r.screen_angle_deg.to_radians().tan(),
+                    true_elevation: r.true_elevation,
+                    max_distance_m: r.max_distance_m,
+                    sight_down_deg: r.sight_down_deg,
+                },
+            ));
+        }
+        files.push((format!("luminaires/{tag}.rad"), out.into_bytes()));
+        variants.push(tag);
+    }
 
     // ---- points, views, run.sh
     let mut run = String::new();
@@ -343,6 +421,30 @@ mkdir -p octrees results
         );
         let _ = writeln!(manifest, "illuminance {name} {tag} {}", e.points.len());
     }
+    for v in &s.veiling {
+        let name = safe_name(&v.name);
+        let (sd, cd) = v.rules.sight_down_deg.to_radians().sin_cos();
+        let mut pts = String::new();
+        for e in &v.eyes {
+            let _ = writeln!(
+                pts,
+                "{} {} {} {} 0 {}",
+                num(e[0]),
+                num(e[1]),
+                num(e[2]),
+                num(v.direction * cd),
+                num(-sd)
+            );
+        }
+        files.push((format!("points/{name}.pts"), pts.into_bytes()));
+        let tag = veil_tag(v);
+        let oct = octree(&mut run, "road", &tag);
+        let _ = writeln!(
+            run,
+            "rtrace -I $RTOPTS -opv octrees/{oct}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
+        );
+        let _ = writeln!(manifest, "veiling {name} {tag} {}", v.eyes.len());
+    }
     files.push(("run.sh".into(), run.into_bytes()));
     files.push(("manifest.txt".into(), manifest.into_bytes()));
 
@@ -354,6 +456,7 @@ mkdir -p octrees results
          luminaires/all.rad  every luminaire lights every point (physical scene)\n\
          luminaires/L*.rad   the engine's luminance window (5H/12H by default, STANDARDS.md 4.4)\n\
          luminaires/E*.rad   the engine's illuminance window (horizontal distance <= k H)\n\
+         luminaires/TI*.rad  weighted by k_age/theta^2 for the veiling luminance of the TI observer\n\
          photometry/*.dat    intensity tables (cd, as rated) over (C, gamma) for {}\n\
          photometry/*.ies    the same tables as full 0-360 LM-63-2002 files (informative, not used\n\
                              by the scene). With ies2rad: it scales by the candela multiplier, the\n\

@@ -323,11 +323,16 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
 # Results: results/<run>.txt with columns x y value (cd/m2 or lx), in the engine's order.
 set -eu
 cd "$(dirname "$0")"
+for t in oconv rtrace rcalc; do
+  command -v "$t" >/dev/null 2>&1 || {{ echo "run.sh: $t not found on PATH" >&2; exit 2; }}
+done
+# RAYPATH: as given, else the lib directory next to rtrace when it holds rayinit.cal (the
+# pyradiance wheel), else Radiance's compiled-in default; "." first for the scene's own files
 if [ -z "${{RAYPATH:-}}" ]; then
-  echo "run.sh: RAYPATH is not set; set it to the Radiance library directory (rayinit.cal)" >&2
-  exit 2
+  d="$(dirname "$(command -v rtrace)")/../lib"
+  if [ -f "$d/rayinit.cal" ]; then RAYPATH="$d"; fi
 fi
-RAYPATH=".:$RAYPATH"; export RAYPATH
+if [ -n "${{RAYPATH:-}}" ]; then RAYPATH=".:$RAYPATH"; export RAYPATH; fi
 RTOPTS="${{RTOPTS:-{opts}}}"
 TO_PHOT='$1=$1;$2=$2;$3=179*(.265*$4+.670*$5+.065*$6)'
 mkdir -p octrees results
@@ -450,7 +455,8 @@ mkdir -p octrees results
 
     let mut readme = format!(
         "Radiance model of \"{}\" exported by roadlux.\n\n\
-         Run:   RAYPATH=<radiance lib dir> sh run.sh      (results/ in the engine's order)\n\
+         Run:   sh run.sh  (rtrace, oconv, rcalc on PATH; RAYPATH if rayinit.cal is not found)\n\
+                results/<run>.txt: x y value (cd/m2, lx; TI runs: L_v in cd/m2), engine order\n\
          Render: oconv road.rad luminaires/all.rad > all.oct; rpict -vf views/<run>.vf -ab 0 all.oct > view.hdr\n\n\
          road.rad            strips as polygons; r-table roads as plasdata over surfaces/*.dat with {}\n\
          luminaires/all.rad  every luminaire lights every point (physical scene)\n\

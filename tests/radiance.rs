@@ -47,6 +47,14 @@ fn raypath(bin: &Path) -> String {
     lib.to_string_lossy().into_owned()
 }
 
+/// Remove a scratch directory after a successful run (kept with RADIANCE_KEEP=1, and always
+/// when the run failed, for inspection).
+fn cleanup(dir: &Path) {
+    if std::env::var_os("RADIANCE_KEEP").is_none() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("roadlux-radiance-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -104,6 +112,7 @@ fn run_export(
         );
         res.insert(f[1].to_string(), rows);
     }
+    cleanup(&dir);
     res
 }
 
@@ -899,7 +908,9 @@ fn ies2rad_illuminance(label: &str, ies_text: &str, h: f64, points: &[[f64; 2]])
         "rtrace -h -I -ab 0 -av 0 0 0 -dj 0 -ds 0 -dt 0 -dc 1 -dr 0 -ov scene.oct | rcalc -e '$1=179*(.265*$1+.670*$2+.065*$3)'",
         Some(input),
     );
-    out.lines().map(|l| l.trim().parse().unwrap()).collect()
+    let v = out.lines().map(|l| l.trim().parse().unwrap()).collect();
+    cleanup(&dir);
+    v
 }
 
 #[test]
@@ -1342,6 +1353,8 @@ fn tar_archive_unpacks_with_system_tar_into_the_same_files() {
     for (p, b) in &files {
         assert_eq!(&std::fs::read(d2.join(p)).unwrap(), b, "{p}");
     }
+    cleanup(&dir);
+    cleanup(&d2);
 }
 
 /// What the engine's 5H/12H and 5H windows leave out (STANDARDS.md §4.4): the physical scene

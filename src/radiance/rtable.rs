@@ -231,3 +231,102 @@ r_q(v, x, y, z) = if(r_tan(x, y, z) - A5 - 1e-9, 0, v / (10000 * A4 * z*z*z));
 "#
     .to_string()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::AlphaPlane;
+
+    /// The counts Radiance reads before each argument list must match the arguments given.
+    fn check_counts(prim: &str) {
+        let body: Vec<&str> = prim.lines().filter(|l| !l.starts_with('#')).collect();
+        for l in &body[1..4] {
+            let mut it = l.split_whitespace();
+            let n: usize = it.next().unwrap().parse().unwrap();
+            assert_eq!(it.count(), n, "argument count in `{l}`");
+        }
+    }
+
+    #[test]
+    fn numbers_are_short_and_exact_enough() {
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(294.00000000000006), "294");
+        assert_eq!(num(-1.5), "-1.5");
+        assert_eq!(num(0.1 + 0.2), "0.3");
+        let tiny: f64 = num(1e-20).parse().unwrap();
+        assert!((tiny - 1e-20).abs() < 1e-31);
+        let third: f64 = num(1.0 / 3.0).parse().unwrap();
+        assert!((third - 1.0 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn plasdata_argument_counts_match() {
+        let two = RTable::new(
+            "t",
+            vec![0.0, 1.0],
+            vec![0.0, 180.0],
+            vec![
+                AlphaPlane {
+                    alpha_deg: 1.0,
+                    r: vec![0.01; 4],
+                },
+                AlphaPlane {
+                    alpha_deg: 3.0,
+                    r: vec![0.02; 4],
+                },
+            ],
+        )
+        .unwrap();
+        let m = plasdata_material("m", "t.dat", &two, 0.2, AlphaMode::Real);
+        check_counts(&m);
+        assert!(m.contains("r_alpha r_tane r_beta"));
+        assert!(
+            m.contains(" 1 1 1 3\n"),
+            "mode real, α ref 1, range 1–3: {m}"
+        );
+    }
+
+    #[test]
+    fn clamp_fills_only_trailing_undefined_cells() {
+        let r = vec![3.0, 0.0, 2.0, 0.0, 0.0, 5.0, 0.0, 0.0, 0.0, 0.0];
+        assert_eq!(
+            clamp_undefined(&r, 5),
+            vec![3.0, 0.0, 2.0, 2.0, 2.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+        );
+    }
+
+    #[test]
+    fn luminaire_argument_counts_match() {
+        use crate::radiance::luminaire::{PlacedLuminaire, Window, luminaire_primitives};
+        let l = PlacedLuminaire {
+            position: [1.0, 2.0, 8.0],
+            rotation_deg: 90.0,
+            tilt_deg: 5.0,
+            multiplier: 0.8,
+        };
+        for w in [
+            Window::All,
+            Window::Radial { reach: 40.0 },
+            Window::Longitudinal {
+                lo: -40.0,
+                hi: 96.0,
+                lateral: None,
+            },
+            Window::Veiling {
+                sigma: -1.0,
+                k_age: 10.0,
+                theta_min_deg: 1.5,
+                theta_max_deg: 60.0,
+                tan_screen: 0.36,
+                true_elevation: true,
+                max_distance_m: 500.0,
+                sight_down_deg: 1.0,
+            },
+        ] {
+            let p = luminaire_primitives("lum0", &l, "p.dat", (0.0, 180.0), false, 0.01, w);
+            for block in p.split("\n\n").filter(|b| !b.trim().is_empty()) {
+                check_counts(block);
+            }
+        }
+    }
+}

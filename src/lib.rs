@@ -10,6 +10,7 @@ pub mod compliance;
 pub mod config;
 pub mod jobs;
 pub mod photometry;
+pub mod radiance;
 pub mod scheme;
 pub mod startup;
 pub mod surface;

@@ -8,6 +8,7 @@ pub mod api;
 pub mod calc;
 pub mod compliance;
 pub mod jobs;
+pub mod optimise;
 pub mod photometry;
 pub mod scheme;
 pub mod surface;

@@ -1,0 +1,592 @@
+//! Validating a request, counting and decoding combinations, applying a combination to the
+//! base scheme. Everything that does not depend on the layout is done here once.
+
+use std::collections::HashMap;
+
+use crate::compliance::{self, Metric, Problem, resolve_classes};
+use crate::scheme::{
+    self, ArrangementKind, Orientation, RowSpec, Scheme, SchemeSpec, SurfaceRef,
+    default_street_side_c,
+};
+use crate::surface::Surface;
+
+use super::fast::Needs;
+use super::{Combination, Request, RequestError, Spacing, SpacingSearch, Values};
+
+/// A validated request, ready to [`super::run`].
+#[derive(Debug, Clone)]
+pub struct Plan {
+    pub request: Request,
+    pub(crate) heights: Vec<Option<f64>>,
+    pub(crate) overhangs: Vec<Option<f64>>,
+    pub(crate) row_ys: Vec<Option<f64>>,
+    pub(crate) tilts: Vec<Option<f64>>,
+    pub(crate) photometry: Vec<Option<usize>>,
+    pub(crate) fluxes: Vec<Option<f64>>,
+    pub(crate) arrangements: Vec<Option<ArrangementKind>>,
+    pub(crate) spacings: Vec<Option<f64>>,
+    /// Street-side C of each candidate (index = candidate, `usize::MAX` slot = base rows are
+    /// resolved in `base_spec`), computed once: it scans 4 000 intensities.
+    pub(crate) street_side: Vec<f64>,
+    /// The base spec with every row's street side made explicit.
+    pub(crate) base_spec: SchemeSpec,
+    pub(crate) needs: Needs,
+    pub(crate) total: u64,
+    pub(crate) layouts: u64,
+    pub(crate) notes: Vec<String>,
+}
+
+impl Plan {
+    /// Number of combinations.
+    pub fn total(&self) -> u64 {
+        self.total
+    }
+    /// Upper bound of layouts scored (combinations × samples of a "max" search, refinement
+    /// not counted).
+    pub fn layouts(&self) -> u64 {
+        self.layouts
+    }
+}
+
+fn problem(ps: &mut Vec<Problem>, path: impl Into<String>, message: impl Into<String>) {
+    ps.push(Problem {
+        path: path.into(),
+        message: message.into(),
+    });
+}
+
+/// Expand `v` into its values (`[None]` for `Base`), checking each with `ok`.
+fn expand(
+    v: &Values,
+    path: &str,
+    ok: &dyn Fn(f64) -> Option<String>,
+    ps: &mut Vec<Problem>,
+) -> Vec<Option<f64>> {
+    match v {
+        Values::Base => vec![None],
+        Values::List(list) => {
+            if list.is_empty() {
+                problem(
+                    ps,
+                    path,
+                    "list is empty (omit the variable to keep the base value)",
+                );
+                return vec![None];
+            }
+            let mut out = Vec::with_capacity(list.len());
+            for (i, &x) in list.iter().enumerate() {
+                if !x.is_finite() {
+                    problem(
+                        ps,
+                        format!("{path}[{i}]"),
+                        format!("must be finite, got {x}"),
+                    );
+                } else if let Some(m) = ok(x) {
+                    problem(ps, format!("{path}[{i}]"), m);
+                } else {
+                    out.push(Some(x));
+                }
+            }
+            if out.is_empty() { vec![None] } else { out }
+        }
+        Values::Range { min, max, step } => match range_values(*min, *max, *step) {
+            Err(m) => {
+                problem(ps, path, m);
+                vec![None]
+            }
+            Ok(vals) => {
+                for (name, x) in [("min", *min), ("max", *max)] {
+                    if let Some(m) = ok(x) {
+                        problem(ps, format!("{path}.{name}"), m);
+                    }
+                }
+                vals.into_iter().map(Some).collect()
+            }
+        },
+    }
+}
+
+/// Values min + i·step ≤ max (tolerance 1e-9·step), computed by multiplication so that no
+/// rounding accumulates.
+pub fn range_values(min: f64, max: f64, step: f64) -> Result<Vec<f64>, String> {
+    if !(min.is_finite() && max.is_finite() && step.is_finite()) {
+        return Err(format!(
+            "min, max and step must be finite (got {min}, {max}, {step})"
+        ));
+    }
+    if step <= 0.0 {
+        return Err(format!("step must be > 0, got {step}"));
+    }
+    if max < min {
+        return Err(format!("max {max} is below min {min}"));
+    }
+    let n = ((max - min) / step + 1e-9).floor();
+    if n > 10_000_000.0 {
+        return Err(format!(
+            "{} values from {min} to {max} in steps of {step}: too many",
+            n + 1.0
+        ));
+    }
+    Ok((0..=n as u64).map(|i| min + i as f64 * step).collect())
+}
+
+/// Samples of a spacing search.
+pub(crate) fn search_samples(s: &SpacingSearch) -> Result<Vec<f64>, String> {
+    range_values(s.min_m, s.max_m, s.step_m)
+}
+
+fn check_search(s: &SpacingSearch, path: &str, ps: &mut Vec<Problem>) -> usize {
+    if !(s.min_m.is_finite() && s.min_m > 0.0) {
+        problem(
+            ps,
+            format!("{path}.min"),
+            format!("must be > 0 m, got {}", s.min_m),
+        );
+        return 0;
+    }
+    if let Some(r) = s.refine_m
+        && !(r.is_finite() && r > 0.0 && r < s.step_m)
+    {
+        problem(
+            ps,
+            format!("{path}.refine"),
+            format!("must be > 0 and below the step {} m, got {r}", s.step_m),
+        );
+    }
+    match search_samples(s) {
+        Ok(v) => v.len(),
+        Err(m) => {
+            problem(ps, path, m);
+            0
+        }
+    }
+}
+
+/// The resolver of named surfaces: the request's own, then the built-in CIE tables.
+pub(crate) fn resolver(req: &Request) -> impl Fn(&str) -> Option<Surface> + '_ {
+    move |n: &str| {
+        req.surfaces
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(n))
+            .map(|(_, s)| s.clone())
+            .or_else(|| Surface::builtin(n))
+    }
+}
+
+/// Every row template of a spec (explicit rows, then arrangement templates).
+fn rows_mut(spec: &mut SchemeSpec) -> impl Iterator<Item = &mut RowSpec> {
+    spec.rows
+        .iter_mut()
+        .chain(spec.arrangements.iter_mut().map(|a| &mut a.row))
+}
+
+/// Make the street side of every "facing" row explicit: `Scheme::new` would detect it from
+/// the IES throw direction for every layout (4 000 look-ups); the value is the same.
+fn fix_street_side(row: &mut RowSpec, c: f64) {
+    if let Orientation::Facing {
+        side,
+        street_side_c: None,
+    } = row.orientation
+    {
+        row.orientation = Orientation::Facing {
+            side,
+            street_side_c: Some(c),
+        };
+    }
+}
+
+/// Validate `request`, expand its variables, count the combinations and check the limits.
+pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
+    let mut ps = Vec::new();
+    let req = request;
+    let v = &req.vary;
+    let has_rows = !req.base.rows.is_empty();
+    let has_arr = !req.base.arrangements.is_empty();
+
+    let heights = expand(
+        &v.height_m,
+        "vary.height_m",
+        &|x| (x <= 1.5).then(|| format!("must be above the 1.5 m eye height, got {x} m")),
+        &mut ps,
+    );
+    let overhangs = expand(&v.overhang_m, "vary.overhang_m", &|_| None, &mut ps);
+    if v.overhang_m != Values::Base && !has_arr {
+        problem(
+            &mut ps,
+            "vary.overhang_m",
+            "the base scheme has no arrangement to take an overhang",
+        );
+    }
+    let row_ys = expand(&v.row_y_m, "vary.row_y_m", &|_| None, &mut ps);
+    if v.row_y_m != Values::Base && !has_rows {
+        problem(
+            &mut ps,
+            "vary.row_y_m",
+            "the base scheme has no explicit row to move (use vary.overhang_m for arrangements)",
+        );
+    }
+    let tilts = expand(
+        &v.tilt_deg,
+        "vary.tilt_deg",
+        &|x| (x.abs() >= 90.0).then(|| format!("must lie within ±90°, got {x}")),
+        &mut ps,
+    );
+    let fluxes = expand(
+        &v.flux_factor,
+        "vary.flux_factor",
+        &|x| (x < 0.0).then(|| format!("must be ≥ 0, got {x}")),
+        &mut ps,
+    );
+    let photometry: Vec<Option<usize>> = if v.photometry.is_empty() {
+        vec![None]
+    } else {
+        (0..v.photometry.len()).map(Some).collect()
+    };
+    for (i, c) in v.photometry.iter().enumerate() {
+        if let Some(p) = c.power_w
+            && !(p.is_finite() && p >= 0.0)
+        {
+            problem(
+                &mut ps,
+                format!("vary.photometry[{i}].power_w"),
+                format!("must be ≥ 0 W, got {p}"),
+            );
+        }
+        if c.name.trim().is_empty() {
+            problem(
+                &mut ps,
+                format!("vary.photometry[{i}].name"),
+                "must not be empty",
+            );
+        }
+    }
+    let arrangements: Vec<Option<ArrangementKind>> = if v.arrangement.is_empty() {
+        vec![None]
+    } else {
+        if !has_arr {
+            problem(
+                &mut ps,
+                "vary.arrangement",
+                "the base scheme has no arrangement whose kind could vary",
+            );
+        }
+        v.arrangement.iter().copied().map(Some).collect()
+    };
+    let mut samples = 1usize;
+    let spacings = match &req.spacing {
+        Spacing::Base => vec![None],
+        Spacing::Values(vals) => expand(
+            vals,
+            "spacing",
+            &|x| (x <= 0.0).then(|| format!("must be > 0 m, got {x}")),
+            &mut ps,
+        ),
+        Spacing::Max(s) => {
+            samples = check_search(s, "spacing.max", &mut ps).max(1);
+            vec![None]
+        }
+    };
+    let r = &req.ranking;
+    if r.top_k == 0 {
+        problem(&mut ps, "ranking.top_k", "must be ≥ 1");
+    }
+    if !r.pareto.is_empty() {
+        let mut seen = Vec::new();
+        for (i, o) in r.pareto.iter().enumerate() {
+            if seen.contains(o) {
+                problem(
+                    &mut ps,
+                    format!("ranking.pareto[{i}]"),
+                    format!("objective {} listed twice", o.name()),
+                );
+            }
+            seen.push(*o);
+        }
+        if seen.len() < 2 {
+            problem(
+                &mut ps,
+                "ranking.pareto",
+                "a Pareto front needs at least 2 distinct objectives (or none)",
+            );
+        }
+    }
+    if req.limits.max_front == 0 {
+        problem(&mut ps, "limits.max_front", "must be ≥ 1");
+    }
+
+    // street side per candidate, once
+    let street_side: Vec<f64> = v
+        .photometry
+        .iter()
+        .map(|c| default_street_side_c(&c.photometry).0)
+        .collect();
+    let mut notes = Vec::new();
+    for (i, c) in v.photometry.iter().enumerate() {
+        if let (_, Some(w)) = default_street_side_c(&c.photometry) {
+            notes.push(format!("vary.photometry[{i}] ({}): {w}", c.name));
+        }
+    }
+    let mut base_spec = req.base.clone();
+    for row in rows_mut(&mut base_spec) {
+        let (c, _) = default_street_side_c(&row.photometry);
+        fix_street_side(row, c);
+    }
+    // named surfaces resolved once, not per layout
+    resolve_surfaces(&mut base_spec, req);
+
+    let total = [
+        heights.len(),
+        overhangs.len(),
+        row_ys.len(),
+        tilts.len(),
+        photometry.len(),
+        fluxes.len(),
+        arrangements.len(),
+        spacings.len(),
+    ]
+    .iter()
+    .fold(1u64, |a, &n| a.saturating_mul(n as u64));
+    let layouts = total.saturating_mul(samples as u64);
+
+    let mut needs = Needs {
+        vertical: false,
+        ti: false,
+    };
+    if ps.is_empty() {
+        // the first combination must be a valid scheme with resolvable classes
+        let mut p = super::Plan {
+            request: req.clone(),
+            heights: heights.clone(),
+            overhangs: overhangs.clone(),
+            row_ys: row_ys.clone(),
+            tilts: tilts.clone(),
+            photometry: photometry.clone(),
+            fluxes: fluxes.clone(),
+            arrangements: arrangements.clone(),
+            spacings: spacings.clone(),
+            street_side: street_side.clone(),
+            base_spec: base_spec.clone(),
+            needs,
+            total,
+            layouts,
+            notes: Vec::new(),
+        };
+        let c = p.combination(0);
+        let s0 = match &req.spacing {
+            Spacing::Max(s) => Some(s.min_m),
+            _ => None,
+        };
+        let spec = p.spec_for(&c, s0);
+        match p.scheme(spec) {
+            Err(es) => {
+                for e in es {
+                    problem(&mut ps, format!("base.{}", e.path), e.message);
+                }
+            }
+            Ok(scheme) => match resolve_classes(&scheme, &req.checks.options()) {
+                Err(es) => {
+                    for e in es {
+                        let path = if e.path.starts_with("classes") {
+                            format!("checks.{}", e.path)
+                        } else {
+                            format!("base.{}", e.path)
+                        };
+                        problem(&mut ps, path, e.message);
+                    }
+                }
+                Ok(classes) if classes.is_empty() => problem(
+                    &mut ps,
+                    "checks.classes",
+                    "no strip has a lighting class: nothing to check the layouts against",
+                ),
+                Ok(classes) => {
+                    for rc in &classes {
+                        for cr in &rc.class.criteria {
+                            match cr.metric {
+                                Metric::EscMin | Metric::EvMin => needs.vertical = true,
+                                Metric::Ti => needs.ti = true,
+                                _ => {}
+                            }
+                        }
+                    }
+                }
+            },
+        }
+        p.needs = needs;
+        if ps.is_empty() {
+            if total > req.limits.max_combinations || layouts > req.limits.max_layouts {
+                return Err(RequestError::TooManyCombinations {
+                    combinations: total,
+                    layouts,
+                    max_combinations: req.limits.max_combinations,
+                    max_layouts: req.limits.max_layouts,
+                });
+            }
+            p.notes = notes;
+            return Ok(p);
+        }
+    }
+    Err(RequestError::Invalid(ps))
+}
+
+impl Plan {
+    /// Decode combination `index` (mixed radix: height slowest … spacing fastest).
+    pub fn combination(&self, index: u64) -> Combination {
+        let mut rest = index;
+        let mut take = |n: usize| -> usize {
+            let n = n as u64;
+            let i = rest % n;
+            rest /= n;
+            i as usize
+        };
+        // fastest first
+        let isp = take(self.spacings.len());
+        let iar = take(self.arrangements.len());
+        let ifl = take(self.fluxes.len());
+        let iph = take(self.photometry.len());
+        let iti = take(self.tilts.len());
+        let iry = take(self.row_ys.len());
+        let iov = take(self.overhangs.len());
+        let ih = take(self.heights.len());
+        Combination {
+            index,
+            height_m: self.heights[ih],
+            overhang_m: self.overhangs[iov],
+            row_y_m: self.row_ys[iry],
+            tilt_deg: self.tilts[iti],
+            photometry: self.photometry[iph]
+                .map(|i| (i, self.request.vary.photometry[i].name.clone())),
+            flux_factor: self.fluxes[ifl],
+            arrangement: self.arrangements[iar],
+            spacing_m: self.spacings[isp],
+        }
+    }
+
+    /// The base spec with combination `c` applied; `spacing` (a "max" search sample)
+    /// overrides every row's spacing.
+    pub fn spec_for(&self, c: &Combination, spacing: Option<f64>) -> SchemeSpec {
+        let mut spec = self.base_spec.clone();
+        let req = &self.request;
+        let spacing = spacing.or(c.spacing_m);
+        if let (Some(y), Some(first)) = (c.row_y_m, spec.rows.first().map(|r| r.y_m)) {
+            let dy = y - first;
+            for r in &mut spec.rows {
+                r.y_m += dy;
+            }
+        }
+        for a in &mut spec.arrangements {
+            if let Some(o) = c.overhang_m {
+                a.overhang_m = o;
+            }
+            if let Some(k) = c.arrangement {
+                a.kind = k;
+            }
+        }
+        let user_fixed: Vec<bool> = req
+            .base
+            .rows
+            .iter()
+            .chain(req.base.arrangements.iter().map(|a| &a.row))
+            .map(|r| {
+                matches!(
+                    r.orientation,
+                    Orientation::Facing {
+                        street_side_c: Some(_),
+                        ..
+                    }
+                )
+            })
+            .collect();
+        for (ri, row) in rows_mut(&mut spec).enumerate() {
+            if let Some(h) = c.height_m {
+                row.height_m = h;
+            }
+            if let Some(t) = c.tilt_deg {
+                row.tilt_deg = t;
+            }
+            if let Some(f) = c.flux_factor {
+                row.flux_factor = f;
+            }
+            if let Some(s) = spacing {
+                row.spacing_m = s;
+            }
+            if let Some((i, _)) = &c.photometry {
+                let cand = &req.vary.photometry[*i];
+                row.photometry = cand.photometry.clone();
+                if let Some(p) = cand.power_w {
+                    row.power_w = p;
+                }
+                // the candidate's own street side, unless the user fixed one for this row
+                if let Orientation::Facing { side, .. } = row.orientation
+                    && !user_fixed.get(ri).copied().unwrap_or(false)
+                {
+                    row.orientation = Orientation::Facing {
+                        side,
+                        street_side_c: Some(self.street_side[*i]),
+                    };
+                }
+            }
+        }
+        spec
+    }
+
+    /// Validate a spec with the request's surfaces.
+    pub(crate) fn scheme(&self, spec: SchemeSpec) -> Result<Scheme, Vec<scheme::SchemeError>> {
+        Scheme::new_with(spec, scheme::Limits::default(), &resolver(&self.request))
+    }
+}
+
+/// Power per luminaire actually drawn under the power model.
+pub(crate) fn power_of(row: &RowSpec, model: super::PowerModel) -> f64 {
+    match model {
+        super::PowerModel::ProportionalToFlux => row.power_w * row.flux_factor,
+        super::PowerModel::Fixed => row.power_w,
+    }
+}
+
+/// Resolve the named surfaces of a spec once, so that no layout of a run looks them up again.
+/// Unknown names stay named: `Scheme::new` then reports them with their path.
+pub(crate) fn resolve_surfaces(spec: &mut SchemeSpec, req: &Request) {
+    let res = resolver(req);
+    let mut cache: HashMap<String, Option<Surface>> = HashMap::new();
+    for s in &mut spec.profile {
+        if let SurfaceRef::Named(n) = &s.surface {
+            let got = cache.entry(n.clone()).or_insert_with(|| res(n)).clone();
+            if let Some(sf) = got {
+                s.surface = SurfaceRef::Resolved {
+                    name: n.clone(),
+                    surface: sf,
+                };
+            }
+        }
+    }
+}
+
+/// Arrangement-based default poles per spacing (see [`super::EnergySettings`]).
+pub(crate) fn default_poles(spec: &SchemeSpec) -> f64 {
+    let arr: f64 = spec
+        .arrangements
+        .iter()
+        .map(|a| match a.kind {
+            ArrangementKind::SingleLeft | ArrangementKind::SingleRight => 1.0,
+            ArrangementKind::Opposite | ArrangementKind::Staggered => 2.0,
+            ArrangementKind::TwinCentral => 1.0,
+            ArrangementKind::TwinCentralOpposite => 3.0,
+        })
+        .sum();
+    arr + spec.rows.len() as f64
+}
+
+/// Compliance-relevant options used everywhere (re-exported for batch).
+pub(crate) fn checks_problems_prefix(es: Vec<compliance::Problem>) -> Vec<Problem> {
+    es.into_iter()
+        .map(|e| Problem {
+            path: if e.path.starts_with("classes") {
+                format!("checks.{}", e.path)
+            } else {
+                e.path
+            },
+            message: e.message,
+        })
+        .collect()
+}

@@ -1,0 +1,598 @@
+//! Scoring layouts, the max-spacing search and the optimisation loop.
+//!
+//! # Max-spacing method
+//!
+//! Compliance is not monotone in the spacing S: the number of grid points N changes above
+//! 30 m and at every 3 m beyond (STANDARDS.md §4.2), TI and Ul bump as luminaires enter or
+//! leave the windows and the screen. A bisection assumes monotony and can skip a passing
+//! island, so it is not used. Instead:
+//!
+//! 1. **Sweep**: every value of the sampled set Σ = {min + i·step ≤ max} is scored.
+//! 2. **Refinement** (optional `refine_m`): inside every sweep interval [S_i, S_i+1] whose ends
+//!    differ in verdict (each pass/fail change), every value S_i + j·refine is scored — a
+//!    linear scan, not a bisection, so a change of verdict inside the interval cannot be
+//!    skipped at that resolution.
+//! 3. The result is the largest passing value among all scored values. Because every value
+//!    of Σ is scored, it is never below the true largest passing value of Σ, and it is the
+//!    largest passing value of Σ ∪ (refined values). It is then re-verified by a full
+//!    evaluation ([`crate::calc::evaluate`] + [`crate::compliance::assess`]).
+//!
+//! The sweep costs |Σ| layouts per combination; with the grid-free scorer that is ~1 ms for
+//! 20–60 m in 2 m steps.
+
+use rayon::prelude::*;
+
+use crate::calc;
+use crate::compliance::{
+    self, AreaCompliance, ArrangementEnergyInput, AssessOptions, EnergyInput, EnergyReport,
+    LitArea, Problem,
+};
+use crate::scheme::{Scheme, SchemeSpec};
+
+use super::fast::{self, Needs};
+use super::front::{Front, TopK, pareto_front, rank_cmp};
+use super::plan::{Plan, default_poles, power_of, search_samples};
+use super::{
+    Cancelled, Checks, Control, EnergyAreas, EnergySettings, Error, ObjectiveValues, OptionResult,
+    Outcome, Request, Spacing, SpacingSearch, Verified,
+};
+
+/// One scored spacing of a max-spacing search.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpacingSample {
+    pub spacing_m: f64,
+    pub pass: bool,
+    /// Smallest margin over the counting criteria (`None` when a value is missing).
+    pub min_margin: Option<f64>,
+    /// Scored by the refinement (not a value of the sweep).
+    pub refined: bool,
+    /// Why the layout could not be built at this spacing (it then counts as failing).
+    pub error: Option<String>,
+}
+
+/// Result of a max-spacing search.
+#[derive(Debug, Clone)]
+pub struct MaxSpacing {
+    /// Largest passing spacing, m (`None`: nothing passes in the range).
+    pub spacing_m: Option<f64>,
+    /// Every scored value, ascending in S.
+    pub samples: Vec<SpacingSample>,
+    /// Full re-evaluation at `spacing_m` (only from [`max_spacing`]; inside an optimisation
+    /// the option carries it).
+    pub verified: Option<Box<Verified>>,
+}
+
+/// What a fast score needs besides the scheme.
+pub(crate) struct Ctx<'a> {
+    pub checks: AssessOptions<'a>,
+    pub energy: &'a EnergySettings,
+    pub needs: Needs,
+}
+
+/// Fast verdict of one layout.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Score {
+    pub pass: bool,
+    pub min_margin: Option<f64>,
+    pub objectives: ObjectiveValues,
+}
+
+pub(crate) fn min_margin(areas: &[AreaCompliance]) -> Option<f64> {
+    let mut m = f64::INFINITY;
+    for a in areas {
+        for c in a.check.criteria.iter().filter(|c| c.counts) {
+            m = m.min(c.margin?);
+        }
+    }
+    m.is_finite().then_some(m)
+}
+
+/// EN 13201-5 indicators of a layout (STANDARDS.md §7): one repeat unit of the reference row's
+/// spacing S; luminaires per S = Σ_rows S/S_row; areas = the classed strips (or all) with their
+/// maintained Ē.
+pub(crate) fn energy_of(
+    scheme: &Scheme,
+    ev: &calc::Evaluation,
+    areas: &[AreaCompliance],
+    poles_per_spacing: f64,
+    settings: &EnergySettings,
+) -> Result<EnergyReport, String> {
+    let s = scheme.rows[scheme.rules.reference_row].spec.spacing_m;
+    let (mut lum, mut power) = (0.0, 0.0);
+    for r in &scheme.rows {
+        let per = s / r.spec.spacing_m;
+        lum += per;
+        power += per * power_of(&r.spec, settings.power_model);
+    }
+    let use_all = settings.areas == EnergyAreas::All || areas.is_empty();
+    let lit: Vec<LitArea> = ev
+        .strips
+        .iter()
+        .filter(|st| use_all || areas.iter().any(|a| a.strip == st.strip))
+        .filter(|st| st.metrics.eav > 0.0)
+        .map(|st| LitArea {
+            name: st.id.clone(),
+            width_m: scheme.strips[st.strip].width(),
+            eav_lx: st.metrics.eav,
+        })
+        .collect();
+    if lit.is_empty() {
+        return Err("no lit area with Ē > 0: D_P is undefined".into());
+    }
+    let input = EnergyInput {
+        arrangements: vec![ArrangementEnergyInput {
+            name: "scheme".into(),
+            spacing_m: s,
+            luminaires_per_spacing: lum,
+            poles_per_spacing,
+            luminaire_power_w: if lum > 0.0 { power / lum } else { 0.0 },
+            areas: lit,
+        }],
+        profile: settings.profile.clone(),
+    };
+    compliance::energy(&input).map_err(|e| e.to_string())
+}
+
+fn objectives_of(scheme: &Scheme, report: Option<&EnergyReport>) -> ObjectiveValues {
+    let s = scheme.rows[scheme.rules.reference_row].spec.spacing_m;
+    match report {
+        Some(r) => ObjectiveValues {
+            spacing_m: s,
+            dp: r.total.dp,
+            de: r.total.de,
+            w_per_km: r.total.w_per_km,
+            poles_per_km: r.total.poles_per_km,
+        },
+        None => ObjectiveValues {
+            spacing_m: s,
+            dp: f64::NAN,
+            de: f64::NAN,
+            w_per_km: f64::NAN,
+            poles_per_km: f64::NAN,
+        },
+    }
+}
+
+fn poles_of(spec: &SchemeSpec, settings: &EnergySettings) -> f64 {
+    settings
+        .poles_per_spacing
+        .unwrap_or_else(|| default_poles(spec))
+}
+
+/// Score one layout with the grid-free evaluation. `Err` = the layout is not a valid scheme.
+pub(crate) fn score(plan: &Plan, ctx: &Ctx<'_>, spec: SchemeSpec) -> Result<Score, String> {
+    let poles = poles_of(&spec, ctx.energy);
+    let scheme = plan.scheme(spec).map_err(|es| {
+        es.first()
+            .map(|e| e.to_string())
+            .unwrap_or_else(|| "invalid scheme".into())
+    })?;
+    let ev = fast::evaluate_metrics(&scheme, ctx.needs);
+    let areas = compliance::assess(&scheme, &ev, &ctx.checks).map_err(|es| {
+        es.first()
+            .map(|e| e.to_string())
+            .unwrap_or_else(|| "assessment failed".into())
+    })?;
+    let energy = energy_of(&scheme, &ev, &areas, poles, ctx.energy).ok();
+    Ok(Score {
+        pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
+        min_margin: min_margin(&areas),
+        objectives: objectives_of(&scheme, energy.as_ref()),
+    })
+}
+
+/// Full evaluation of one layout: `Scheme::new`, [`calc::evaluate`], `compliance::assess`,
+/// energy. Problems carry paths into the spec.
+pub fn verify_spec(
+    spec: SchemeSpec,
+    surfaces: &[(String, crate::surface::Surface)],
+    checks: &Checks,
+    energy: &EnergySettings,
+) -> Result<Verified, Vec<Problem>> {
+    let poles = poles_of(&spec, energy);
+    let resolve = |n: &str| {
+        surfaces
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(n))
+            .map(|(_, s)| s.clone())
+            .or_else(|| crate::surface::Surface::builtin(n))
+    };
+    let scheme = Scheme::new_with(spec.clone(), crate::scheme::Limits::default(), &resolve)
+        .map_err(|es| {
+            es.into_iter()
+                .map(|e| Problem {
+                    path: e.path,
+                    message: e.message,
+                })
+                .collect::<Vec<_>>()
+        })?;
+    let ev = calc::evaluate(&scheme, &calc::Control::none()).map_err(|_| {
+        vec![Problem {
+            path: String::new(),
+            message: "evaluation cancelled".into(),
+        }]
+    })?;
+    let opts = checks.options();
+    let areas =
+        compliance::assess(&scheme, &ev, &opts).map_err(super::plan::checks_problems_prefix)?;
+    let mut notes = scheme.warnings.clone();
+    let energy_r = match energy_of(&scheme, &ev, &areas, poles, energy) {
+        Ok(r) => Some(r),
+        Err(m) => {
+            notes.push(format!("energy: {m}"));
+            None
+        }
+    };
+    Ok(Verified {
+        objectives: objectives_of(&scheme, energy_r.as_ref()),
+        pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
+        min_margin: min_margin(&areas),
+        spec,
+        evaluation: ev,
+        compliance: areas,
+        energy: energy_r,
+        notes,
+    })
+}
+
+/// Max-spacing search for one combination (method in the module docs). `Err(())` = cancelled.
+pub(crate) fn search_max(
+    plan: &Plan,
+    ctx: &Ctx<'_>,
+    c: &super::Combination,
+    search: &SpacingSearch,
+    control: &Control<'_>,
+    parallel: bool,
+) -> Result<(MaxSpacing, Option<Score>), ()> {
+    let sweep = search_samples(search).unwrap_or_default();
+    let one = |s: f64, refined: bool| -> Option<(SpacingSample, Option<Score>)> {
+        if control.cancelled() {
+            return None;
+        }
+        let r = score(plan, ctx, plan.spec_for(c, Some(s)));
+        control.add_layouts(1);
+        Some(match r {
+            Ok(sc) => (
+                SpacingSample {
+                    spacing_m: s,
+                    pass: sc.pass,
+                    min_margin: sc.min_margin,
+                    refined,
+                    error: None,
+                },
+                Some(sc),
+            ),
+            Err(m) => (
+                SpacingSample {
+                    spacing_m: s,
+                    pass: false,
+                    min_margin: None,
+                    refined,
+                    error: Some(m),
+                },
+                None,
+            ),
+        })
+    };
+    let run_all = |vals: &[f64], refined: bool| -> Option<Vec<(SpacingSample, Option<Score>)>> {
+        if parallel {
+            vals.par_iter().map(|&s| one(s, refined)).collect()
+        } else {
+            vals.iter().map(|&s| one(s, refined)).collect()
+        }
+    };
+    let mut all = run_all(&sweep, false).ok_or(())?;
+    if let Some(r) = search.refine_m {
+        let mut fine = Vec::new();
+        for w in all.windows(2) {
+            let (a, b) = (&w[0].0, &w[1].0);
+            if a.pass != b.pass {
+                let mut j = 1u64;
+                loop {
+                    let s = a.spacing_m + j as f64 * r;
+                    if s >= b.spacing_m - 1e-9 * r {
+                        break;
+                    }
+                    fine.push(s);
+                    j += 1;
+                }
+            }
+        }
+        let more = run_all(&fine, true).ok_or(())?;
+        all.extend(more);
+        all.sort_by(|x, y| x.0.spacing_m.total_cmp(&y.0.spacing_m));
+    }
+    let best = all.iter().rev().find(|(s, _)| s.pass);
+    let best_score = best.and_then(|(_, sc)| *sc);
+    let spacing_m = best.map(|(s, _)| s.spacing_m);
+    Ok((
+        MaxSpacing {
+            spacing_m,
+            samples: all.into_iter().map(|(s, _)| s).collect(),
+            verified: None,
+        },
+        best_score,
+    ))
+}
+
+/// Outcome of one combination in the sweep.
+struct ComboOut {
+    index: u64,
+    /// (objectives, spacing, max-spacing trace) of its passing layout.
+    best: Option<(ObjectiveValues, f64, Option<MaxSpacing>)>,
+    invalid: Option<String>,
+    layouts: u64,
+}
+
+fn run_combo(
+    plan: &Plan,
+    ctx: &Ctx<'_>,
+    index: u64,
+    control: &Control<'_>,
+    parallel_inside: bool,
+) -> Option<ComboOut> {
+    if control.cancelled() {
+        return None;
+    }
+    let c = plan.combination(index);
+    match &plan.request.spacing {
+        Spacing::Max(search) => {
+            let (ms, sc) = search_max(plan, ctx, &c, search, control, parallel_inside).ok()?;
+            let layouts = ms.samples.len() as u64;
+            let invalid = if ms.samples.iter().all(|s| s.error.is_some()) {
+                ms.samples.first().and_then(|s| s.error.clone())
+            } else {
+                None
+            };
+            let best = match (ms.spacing_m, sc) {
+                (Some(s), Some(sc)) => Some((sc.objectives, s, Some(ms))),
+                _ => None,
+            };
+            Some(ComboOut {
+                index,
+                best,
+                invalid,
+                layouts,
+            })
+        }
+        _ => {
+            let spec = plan.spec_for(&c, None);
+            let r = score(plan, ctx, spec);
+            control.add_layouts(1);
+            Some(match r {
+                Ok(sc) => ComboOut {
+                    index,
+                    best: sc
+                        .pass
+                        .then_some((sc.objectives, sc.objectives.spacing_m, None)),
+                    invalid: None,
+                    layouts: 1,
+                },
+                Err(m) => ComboOut {
+                    index,
+                    best: None,
+                    invalid: Some(m),
+                    layouts: 1,
+                },
+            })
+        }
+    }
+}
+
+type Payload = (f64, Option<MaxSpacing>);
+
+/// Run a planned optimisation: score every combination (in parallel, merged in combination
+/// order), keep the top-K and the Pareto front, re-verify them by full evaluations.
+/// A set cancel flag stops the sweep within milliseconds; the partial result (re-verified)
+/// comes back in [`Cancelled::partial`].
+pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
+    let req = &plan.request;
+    let ctx = Ctx {
+        checks: req.checks.options(),
+        energy: &req.energy,
+        needs: plan.needs,
+    };
+    let total = plan.total;
+    control.set_total(total);
+    let rank_by = req.ranking.rank_by;
+    let objectives = &req.ranking.pareto;
+    let mut top: TopK<Payload> = TopK::new(req.ranking.top_k.saturating_mul(2), rank_by);
+    let mut front: Front<Payload> = Front::default();
+    let mut out = Outcome {
+        total,
+        notes: plan.notes.clone(),
+        ..Outcome::default()
+    };
+    // few combinations with a long sweep each: parallelise inside the sweep instead
+    let threads = rayon::current_num_threads() as u64;
+    let parallel_inside = total < threads;
+    let chunk: u64 = 256;
+    let mut start = 0u64;
+    let mut invalid_notes = 0;
+    while start < total && !control.cancelled() {
+        let end = (start + chunk).min(total);
+        let results: Vec<Option<ComboOut>> = (start..end)
+            .into_par_iter()
+            .map(|i| run_combo(plan, &ctx, i, control, parallel_inside))
+            .collect();
+        for r in results.into_iter().flatten() {
+            out.done += 1;
+            out.layouts_evaluated += r.layouts;
+            if let Some(m) = r.invalid {
+                out.invalid += 1;
+                if invalid_notes < 5 {
+                    invalid_notes += 1;
+                    out.notes.push(format!(
+                        "combination {} is not a valid scheme: {m}",
+                        r.index
+                    ));
+                }
+            }
+            if let Some((v, s, ms)) = r.best {
+                out.passing += 1;
+                if !objectives.is_empty() {
+                    front.insert(v, r.index, (s, ms.clone()), objectives);
+                }
+                top.insert(v, r.index, (s, ms));
+            }
+        }
+        control.add_done(end - start);
+        start = end;
+    }
+    out.cancelled = control.cancelled() && out.done < total;
+
+    // ---- re-verification of every option to return (full evaluation)
+    let mut wanted: Vec<u64> = top
+        .items
+        .iter()
+        .map(|(_, i, _)| *i)
+        .chain(front.items.iter().map(|(_, i, _)| *i))
+        .collect();
+    wanted.sort_unstable();
+    wanted.dedup();
+    let spacing_of = |i: u64| -> f64 {
+        top.items
+            .iter()
+            .chain(front.items.iter())
+            .find(|(_, j, _)| *j == i)
+            .map(|(_, _, p)| p.0)
+            .unwrap_or(f64::NAN)
+    };
+    let is_max = matches!(req.spacing, Spacing::Max(_));
+    let verified: Vec<(u64, Result<Verified, Vec<Problem>>)> = wanted
+        .par_iter()
+        .map(|&i| {
+            let c = plan.combination(i);
+            let s = spacing_of(i);
+            let spec = plan.spec_for(&c, is_max.then_some(s));
+            (
+                i,
+                verify_spec(spec, &req.surfaces, &req.checks, &req.energy),
+            )
+        })
+        .collect();
+    out.layouts_verified = verified.len() as u64;
+    let get = |i: u64| -> Option<&Verified> {
+        verified
+            .iter()
+            .find(|(j, _)| *j == i)
+            .and_then(|(_, r)| r.as_ref().ok())
+            .filter(|v| v.pass)
+    };
+    for (i, r) in &verified {
+        match r {
+            Ok(v) if v.pass => {}
+            Ok(_) => {
+                out.reverify_failures += 1;
+                out.notes.push(format!(
+                    "combination {i}: the full evaluation does not confirm the pass; dropped"
+                ));
+            }
+            Err(ps) => {
+                out.reverify_failures += 1;
+                out.notes.push(format!(
+                    "combination {i}: re-verification failed: {}",
+                    ps.first().map(|p| p.to_string()).unwrap_or_default()
+                ));
+            }
+        }
+    }
+    let make = |i: u64, p: &Payload, v: &Verified| OptionResult {
+        combination: plan.combination(i),
+        spacing_m: p.0,
+        max_spacing: p.1.clone(),
+        verified: v.clone(),
+    };
+    out.top = top
+        .items
+        .iter()
+        .filter_map(|(_, i, p)| get(*i).map(|v| make(*i, p, v)))
+        .take(req.ranking.top_k)
+        .collect();
+    out.top.sort_by(|a, b| {
+        rank_cmp(
+            (&a.verified.objectives, a.combination.index),
+            (&b.verified.objectives, b.combination.index),
+            rank_by,
+        )
+    });
+    if !objectives.is_empty() {
+        let mut members: Vec<OptionResult> = front
+            .items
+            .iter()
+            .filter_map(|(_, i, p)| get(*i).map(|v| make(*i, p, v)))
+            .collect();
+        // non-domination on the re-verified values
+        let vals: Vec<ObjectiveValues> = members.iter().map(|m| m.verified.objectives).collect();
+        let keep = pareto_front(&vals, objectives);
+        members = keep.into_iter().map(|k| members[k].clone()).collect();
+        members.sort_by(|a, b| {
+            rank_cmp(
+                (&a.verified.objectives, a.combination.index),
+                (&b.verified.objectives, b.combination.index),
+                rank_by,
+            )
+        });
+        if members.len() > req.limits.max_front {
+            out.notes.push(format!(
+                "Pareto front has {} options; the first {} by {} are returned",
+                members.len(),
+                req.limits.max_front,
+                rank_by.name()
+            ));
+            members.truncate(req.limits.max_front);
+        }
+        out.pareto = members;
+    }
+    if out.cancelled {
+        Err(Cancelled {
+            partial: Box::new(out),
+        })
+    } else {
+        Ok(out)
+    }
+}
+
+/// The largest spacing of `search` at which every requirement of `checks` holds for `base`
+/// (method in the module docs), re-verified by a full evaluation.
+pub fn max_spacing(
+    base: &SchemeSpec,
+    checks: &Checks,
+    search: SpacingSearch,
+    control: &Control<'_>,
+) -> Result<MaxSpacing, Error> {
+    let req = Request {
+        base: base.clone(),
+        checks: checks.clone(),
+        spacing: Spacing::Max(search),
+        ranking: super::Ranking {
+            pareto: vec![],
+            ..Default::default()
+        },
+        ..Request::default()
+    };
+    let plan = super::plan(&req).map_err(Error::Request)?;
+    let ctx = Ctx {
+        checks: req.checks.options(),
+        energy: &req.energy,
+        needs: plan.needs,
+    };
+    let c = plan.combination(0);
+    let (mut ms, _) = search_max(&plan, &ctx, &c, &search, control, true).map_err(|_| {
+        Error::Cancelled(Cancelled {
+            partial: Box::new(Outcome {
+                total: 1,
+                cancelled: true,
+                ..Outcome::default()
+            }),
+        })
+    })?;
+    if let Some(s) = ms.spacing_m {
+        let spec = plan.spec_for(&c, Some(s));
+        match verify_spec(spec, &req.surfaces, &req.checks, &req.energy) {
+            Ok(v) => ms.verified = Some(Box::new(v)),
+            Err(ps) => return Err(Error::Request(super::RequestError::Invalid(ps))),
+        }
+    }
+    Ok(ms)
+}

@@ -1,0 +1,62 @@
+//! The grid-free scorer of the optimiser reproduces the full evaluation's metrics bit for bit
+//! (it uses the evaluator's formulas in the evaluator's summation order).
+
+#[path = "optimise/support.rs"]
+mod support;
+
+use roadlux::calc::{self, Control, Evaluation};
+use roadlux::optimise::fast::{Needs, evaluate_metrics};
+use roadlux::scheme::{ArrangementKind, Scheme, SchemeSpec};
+use roadlux::surface::Surface;
+
+fn scheme(spec: SchemeSpec) -> Scheme {
+    Scheme::new_with(spec, Default::default(), &|n| Surface::builtin(n)).unwrap()
+}
+
+fn same(full: &Evaluation, fast: &Evaluation) {
+    assert_eq!(full.carriageways.len(), fast.carriageways.len());
+    for (a, b) in full.carriageways.iter().zip(&fast.carriageways) {
+        assert_eq!(a.worst, b.worst, "worst values of {}", a.id);
+        assert_eq!(a.eir, b.eir, "EIR of {}", a.id);
+        for (oa, ob) in a.observers.iter().zip(&b.observers) {
+            assert_eq!(oa.metrics, ob.metrics);
+            assert_eq!(oa.metrics_initial, ob.metrics_initial);
+            let (ta, tb) = (oa.ti.as_ref().unwrap(), ob.ti.as_ref().unwrap());
+            assert_eq!((ta.ti, ta.lv, ta.lav), (tb.ti, tb.lv, tb.lav));
+        }
+    }
+    for (a, b) in full.strips.iter().zip(&fast.strips) {
+        assert_eq!(a.metrics, b.metrics, "strip {}", a.id);
+        assert_eq!(a.metrics_initial, b.metrics_initial, "strip {}", a.id);
+    }
+}
+
+#[test]
+fn fast_metrics_equal_full_evaluation_standard_case() {
+    for (s, h, tilt, kind) in [
+        (30.0, 10.0, 0.0, ArrangementKind::SingleLeft),
+        (37.0, 8.0, 10.0, ArrangementKind::SingleRight),
+        (42.5, 12.0, 5.0, ArrangementKind::Opposite),
+        (33.0, 10.0, 0.0, ArrangementKind::Staggered),
+    ] {
+        let mut spec = support::standard("M3");
+        let a = &mut spec.arrangements[0];
+        a.kind = kind;
+        a.row.spacing_m = s;
+        a.row.height_m = h;
+        a.row.tilt_deg = tilt;
+        let sc = scheme(spec);
+        let full = calc::evaluate(&sc, &Control::none()).unwrap();
+        let fast = evaluate_metrics(&sc, Needs::default());
+        same(&full, &fast);
+    }
+}
+
+#[test]
+fn fast_metrics_equal_full_evaluation_two_way_observers_from_traffic_side() {
+    let mut spec = support::standard("M3");
+    spec.rules.two_way_observers = roadlux::scheme::TwoWayObservers::FromTrafficSide;
+    let sc = scheme(spec);
+    let full = calc::evaluate(&sc, &Control::none()).unwrap();
+    same(&full, &evaluate_metrics(&sc, Needs::default()));
+}

@@ -23,7 +23,7 @@ pub struct EvaluateItem {
 /// One batch item.
 #[derive(Debug, Clone)]
 pub enum BatchItem {
-    Evaluate(EvaluateItem),
+    Evaluate(Box<EvaluateItem>),
     Optimise(Box<Request>),
 }
 

@@ -156,6 +156,7 @@ fn lum_metrics(
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 /// Maximum fTI of the moving observer (STANDARDS.md §4.6, §5) — the same positions, screening
 /// and sums as `calc::ti::moving_observer_ti`, without recording the positions.
 fn ti_of(

@@ -1,0 +1,73 @@
+//! Layouts scored per second for the standard two-lane M-class case (2 × 3.5 m lanes, 2 m
+//! footways, S 30 m, H 10 m, AEC Italo 1 IES, R3, class M4): one layout = build and validate
+//! the scheme, grid-free evaluation, compliance checks with margins, EN 13201-5 energy.
+
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use roadlux::calc;
+use roadlux::optimise::fast::{Needs, evaluate_metrics};
+use roadlux::optimise::{Control, Request, Spacing, Values, Vary, optimise, plan};
+use roadlux::scheme::Scheme;
+use roadlux::surface::Surface;
+
+#[path = "../tests/optimise/support.rs"]
+mod support;
+
+fn request(n: usize) -> Request {
+    // n fixed spacings around 30 m: every combination is one layout of the standard case
+    let spacings: Vec<f64> = (0..n).map(|i| 28.0 + 4.0 * i as f64 / n as f64).collect();
+    Request {
+        base: support::standard("M4"),
+        spacing: Spacing::Values(Values::List(spacings)),
+        vary: Vary::default(),
+        ..Request::default()
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let spec = support::standard("M4");
+    let scheme = Scheme::new_with(spec, Default::default(), &|n| Surface::builtin(n)).unwrap();
+
+    let mut g = c.benchmark_group("optimise");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("full_evaluate_one_layout", |b| {
+        b.iter(|| calc::evaluate(&scheme, &calc::Control::none()).unwrap())
+    });
+    g.bench_function("fast_metrics_one_layout", |b| {
+        b.iter(|| {
+            evaluate_metrics(
+                &scheme,
+                Needs {
+                    vertical: false,
+                    ti: true,
+                },
+            )
+        })
+    });
+    let n = 2000;
+    let req = request(n);
+    g.throughput(Throughput::Elements(n as u64));
+    g.bench_function("optimise_2000_layouts", |b| {
+        b.iter(|| optimise(&req, &Control::none()).unwrap())
+    });
+    g.finish();
+
+    // a plain figure as well: layouts per second over a longer run (all cores)
+    let req = request(20_000);
+    let p = plan(&req).unwrap();
+    let t = Instant::now();
+    let out = roadlux::optimise::run(&p, &Control::none()).unwrap();
+    let dt = t.elapsed();
+    println!(
+        "standard case: {} layouts in {:.3} s = {:.0} layouts/s on {} threads",
+        out.layouts_evaluated,
+        dt.as_secs_f64(),
+        out.layouts_evaluated as f64 / dt.as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    let _ = Duration::from_secs(0);
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

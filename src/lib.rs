@@ -9,6 +9,7 @@ pub mod calc;
 pub mod compliance;
 pub mod config;
 pub mod jobs;
+pub mod optimise;
 pub mod photometry;
 pub mod radiance;
 pub mod scheme;

@@ -678,9 +678,10 @@ impl<'s> RLookup<'s> {
         let r01 = r[it * nb + ib1];
         let r10 = r[(it + 1) * nb + ib];
         let r11 = r[(it + 1) * nb + ib1];
-        let a = r00 + (r01 - r00) * fb;
-        let c = r10 + (r11 - r10) * fb;
-        a + (c - a) * ft
+        // Same weighted form as `surface::rtable::bilinear` (bit-identical results).
+        let a = r00 * (1.0 - fb) + r01 * fb;
+        let c = r10 * (1.0 - fb) + r11 * fb;
+        a * (1.0 - ft) + c * ft
     }
 }
 

@@ -398,7 +398,7 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
             kind: strip.kind,
             class: strip.class.clone(),
             grids: IlluminanceGrids::default(),
-            grids_initial: IlluminanceGrids::default(),
+            eh_initial: Grid::default(),
             metrics,
             metrics_initial,
         });

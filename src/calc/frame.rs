@@ -169,8 +169,8 @@ mod tests {
             (seed >> 11) as f64 / (1u64 << 53) as f64
         };
         let mut worst = 0.0f64;
-        for i in 0..200_000 {
-            let scale = 10f64.powi((i % 13) as i32 - 6);
+        for i in 0..200_000i32 {
+            let scale = 10f64.powi(i % 13 - 6);
             let (y, x) = ((next() - 0.5) * scale, (next() - 0.5) * 7.0);
             let (a, b) = (atan2_deg(y, x), y.atan2(x).to_degrees());
             worst = worst.max((a - b).abs() / b.abs().max(1e-300));

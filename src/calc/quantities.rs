@@ -456,19 +456,17 @@ impl<'a> Calculator<'a> {
                     ehs += i * (1.0 + h / d) / (4.0 * d2);
                 }
                 // point at the vertical-plane height
-                if hv > 0.0 {
-                    if iv > 0.0 {
-                        let d2 = hd2 + hv * hv;
-                        let d3 = d2 * d2.sqrt();
-                        let bx = -dx; // plan vector point → foot, x component
-                        let bl = hd;
-                        scp += iv * (bl + bx) / d3;
-                        scn += iv * (bl - bx) / d3;
-                        if bx > 0.0 {
-                            evp += iv * bx / d3;
-                        } else {
-                            evn += iv * (-bx) / d3;
-                        }
+                if hv > 0.0 && iv > 0.0 {
+                    let d2 = hd2 + hv * hv;
+                    let d3 = d2 * d2.sqrt();
+                    let bx = -dx; // plan vector point → foot, x component
+                    let bl = hd;
+                    scp += iv * (bl + bx) / d3;
+                    scn += iv * (bl - bx) / d3;
+                    if bx > 0.0 {
+                        evp += iv * bx / d3;
+                    } else {
+                        evn += iv * (-bx) / d3;
                     }
                 }
             }

@@ -4,13 +4,14 @@
 
 use std::sync::Arc;
 
+use crate::api::dto::compliance::{EnergyAssumptions, EnergyDto, Rp8Dto};
 use crate::api::dto::photometry::PhotometrySummary;
 use crate::api::dto::result::{self, ComplianceDto, CriterionDto, EvaluationResult};
 use crate::api::dto::scheme::{Resolver, SchemeRequest, json_path_of_engine, to_spec};
 use crate::api::error::FieldError;
 use crate::api::store::LruStore;
 use crate::calc::{self, Control};
-use crate::compliance::{self, AssessOptions};
+use crate::compliance::{self, AssessOptions, CriteriaSet};
 use crate::config::Limits;
 use crate::jobs::Ctl;
 use crate::photometry::Photometry;
@@ -70,6 +71,25 @@ pub struct Prepared {
     pub standard: Option<String>,
     pub name: Option<String>,
     pub include_grids: bool,
+    /// The user's own criteria set, validated.
+    pub criteria_set: Option<CriteriaSet>,
+    pub facial_recognition: bool,
+    pub ti_relaxation_pp: f64,
+    /// EN 13201-5 operating profile (default when the request has none).
+    pub energy: EnergyAssumptions,
+}
+
+impl Prepared {
+    /// Compliance options of this request (STANDARDS §6).
+    pub fn assess_options(&self) -> AssessOptions<'_> {
+        AssessOptions {
+            standard: self.standard.clone(),
+            criteria_set: self.criteria_set.as_ref(),
+            facial_recognition: self.facial_recognition,
+            ti_relaxation_pp: self.ti_relaxation_pp,
+            ..AssessOptions::default()
+        }
+    }
 }
 
 /// Converts and validates a request: every problem (JSON path + message), or a scheme
@@ -80,6 +100,28 @@ pub fn prepare(
     limits: &Limits,
 ) -> Result<Prepared, Vec<FieldError>> {
     let (spec, mut errors) = to_spec(req, catalog);
+    let criteria_set = match req.criteria_set.as_ref().map(|c| c.to_engine()) {
+        Some(Ok(set)) => Some(set),
+        Some(Err(es)) => {
+            errors.extend(es);
+            None
+        }
+        None => None,
+    };
+    let energy = match req.energy.clone().unwrap_or_default().to_engine() {
+        Ok(e) => Some(e),
+        Err(es) => {
+            errors.extend(es);
+            None
+        }
+    };
+    let ti = req.compliance.ti_relaxation_pp;
+    if !(ti.is_finite() && (0.0..=15.0).contains(&ti)) {
+        errors.push(FieldError::new(
+            "compliance.ti_relaxation_pp",
+            format!("must be between 0 and 15 percentage points, got {ti}"),
+        ));
+    }
     let engine_limits = scheme::Limits {
         max_points: limits.max_points,
         max_luminaires: limits.max_luminaires,
@@ -93,17 +135,24 @@ pub fn prepare(
         Ok(scheme) => {
             let opts = AssessOptions {
                 standard: req.standard.clone(),
+                criteria_set: criteria_set.as_ref(),
                 ..AssessOptions::default()
             };
             if let Err(ps) = compliance::resolve_classes(&scheme, &opts) {
                 errors.extend(ps.into_iter().map(|p| FieldError::new(p.path, p.message)));
             }
-            if errors.is_empty() {
+            if errors.is_empty()
+                && let Some(energy) = energy
+            {
                 return Ok(Prepared {
                     scheme,
                     standard: req.standard.clone(),
                     name: req.name.clone(),
                     include_grids: req.include_grids.unwrap_or(true),
+                    criteria_set,
+                    facial_recognition: req.compliance.facial_recognition,
+                    ti_relaxation_pp: ti,
+                    energy,
                 });
             }
         }
@@ -121,10 +170,7 @@ pub fn run(p: &Prepared, ctl: &Ctl) -> Result<EvaluationResult, EvalFailure> {
     };
     let ev = calc::evaluate(&p.scheme, &control).map_err(|_| EvalFailure::Cancelled)?;
     let mut out = result::from_evaluation(p.name.clone(), &p.scheme, &ev, p.include_grids);
-    let opts = AssessOptions {
-        standard: p.standard.clone(),
-        ..AssessOptions::default()
-    };
+    let opts = p.assess_options();
     match compliance::assess(&p.scheme, &ev, &opts) {
         Ok(list) => {
             for a in list {
@@ -137,6 +183,24 @@ pub fn run(p: &Prepared, ctl: &Ctl) -> Result<EvaluationResult, EvalFailure> {
             for p in ps {
                 out.warnings
                     .push(format!("compliance not checked: {}: {}", p.path, p.message));
+            }
+        }
+    }
+    // EN 13201-5 indicators (STANDARDS §7) from the rows' power and the strips' maintained Ē.
+    let mut input = compliance::energy::installation_from_scheme(&p.scheme, &ev);
+    input.poles_per_spacing = input.luminaires_per_spacing / p.energy.luminaires_per_pole;
+    let energy_input = compliance::EnergyInput {
+        arrangements: vec![input],
+        profile: p.energy.profile.clone(),
+    };
+    match compliance::energy(&energy_input) {
+        Ok(report) => out.energy = EnergyDto::from_report(&report, p.energy.luminaires_per_pole),
+        Err(e) => {
+            for pr in e.problems {
+                out.warnings.push(format!(
+                    "energy indicators not formed: {}: {}",
+                    pr.path, pr.message
+                ));
             }
         }
     }
@@ -179,6 +243,7 @@ fn compliance_dto(a: &compliance::AreaCompliance) -> ComplianceDto {
             })
             .collect(),
         notes: c.notes.clone(),
+        rp8: a.rp8.as_ref().map(Rp8Dto::from),
     }
 }
 

@@ -1,5 +1,6 @@
 //! Request and response types (serde + utoipa) and their conversions to and from the engine.
 
+pub mod compliance;
 pub mod jobs;
 pub mod photometry;
 pub mod result;

@@ -161,6 +161,9 @@ pub struct ComplianceDto {
     /// Skipped criteria, relaxations, advisories that fired.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub notes: Vec<String>,
+    /// RP-8 figures (RP-8 classes only), computed with the RP-8 moving observer.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rp8: Option<super::compliance::Rp8Dto>,
 }
 
 /// Results of one strip of the profile.
@@ -246,6 +249,10 @@ pub struct EvaluationResult {
     pub areas: Vec<AreaDto>,
     pub rows: Vec<RowUsedDto>,
     pub conventions: ConventionsDto,
+    /// EN 13201-5 energy indicators of the installation (absent when they cannot be formed,
+    /// e.g. no lit area; the reason is then in `warnings`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub energy: Option<super::compliance::EnergyDto>,
     /// Non-fatal remarks (ambiguous street side …).
     pub warnings: Vec<String>,
 }
@@ -387,6 +394,7 @@ pub fn from_evaluation(
             i_table_beyond: r.i_table_beyond.to_string(),
             rules: rules_json(&r.rules),
         },
+        energy: None,
         warnings: ev.warnings.clone(),
     }
 }

@@ -54,6 +54,17 @@ pub struct SchemeRequest {
     /// Include the point grids in the result (default true); false gives only the figures.
     #[serde(default)]
     pub include_grids: Option<bool>,
+    /// Your own criteria set (national annex, tender specification); `profile[].class` names
+    /// are looked up here first, then in `standard`.
+    #[serde(default)]
+    pub criteria_set: Option<super::compliance::CriteriaSetDto>,
+    /// Options of the compliance check (facial recognition criteria, TI relaxation).
+    #[serde(default)]
+    pub compliance: super::compliance::ComplianceOptionsDto,
+    /// EN 13201-5 operating profile for the energy indicators (default 4 000 h/yr at full
+    /// power, no standby, one luminaire per pole).
+    #[serde(default)]
+    pub energy: Option<super::compliance::EnergyProfileDto>,
 }
 
 /// Kind of a strip of the cross-section.

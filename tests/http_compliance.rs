@@ -144,7 +144,7 @@ async fn user_criteria_set_fails_exactly_the_tightened_criterion() {
     assert_eq!(c["pass"], false);
     let ul = road["luminance"]["ul"].as_f64().unwrap();
     assert!(
-        ul < 0.70 && ul >= 0.60,
+        (0.60..0.70).contains(&ul),
         "the example is designed for Ul in [0.6, 0.7), got {ul}"
     );
     for k in c["criteria"].as_array().unwrap() {

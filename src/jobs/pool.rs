@@ -120,7 +120,6 @@ impl Pool {
         let busy = self.busy.clone();
         busy.fetch_add(1, Ordering::SeqCst);
         self.pool.spawn(move || {
-            let _permit = permit;
             let out = catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
                 let msg = p
                     .downcast_ref::<&str>()
@@ -130,6 +129,10 @@ impl Pool {
                 PoolError::Panicked(msg)
             });
             busy.fetch_sub(1, Ordering::SeqCst);
+            // Release the slot before answering: a client that sends its next request as soon
+            // as it has the answer must find the slot free (else a full-capacity client sees
+            // spurious 503s).
+            drop(permit);
             // The receiver may be gone (request timed out); the work is over either way.
             let _ = tx.send(out);
         });

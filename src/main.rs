@@ -1,5 +1,5 @@
-//! The `roadlux` command: `serve` (the default), `evaluate`, `photometry`, `healthcheck`,
-//! `openapi`.
+//! The `roadlux` command: `serve` (the default), `evaluate`, `export-radiance`, `photometry`,
+//! `healthcheck`, `openapi`.
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
@@ -34,6 +34,16 @@ enum Command {
         #[command(flatten)]
         limits: roadlux::config::Limits,
     },
+    /// Export a scheme JSON file (same shape as POST /v1/evaluate) as a Radiance scene in DIR;
+    /// `sh DIR/run.sh` then computes the engine's grids with rtrace. Prints the file list as JSON.
+    ExportRadiance {
+        /// Scheme JSON file (`-` for standard input).
+        scheme: String,
+        /// Directory to write the scene into (created if needed).
+        dir: String,
+        #[command(flatten)]
+        limits: roadlux::config::Limits,
+    },
     /// Parse an IES or LDT file and print its summary and validation report as JSON.
     Photometry {
         /// IES LM-63 or EULUMDAT file.
@@ -56,6 +66,11 @@ fn main() -> ExitCode {
         Some(Command::Evaluate { scheme, limits }) => {
             print_result(roadlux::api::cli::evaluate(&scheme, &limits))
         }
+        Some(Command::ExportRadiance {
+            scheme,
+            dir,
+            limits,
+        }) => print_result(roadlux::api::cli::export_radiance(&scheme, &dir, &limits)),
         Some(Command::Photometry { file }) => print_result(roadlux::api::cli::photometry(&file)),
         Some(Command::Healthcheck { addr }) => healthcheck(addr),
         Some(Command::Openapi) => match roadlux::api::openapi().to_pretty_json() {

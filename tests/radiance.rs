@@ -255,6 +255,73 @@ fn rtable_data_file_has_tan_axis_first_and_values_in_table_order() {
     assert_eq!(body.len(), 3 + 29);
 }
 
+/// Axes exactly, values r to 1e-12 relative (the file holds r × 10⁴ in shortest round-trip form).
+fn assert_same_table(label: &str, a: &RTable, b: &RTable) {
+    assert_eq!(a.tan_eps(), b.tan_eps(), "{label}: tan ε axis");
+    assert_eq!(a.beta(), b.beta(), "{label}: β axis");
+    assert_eq!(a.planes().len(), b.planes().len(), "{label}: α planes");
+    for (pa, pb) in a.planes().iter().zip(b.planes()) {
+        assert_eq!(pa.alpha_deg, pb.alpha_deg, "{label}: α");
+        assert_eq!(pa.r.len(), pb.r.len(), "{label}: cells");
+        for (k, (x, y)) in pa.r.iter().zip(&pb.r).enumerate() {
+            assert!(
+                (x - y).abs() <= 1e-12 * x.abs().max(y.abs()),
+                "{label}: α {} cell {k}: {x} vs {y}",
+                pa.alpha_deg
+            );
+        }
+    }
+}
+
+#[test]
+fn exported_data_files_read_back_into_the_same_table() {
+    use roadlux::surface::{EpsAxis, RadianceOptions, read_radiance_with};
+    let tan_axis = RadianceOptions {
+        eps_axis: EpsAxis::TanEps,
+        ..RadianceOptions::default()
+    };
+    let names = roadlux::surface::builtin_names();
+    assert!(names.len() >= 4, "{names:?}");
+    for name in names {
+        let t = roadlux::surface::builtin(name).unwrap();
+        let text = roadlux::radiance::rtable::rtable_data_file(&t);
+        let back = read_radiance_with(&text, &tan_axis).unwrap();
+        assert_same_table(name, &t, &back);
+        // the value the engine looks up between nodes is the same too
+        for (b, te) in [(7.5, 0.375), (100.0, 3.2), (165.0, 11.75)] {
+            assert_eq!(t.r(b, te), back.r(b, te), "{name} r({b}, {te})");
+        }
+        // read as degrees (the RoadRad layout) the same file is a different table: the axis
+        // option is what makes the read-back right
+        let wrong = read_radiance_with(&text, &RadianceOptions::default()).unwrap();
+        assert_ne!(wrong.tan_eps(), t.tan_eps(), "{name}");
+    }
+    // a 3-D table with irregular axes and values that are not round in r × 10⁴
+    let tan = vec![0.0, 0.3, 1.7, 4.25];
+    let beta = vec![0.0, 12.5, 90.0, 180.0];
+    let cells = |k: f64| -> Vec<f64> { (0..16).map(|i| k / (3.0 + i as f64)).collect() };
+    let planes = vec![
+        AlphaPlane {
+            alpha_deg: 0.5,
+            r: cells(0.07),
+        },
+        AlphaPlane {
+            alpha_deg: 1.0,
+            r: cells(0.05),
+        },
+        AlphaPlane {
+            alpha_deg: 2.5,
+            r: cells(0.031),
+        },
+    ];
+    let t = RTable::new("three", tan, beta, planes).unwrap();
+    let back = read_radiance_with(&roadlux::radiance::rtable::rtable_data_file(&t), &tan_axis)
+        .unwrap();
+    assert_same_table("three planes", &t, &back);
+    let (a, b) = (back.r_alpha(40.0, 1.0, 1.7), t.r_alpha(40.0, 1.0, 1.7));
+    assert!(a > 0.0 && (a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+}
+
 #[test]
 fn multi_plane_table_is_3d_without_padding() {
     let tan = vec![0.0, 1.0];

@@ -1,4 +1,4 @@
-//! The offline commands `roadlux evaluate` and `roadlux photometry`: the same conversions and
+//! The offline commands `roadlux evaluate`, `roadlux export-radiance` and `roadlux photometry`: the same conversions and
 //! engine calls as the HTTP routes, without a server. Output is JSON on stdout; bad input gives
 //! the same problem document as the API on stderr and a non-zero exit.
 
@@ -45,6 +45,28 @@ pub fn evaluate(path: &str, limits: &Limits) -> Result<String, String> {
         ))),
         Err(EvalFailure::Cancelled) => Err("evaluation cancelled".into()),
     }
+}
+
+/// `roadlux export-radiance FILE DIR`: writes the Radiance scene of the scheme into `DIR`
+/// (created if needed; existing files of the same names are replaced) and returns a JSON
+/// summary (directory, files). A bad scheme gives the same problem document as
+/// `roadlux evaluate` (and POST /v1/export/radiance).
+pub fn export_radiance(path: &str, dir: &str, limits: &Limits) -> Result<String, String> {
+    limits.check()?;
+    let bytes = read_input(path)?;
+    let req: SchemeRequest = parse_json(&bytes).map_err(problem_text)?;
+    let catalog = Catalog::new(limits);
+    let files = service::export_radiance(&req, &catalog, limits)
+        .map_err(|errors| problem_text(ApiError::invalid("The scheme is not valid", errors)))?;
+    crate::radiance::write_files(std::path::Path::new(dir), &files)
+        .map_err(|e| format!("cannot write the scene into {dir}: {e}"))?;
+    let names: Vec<&str> = files.iter().map(|(n, _)| n.as_str()).collect();
+    serde_json::to_string_pretty(&serde_json::json!({
+        "directory": dir,
+        "run": format!("sh {dir}/run.sh"),
+        "files": names,
+    }))
+    .map_err(|e| e.to_string())
 }
 
 /// `roadlux photometry FILE`: summary and validation report as JSON; a rejected file prints

@@ -99,6 +99,7 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
         .routes(routes!(routes::surfaces::list, routes::surfaces::upload))
         .routes(routes!(routes::surfaces::get_one))
         .routes(routes!(routes::evaluate::evaluate))
+        .routes(routes!(routes::export::radiance))
         .routes(routes!(routes::jobs::submit))
         .routes(routes!(routes::jobs::get_one, routes::jobs::cancel))
         .routes(routes!(routes::classes::list))

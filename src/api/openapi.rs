@@ -22,6 +22,7 @@ JSON path (for example `profile[1].width`).",
         (name = "photometry", description = "Luminaire photometry (IES LM-63, EULUMDAT)"),
         (name = "surfaces", description = "Road-surface reflection tables (r-tables)"),
         (name = "evaluate", description = "Synchronous evaluation of one scheme"),
+        (name = "export", description = "A scheme as a Radiance scene (archive)"),
         (name = "jobs", description = "Background evaluations"),
         (name = "classes", description = "Lighting classes of the supported standards"),
     )

@@ -1,5 +1,6 @@
 //! The evaluation pipeline shared by POST /v1/evaluate, POST /v1/jobs and `roadlux evaluate`:
-//! request → engine spec → validated scheme → evaluation → compliance → result DTO.
+//! request → engine spec → validated scheme → evaluation → compliance → result DTO; and the
+//! Radiance export of the same validated scheme.
 //! Runs on the calculation pool (never on a tokio worker).
 
 use std::sync::Arc;
@@ -14,6 +15,7 @@ use crate::compliance::{self, AssessOptions};
 use crate::config::Limits;
 use crate::jobs::Ctl;
 use crate::photometry::Photometry;
+use crate::radiance;
 use crate::scheme::{self, Scheme, StripKind};
 use crate::surface::{self, RTable, Surface};
 
@@ -196,4 +198,25 @@ fn expected_points(s: &Scheme) -> usize {
         }
     }
     total
+}
+
+/// Root directory of the archive of POST /v1/export/radiance.
+pub const RADIANCE_ARCHIVE_ROOT: &str = "roadlux-radiance";
+
+/// The Radiance scene of a scheme (issue 7; `radiance::export` with the default options: the
+/// maintained EN grids and the engine's windows), shared by POST /v1/export/radiance and
+/// `roadlux export-radiance`. The scheme goes through the same [`prepare`] as an evaluation,
+/// so a photometry, surface or class error is refused with the same JSON paths.
+pub fn export_radiance(
+    req: &SchemeRequest,
+    catalog: &dyn Resolver,
+    limits: &Limits,
+) -> Result<Vec<(String, Vec<u8>)>, Vec<FieldError>> {
+    let p = prepare(req, catalog, limits)?;
+    radiance::export(&p.scheme, &radiance::ExportOptions::default()).map_err(|e| {
+        vec![FieldError::new(
+            json_path_of_engine(&e.path),
+            e.message.clone(),
+        )]
+    })
 }

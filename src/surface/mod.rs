@@ -17,7 +17,7 @@ mod text;
 pub use builtin::{builtin, builtin_names};
 pub use csv::{read_csv, write_csv};
 pub use descriptors::{Descriptors, classify, descriptors, descriptors_at_alpha, standard_q0};
-pub use radiance::{RadianceOptions, read_radiance, read_radiance_with, write_radiance};
+pub use radiance::{EpsAxis, RadianceOptions, read_radiance, read_radiance_with, write_radiance};
 pub use rtable::{
     AlphaPlane, ClassSystem, Condition, LookupOptions, RInterpolation, RTable, RTableError,
     STANDARD_BETA, STANDARD_TAN_EPS, Surface, UndefinedCells, fold_beta,
@@ -100,6 +100,7 @@ pub fn parse_with(text: &str, opts: &ParseOptions) -> Result<RTable, SurfacePars
             text,
             &RadianceOptions {
                 keep_padding_planes: opts.keep_padding_planes,
+                ..RadianceOptions::default()
             },
         ),
         Some(SurfaceFormat::Rtb) => read_rtb(text),

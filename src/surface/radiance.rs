@@ -5,6 +5,8 @@
 //! dimension either `beg end n` (n evenly spaced values) or `0 0 n` followed by n explicit values,
 //! then the data, first dimension slowest. For r-tables N = 3 with dimensions α (degrees), ε
 //! (degrees, converted here to tan ε) and β (degrees), or N = 2 with ε and β (taken as α = 1°).
+//! roadlux's own Radiance export writes tan ε itself on the second axis: read it with
+//! [`EpsAxis::TanEps`].
 //! Data are r × 10⁴ (RoadRad `r-table.cal`: `refl(v) = v / (10000·cos³ε)`).
 //!
 //! RoadRad pads the α axis with all-zero planes at 0° and 90° so that Radiance's own linear
@@ -16,11 +18,26 @@ use super::csv::MAX_AXIS;
 use super::text::{Cursor, Token, fmt_e4, lines, shorten, tokens};
 use super::{AlphaPlane, RTable, SurfaceParseError};
 
+/// What the ε axis of a data file holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EpsAxis {
+    /// ε in degrees, converted here to tan ε (RoadRad's files and the 2004 talk). Default.
+    #[default]
+    Degrees,
+    /// tan ε itself, taken as is: the corrected layout that [`crate::radiance`] exports
+    /// (`surfaces/*.dat`, fix 3 of `road_rtable.cal`), so that Radiance interpolates linearly
+    /// in tan ε as EN 13201-3 does (STANDARDS.md §3.2). The file cannot tell which it holds
+    /// (0 … 12 is a valid range of degrees too), so the caller says so.
+    TanEps,
+}
+
 /// Options of [`read_radiance_with`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct RadianceOptions {
     /// Keep all-zero planes at the ends of the α axis (Radiance parity) instead of dropping them.
     pub keep_padding_planes: bool,
+    /// Whether the ε axis is in degrees (default) or holds tan ε.
+    pub eps_axis: EpsAxis,
 }
 
 /// One axis as read, with the decimal resolution of each value (for tan ε recovery).
@@ -102,7 +119,7 @@ fn tan_from_degrees(eps_deg: f64, half_ulp: f64) -> f64 {
     t
 }
 
-/// Read a Radiance data file r-table, dropping all-zero α padding planes.
+/// Read a Radiance data file r-table (ε axis in degrees), dropping all-zero α padding planes.
 pub fn read_radiance(text: &str) -> Result<RTable, SurfaceParseError> {
     read_radiance_with(text, &RadianceOptions::default())
 }
@@ -141,7 +158,17 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
             "α values must be strictly ascending within [0°, 90°]",
         ));
     }
-    if eps.values.iter().any(|v| !(0.0..90.0).contains(v))
+    let tan_axis = opts.eps_axis == EpsAxis::TanEps;
+    if tan_axis {
+        if eps.values.iter().any(|v| !(v.is_finite() && *v >= 0.0))
+            || eps.values.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err(SurfaceParseError::new(
+                eps.line,
+                "tan ε values must be finite, ≥ 0 and strictly ascending",
+            ));
+        }
+    } else if eps.values.iter().any(|v| !(0.0..90.0).contains(v))
         || eps.values.windows(2).any(|w| w[1] <= w[0])
     {
         return Err(SurfaceParseError::new(
@@ -169,7 +196,9 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
         .zip(&eps.half_ulp)
         .map(|(&e, &h)| tan_from_degrees(e, h))
         .collect();
-    if tan.windows(2).any(|w| w[1] <= w[0]) {
+    if tan_axis {
+        tan = eps.values.clone();
+    } else if tan.windows(2).any(|w| w[1] <= w[0]) {
         // Rounding merged two rows: keep the plain tangents.
         tan = eps.values.iter().map(|e| e.to_radians().tan()).collect();
     } else if tan
@@ -207,7 +236,14 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
         let mut r = Vec::with_capacity(per_plane);
         for k in 0..per_plane {
             let (it, ib) = (k / nb, k % nb);
-            let what = || format!("α {a}°, ε {}°, β {}°", eps.values[it], beta.values[ib]);
+            let what = || {
+                let e = if tan_axis {
+                    format!("tan ε {}", eps.values[it])
+                } else {
+                    format!("ε {}°", eps.values[it])
+                };
+                format!("α {a}°, {e}, β {}°", beta.values[ib])
+            };
             let (v, t) = c.number_with(what)?;
             if v < 0.0 {
                 return Err(SurfaceParseError::new(

@@ -2,6 +2,7 @@
 
 pub mod classes;
 pub mod evaluate;
+pub mod export;
 pub mod jobs;
 pub mod photometry;
 pub mod surfaces;

@@ -1,10 +1,11 @@
-//! The `roadlux` command line: evaluate, photometry, healthcheck, openapi.
+//! The `roadlux` command line: evaluate, export-radiance, photometry, healthcheck, openapi.
 
 mod http_support;
 
 use std::process::Command;
 
 use http_support::{Server, bin, repo_file};
+use serde_json::json;
 
 fn run(args: &[&str]) -> std::process::Output {
     Command::new(bin()).args(args).output().unwrap()
@@ -57,6 +58,100 @@ fn evaluate_bad_scheme_prints_the_problem_and_fails() {
 }
 
 #[test]
+fn export_radiance_writes_the_scene_and_refuses_bad_schemes_like_evaluate() {
+    let dir = std::env::temp_dir().join(format!("roadlux-cli-export-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("scene");
+    let example = repo_file("examples/dual-carriageway-twin-central.json");
+    let out = run(&[
+        "export-radiance",
+        example.to_str().unwrap(),
+        scene.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let files: Vec<&str> = v["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    for f in &files {
+        assert!(scene.join(f).is_file(), "{f} listed but not written");
+    }
+    for want in ["run.sh", "road_rtable.cal", "manifest.txt", "road.rad"] {
+        assert!(files.contains(&want), "{want} missing in {files:?}");
+    }
+    assert!(files.iter().any(|f| f.starts_with("surfaces/") && f.ends_with(".dat")));
+    assert!(files.iter().any(|f| f.starts_with("photometry/") && f.ends_with(".ies")));
+    // one luminance run per observer of each carriageway the engine evaluates
+    let ev = run(&["evaluate", example.to_str().unwrap()]);
+    assert!(ev.status.success());
+    let ev: serde_json::Value = serde_json::from_slice(&ev.stdout).unwrap();
+    let manifest = std::fs::read_to_string(scene.join("manifest.txt")).unwrap();
+    let mut n_obs = 0;
+    for a in ev["areas"].as_array().unwrap() {
+        if let Some(obs) = a["luminance"]["observers"].as_array() {
+            for k in 0..obs.len() {
+                let name = format!("L_{}_obs{k}", a["id"].as_str().unwrap());
+                assert!(
+                    manifest.lines().any(|l| l.split_whitespace().nth(1) == Some(&name)),
+                    "{name} not in\n{manifest}"
+                );
+                n_obs += 1;
+            }
+        }
+    }
+    assert!(n_obs >= 2, "two carriageways: {n_obs}");
+
+    // bad schemes: the same message and exit code as `roadlux evaluate`
+    let mut sc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(repo_file("examples/two-lane-m-class.json")).unwrap())
+            .unwrap();
+    sc["profile"][1]["surface"] = json!("R7");
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, sc.to_string()).unwrap();
+    let bad_photometry = dir.join("bad_photometry.json");
+    sc["profile"][1]["surface"] = json!("R3");
+    sc["rows"][0]["photometry"] = json!({"ies": "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 19\n"});
+    std::fs::write(&bad_photometry, sc.to_string()).unwrap();
+    let not_json = dir.join("not.json");
+    std::fs::write(&not_json, "{ not json").unwrap();
+    for (f, status, path) in [
+        (&bad, 422, Some("profile[1].surface")),
+        (&bad_photometry, 422, Some("rows[0].photometry.ies")),
+        (&not_json, 400, None),
+    ] {
+        let target = dir.join("never");
+        let e = run(&[
+            "export-radiance",
+            f.to_str().unwrap(),
+            target.to_str().unwrap(),
+        ]);
+        let o = run(&["evaluate", f.to_str().unwrap()]);
+        assert!(!e.status.success());
+        assert_eq!(e.status.code(), o.status.code(), "{}", f.display());
+        assert_eq!(
+            String::from_utf8_lossy(&e.stderr),
+            String::from_utf8_lossy(&o.stderr),
+            "same problem as evaluate"
+        );
+        let p: serde_json::Value = serde_json::from_slice(&e.stderr).unwrap();
+        assert_eq!(p["status"], status);
+        if let Some(path) = path {
+            assert_eq!(p["errors"][0]["path"], path, "{p}");
+        }
+        assert!(!target.exists(), "nothing is written for a refused scheme");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn photometry_summary_and_rejection() {
     let out = run(&[
         "photometry",
@@ -89,6 +184,7 @@ fn openapi_command_prints_the_document() {
     assert_eq!(v["openapi"], "3.1.0");
     for p in [
         "/v1/evaluate",
+        "/v1/export/radiance",
         "/v1/jobs",
         "/v1/jobs/{id}",
         "/v1/photometry",

@@ -18,7 +18,7 @@ use crate::radiance;
 /// The archive body of the 200 answer (documentation only: binary, `application/x-tar`).
 #[derive(utoipa::ToSchema)]
 #[schema(value_type = String, format = Binary)]
-pub struct TarArchive(Vec<u8>);
+pub struct TarArchive(pub Vec<u8>);
 
 /// Export a scheme as a Radiance scene (an uncompressed POSIX tar archive).
 ///

@@ -87,8 +87,16 @@ fn export_radiance_writes_the_scene_and_refuses_bad_schemes_like_evaluate() {
     for want in ["run.sh", "road_rtable.cal", "manifest.txt", "road.rad"] {
         assert!(files.contains(&want), "{want} missing in {files:?}");
     }
-    assert!(files.iter().any(|f| f.starts_with("surfaces/") && f.ends_with(".dat")));
-    assert!(files.iter().any(|f| f.starts_with("photometry/") && f.ends_with(".ies")));
+    assert!(
+        files
+            .iter()
+            .any(|f| f.starts_with("surfaces/") && f.ends_with(".dat"))
+    );
+    assert!(
+        files
+            .iter()
+            .any(|f| f.starts_with("photometry/") && f.ends_with(".ies"))
+    );
     // one luminance run per observer of each carriageway the engine evaluates
     let ev = run(&["evaluate", example.to_str().unwrap()]);
     assert!(ev.status.success());
@@ -100,7 +108,9 @@ fn export_radiance_writes_the_scene_and_refuses_bad_schemes_like_evaluate() {
             for k in 0..obs.len() {
                 let name = format!("L_{}_obs{k}", a["id"].as_str().unwrap());
                 assert!(
-                    manifest.lines().any(|l| l.split_whitespace().nth(1) == Some(&name)),
+                    manifest
+                        .lines()
+                        .any(|l| l.split_whitespace().nth(1) == Some(&name)),
                     "{name} not in\n{manifest}"
                 );
                 n_obs += 1;
@@ -110,9 +120,10 @@ fn export_radiance_writes_the_scene_and_refuses_bad_schemes_like_evaluate() {
     assert!(n_obs >= 2, "two carriageways: {n_obs}");
 
     // bad schemes: the same message and exit code as `roadlux evaluate`
-    let mut sc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(repo_file("examples/two-lane-m-class.json")).unwrap())
-            .unwrap();
+    let mut sc: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo_file("examples/two-lane-m-class.json")).unwrap(),
+    )
+    .unwrap();
     sc["profile"][1]["surface"] = json!("R7");
     let bad = dir.join("bad.json");
     std::fs::write(&bad, sc.to_string()).unwrap();

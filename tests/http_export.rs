@@ -39,7 +39,11 @@ async fn export_and_unpack(s: &Server, scheme: &serde_json::Value, name: &str) -
         "{cd}"
     );
     let bytes = res.bytes().await.unwrap();
-    assert_eq!(bytes.len() % 512, 0, "a tar archive is whole 512-byte blocks");
+    assert_eq!(
+        bytes.len() % 512,
+        0,
+        "a tar archive is whole 512-byte blocks"
+    );
     let dir = scratch(name);
     let tar = dir.join("scene.tar");
     std::fs::write(&tar, &bytes).unwrap();
@@ -194,7 +198,12 @@ async fn unpacked_data_file_reads_back_into_the_same_r_table() {
         let dats = list(&root.join("surfaces"), "dat");
         assert_eq!(dats.len(), 1, "{dats:?}");
         assert!(
-            dats[0].file_name().unwrap().to_str().unwrap().contains(name),
+            dats[0]
+                .file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .contains(name),
             "{dats:?}"
         );
         let text = std::fs::read_to_string(&dats[0]).unwrap();
@@ -213,7 +222,10 @@ async fn unpacked_data_file_reads_back_into_the_same_r_table() {
         for (pa, pb) in back.planes().iter().zip(t.planes()) {
             assert_eq!(pa.alpha_deg, pb.alpha_deg);
             for (k, (x, y)) in pa.r.iter().zip(&pb.r).enumerate() {
-                assert!((x - y).abs() <= 1e-12 * y.abs(), "{name} cell {k}: {x} vs {y}");
+                assert!(
+                    (x - y).abs() <= 1e-12 * y.abs(),
+                    "{name} cell {k}: {x} vs {y}"
+                );
             }
         }
         let _ = std::fs::remove_dir_all(root.parent().unwrap());

@@ -315,8 +315,8 @@ fn exported_data_files_read_back_into_the_same_table() {
         },
     ];
     let t = RTable::new("three", tan, beta, planes).unwrap();
-    let back = read_radiance_with(&roadlux::radiance::rtable::rtable_data_file(&t), &tan_axis)
-        .unwrap();
+    let back =
+        read_radiance_with(&roadlux::radiance::rtable::rtable_data_file(&t), &tan_axis).unwrap();
     assert_same_table("three planes", &t, &back);
     let (a, b) = (back.r_alpha(40.0, 1.0, 1.7), t.r_alpha(40.0, 1.0, 1.7));
     assert!(a > 0.0 && (a - b).abs() <= 1e-12 * b, "{a} vs {b}");

@@ -446,12 +446,26 @@ fn rtrace_road_luminance_matches_table_r_on_and_between_nodes() {
         let fold_expected = 10.0 * csv_cell(name, 1.0, 150.0) * 1e-4;
 
         let table = Arc::new(csv_table(name));
+        // the .cal against the engine's own look-up (Surface::r) at chosen (β, tan ε) off the
+        // nodes, including both ends of the β axis and the last tan ε interval
+        let chosen = [
+            (33.3, 1.37),
+            (147.0, 6.6),
+            (175.0, 0.1),
+            (62.0, 10.2),
+            (1.0, 0.6),
+            (180.0, 2.25),
+        ];
+        for (k, (b, t)) in chosen.iter().enumerate() {
+            let (p, eye) = point_at(*b, *t, 10.0);
+            runs.push(lum_run(&format!("chosen{k}"), eye, vec![p]));
+        }
         let scene = one_luminaire_scene(
             name,
             isotropic(1000.0),
             at_origin(10.0),
             StripMaterial::Table {
-                table,
+                table: table.clone(),
                 alpha: AlphaMode::Reference,
                 undefined: roadlux::surface::UndefinedCells::Zero,
             },
@@ -481,6 +495,29 @@ fn rtrace_road_luminance_matches_table_r_on_and_between_nodes() {
         assert!(
             rel(g, fold_expected) < 1e-4,
             "{name} fold: {g} vs {fold_expected}"
+        );
+        let mut defined = 0;
+        for (k, (b, t)) in chosen.iter().enumerate() {
+            let g = res[&format!("chosen{k}")][0][2];
+            // L = I·r/H² = 1000·r/100
+            let e = 10.0 * table.r(*b, *t);
+            println!(
+                "{name} (β {b}°, tan ε {t}): radiance r {:.7} engine r {:.7} diff {:+.5}%",
+                g / 10.0,
+                e / 10.0,
+                100.0 * rel(g, e)
+            );
+            if e == 0.0 {
+                // a "not defined" cell of the table (§3.3): 0 in both
+                assert_eq!(g, 0.0, "{name} chosen{k}: not defined, Radiance gives {g}");
+            } else {
+                assert!(rel(g, e) < 1e-4, "{name} chosen{k}: {g} vs {e}");
+                defined += 1;
+            }
+        }
+        assert!(
+            defined >= 4,
+            "{name}: only {defined} chosen points with r > 0"
         );
     }
 }

@@ -4,23 +4,25 @@
 //! real-α luminance, and without inner parallelism (the optimiser parallelises across
 //! layouts instead).
 //!
-//! Exactness: every value is computed with the evaluator's own formulas in the evaluator's
-//! order of summation (per point: rows in scheme order, luminaires k ascending; per grid:
-//! points x-major then y), so the metrics are bit-identical to those of the full evaluation.
-//! The one shared piece of work is the intensity I(C, γ) of a luminaire towards a luminance
-//! point, computed once and used for every observer looking the same way (it does not depend
-//! on the observer). Tests (`tests/optimise_fast.rs`) compare against `calc::evaluate` on
+//! Exactness: every value is computed with the evaluator's own code or formulas in the
+//! evaluator's order of summation (per point: rows in scheme order, luminaires k ascending; per
+//! grid: points x-major then y), so the metrics are bit-identical to those of the full
+//! evaluation. Luminance is `Calculator::luminance_multi` itself (the intensity towards a point
+//! is looked up once per luminaire and shared by the observers), TI is
+//! `calc::ti::moving_observer_ti` itself, and the illuminance sums use the evaluator's
+//! rows (`RowCalc`) and plan-azimuth intensity look-ups. Tests (`tests/optimise_fast.rs`) compare against `calc::evaluate` on
 //! every field; the optimiser re-verifies every returned option with the full evaluation.
 
-use crate::calc::frame::{Attitude, beta_deg};
+use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
-use crate::calc::ti::f_ti;
+use crate::calc::quantities::{RLookup, RowCalc};
+use crate::calc::ti::{TiPath, moving_observer_ti};
 use crate::calc::{Calculator, Grid, IlluminanceGrids};
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
-    StripIlluminance, TiResult, Worst, age_factor, luminance_points_across, observers_of,
+    StripIlluminance, TiResult, Worst, luminance_points_across, observers_of,
 };
-use crate::scheme::{Direction, Scheme, Screening, State, centred_points, illuminance_n_across};
+use crate::scheme::{Direction, Scheme, State, centred_points, illuminance_n_across};
 
 /// Which optional quantities are needed (everything else a class can ask for is always
 /// computed). Vertical-plane illuminances (E_sc, E_v) cost a second intensity look-up per
@@ -38,53 +40,6 @@ impl Default for Needs {
             ti: true,
         }
     }
-}
-
-/// One row prepared once per layout.
-struct RowP<'a> {
-    phot: &'a crate::photometry::Photometry,
-    att: Attitude,
-    x0: f64,
-    s: f64,
-    y: f64,
-    h: f64,
-    f_init: f64,
-    f_maint: f64,
-    spec: &'a crate::scheme::RowSpec,
-}
-
-impl RowP<'_> {
-    #[inline]
-    fn x(&self, k: i64) -> f64 {
-        self.x0 + k as f64 * self.s
-    }
-    #[inline]
-    fn span(&self, lo: f64, hi: f64) -> (i64, i64) {
-        crate::scheme::k_span(self.spec, lo, hi)
-    }
-    #[inline]
-    fn intensity(&self, v: [f64; 3]) -> f64 {
-        let (c, g) = self.att.c_gamma(v);
-        self.phot.intensity(c, g)
-    }
-}
-
-fn rows_of(scheme: &Scheme) -> Vec<RowP<'_>> {
-    scheme
-        .rows
-        .iter()
-        .map(|r| RowP {
-            phot: &r.spec.photometry,
-            att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
-            x0: r.spec.x_offset_m,
-            s: r.spec.spacing_m,
-            y: r.spec.y_m,
-            h: r.spec.height_m,
-            f_init: r.spec.flux_factor,
-            f_maint: r.spec.flux_factor * r.spec.maintenance_factor,
-            spec: &r.spec,
-        })
-        .collect()
 }
 
 /// Running min / max / sum in the order of `Grid::{min, max, mean}`.
@@ -157,92 +112,18 @@ fn lum_metrics(
 }
 
 #[allow(clippy::too_many_arguments)]
-/// Maximum fTI of the moving observer (STANDARDS.md §4.6, §5) — the same positions, screening
-/// and sums as `calc::ti::moving_observer_ti`, without recording the positions.
+/// Maximum fTI of the moving observer (STANDARDS.md §4.6, §5): `calc::ti::moving_observer_ti`
+/// itself (the same positions, screening and sums), without keeping the positions.
 fn ti_of(
-    rows: &[RowP<'_>],
+    calc: &Calculator<'_>,
     obs: &Observer,
-    field_start: f64,
-    h_ref: f64,
-    step: f64,
-    positions: usize,
+    path: TiPath,
     lav: f64,
     rules: &crate::scheme::TiRules,
 ) -> TiResult {
-    let sigma = obs.direction.sign();
-    let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
-    let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
-    let s = [sigma * cd, 0.0, -sd];
-    let k_age = age_factor(rules.age_years);
-    let tan_screen = rules.screen_angle_deg.to_radians().tan();
-    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
-    for i in 0..positions {
-        let ex = first + sigma * step * i as f64;
-        let mut lv = 0.0;
-        for row in rows {
-            let (lo, hi) = if sigma > 0.0 {
-                (ex, ex + rules.max_distance_m)
-            } else {
-                (ex - rules.max_distance_m, ex)
-            };
-            let (k0, k1) = row.span(lo, hi);
-            let f = match rules.state {
-                State::Initial => row.f_init,
-                State::Maintained => row.f_maint,
-            };
-            let dz = row.h - obs.z;
-            let dy = row.y - obs.y;
-            let mut sum = 0.0;
-            for k in k0..=k1 {
-                let lx = row.x(k);
-                let ahead = sigma * (lx - ex);
-                if ahead <= 0.0 {
-                    continue;
-                }
-                let dx = lx - ex;
-                let hidden = match rules.screening {
-                    Screening::TransversePlane => dz > tan_screen * ahead,
-                    Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
-                };
-                if hidden {
-                    continue;
-                }
-                let w = [dx, dy, dz];
-                let d2 = dx * dx + dy * dy + dz * dz;
-                let d = d2.sqrt();
-                let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
-                let cx = w[1] * s[2] - w[2] * s[1];
-                let cy = w[2] * s[0] - w[0] * s[2];
-                let cz = w[0] * s[1] - w[1] * s[0];
-                let theta = (cx * cx + cy * cy + cz * cz).sqrt().atan2(dot).to_degrees();
-                if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
-                    continue;
-                }
-                let iv = row.intensity([-dx, -dy, -dz]);
-                let e_eye = iv * (dot / d) / d2;
-                sum += e_eye / (theta * theta);
-            }
-            lv += k_age * sum * f;
-        }
-        let ti = f_ti(lv, lav);
-        best = match (best, ti) {
-            (None, _) | (_, None) => None,
-            (Some(a), Some(b)) => {
-                if b > a || i == 0 {
-                    best_lv = lv;
-                    Some(b)
-                } else {
-                    Some(a)
-                }
-            }
-        };
-    }
     TiResult {
-        ti: best,
-        lv: best_lv,
-        lav,
-        state: rules.state,
         positions: Vec::new(),
+        ..moving_observer_ti(calc, obs, path, lav, rules)
     }
 }
 
@@ -250,7 +131,8 @@ fn ti_of(
 /// TI maxima equal those of [`crate::calc::evaluate`], with empty grids, no TI positions and
 /// no row echo. Only for deciding compliance fast; never returned to a user.
 pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
-    let rows = rows_of(scheme);
+    let calc = Calculator::new(scheme);
+    let rows = &calc.rows;
     let rules = &scheme.rules;
     let field = scheme.field;
     let nx = field.n;
@@ -273,63 +155,17 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
         let stride = 2 * no;
         vals.clear();
         vals.resize(nx * ny * stride, 0.0);
-        // observers grouped by viewing direction share the window and the intensities
-        let all_same_dir = observers
-            .windows(2)
-            .all(|w| w[0].direction == w[1].direction);
-        let mut sums = vec![0.0f64; no];
-        for (p, out) in vals.chunks_mut(stride.max(1)).enumerate() {
-            let (x, y) = (xs[p / ny], ys[p % ny]);
-            if all_same_dir && no > 0 {
-                let sigma = observers[0].direction.sign();
-                for row in &rows {
-                    let h = row.h;
-                    let (lo, hi) = if sigma > 0.0 {
-                        (
-                            x - rules.window_towards_h * h,
-                            x + rules.window_beyond_h * h,
-                        )
-                    } else {
-                        (
-                            x - rules.window_beyond_h * h,
-                            x + rules.window_towards_h * h,
-                        )
-                    };
-                    let dy = y - row.y;
-                    if let Some(lat) = rules.window_lateral_h
-                        && dy.abs() > lat * h
-                    {
-                        continue;
-                    }
-                    let (k0, k1) = row.span(lo, hi);
-                    let inv_h2 = 1.0 / (h * h);
-                    sums.iter_mut().for_each(|s| *s = 0.0);
-                    for k in k0..=k1 {
-                        let dx = x - row.x(k);
-                        let tan_eps = (dx * dx + dy * dy).sqrt() / h;
-                        let mut i_cache: Option<f64> = None;
-                        for (o, obs) in observers.iter().enumerate() {
-                            let a = [x - obs.x, y - obs.y];
-                            let beta = beta_deg(a, [-dx, -dy]);
-                            let r = surface.r(beta, tan_eps);
-                            if r == 0.0 {
-                                continue;
-                            }
-                            let i = *i_cache.get_or_insert_with(|| row.intensity([dx, dy, -h]));
-                            sums[o] += i * r;
-                        }
-                    }
-                    for o in 0..no {
-                        out[2 * o] += sums[o] * inv_h2 * row.f_init;
-                        out[2 * o + 1] += sums[o] * inv_h2 * row.f_maint;
-                    }
-                }
-            } else {
-                let calc = Calculator::new(scheme);
-                for (o, obs) in observers.iter().enumerate() {
-                    let l = calc.luminance(surface, x, y, obs);
-                    out[2 * o] = l[0];
-                    out[2 * o + 1] = l[1];
+        // the evaluator's own per-point sum (`Calculator::luminance_multi`): the intensity
+        // towards the point is looked up once per luminaire and shared by the observers
+        let look = RLookup::new(surface, calc.lookup);
+        let mut l3 = vec![0.0f64; 3 * no];
+        if no > 0 {
+            for (p, out) in vals.chunks_mut(stride).enumerate() {
+                let (x, y) = (xs[p / ny], ys[p % ny]);
+                calc.luminance_multi(&look, x, y, &observers, false, &mut l3);
+                for o in 0..no {
+                    out[2 * o] = l3[3 * o];
+                    out[2 * o + 1] = l3[3 * o + 1];
                 }
             }
         }
@@ -349,16 +185,13 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
                     Direction::PosX => field.x0,
                     Direction::NegX => field.x1(),
                 };
-                Some(ti_of(
-                    &rows,
-                    obs,
-                    start,
-                    ref_row.spec.height_m,
-                    ti_step,
-                    ti_positions,
-                    lav,
-                    &rules.ti,
-                ))
+                let path = TiPath {
+                    field_start: start,
+                    h_ref: ref_row.spec.height_m,
+                    step: ti_step,
+                    positions: ti_positions,
+                };
+                Some(ti_of(&calc, obs, path, lav, &rules.ti))
             } else {
                 None
             };
@@ -429,7 +262,7 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
 /// `Calculator::illuminance`, reduced like `IlluminanceGrids::metrics`.
 fn strip_metrics(
     scheme: &Scheme,
-    rows: &[RowP<'_>],
+    rows: &[RowCalc<'_>],
     xs: &[f64],
     ys: &[f64],
     needs: Needs,
@@ -460,7 +293,14 @@ fn strip_metrics(
                     if hd2 > reach2 {
                         continue;
                     }
-                    let i = row.intensity([dx, dy, -h]);
+                    // the look-ups of `Calculator::illuminance` (plan azimuth shared)
+                    let hd = hd2.sqrt();
+                    let phi = atan2_deg(dy, dx);
+                    let (i, iv) = if needs.vertical && hv > 0.0 {
+                        row.intensity_pair(dx, dy, hd, phi, -h, -hv)
+                    } else {
+                        (row.intensity_plan([dx, dy, -h], hd, phi), 0.0)
+                    };
                     if i > 0.0 {
                         let d2 = hd2 + h * h;
                         let d = d2.sqrt();
@@ -468,12 +308,11 @@ fn strip_metrics(
                         ehs += i * (1.0 + h / d) / (4.0 * d2);
                     }
                     if needs.vertical && hv > 0.0 {
-                        let iv = row.intensity([dx, dy, -hv]);
                         if iv > 0.0 {
                             let d2 = hd2 + hv * hv;
                             let d3 = d2 * d2.sqrt();
                             let bx = -dx;
-                            let bl = hd2.sqrt();
+                            let bl = hd;
                             scp += iv * (bl + bx) / d3;
                             scn += iv * (bl - bx) / d3;
                             if bx > 0.0 {
@@ -584,7 +423,7 @@ fn worst_of(obs: &[ObserverResult]) -> Worst {
 
 /// E_h (maintained) at (x, y): the sum of `Calculator::eh`.
 #[inline]
-fn eh_maint(rules: &crate::scheme::Rules, rows: &[RowP<'_>], x: f64, y: f64) -> f64 {
+fn eh_maint(rules: &crate::scheme::Rules, rows: &[RowCalc<'_>], x: f64, y: f64) -> f64 {
     let mut out = 0.0;
     for row in rows {
         let h = row.h;
@@ -602,7 +441,7 @@ fn eh_maint(rules: &crate::scheme::Rules, rows: &[RowP<'_>], x: f64, y: f64) -> 
             if hd2 > reach2 {
                 continue;
             }
-            let i = row.intensity([dx, dy, -h]);
+            let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
             let d2 = hd2 + h * h;
             eh += i * h / (d2 * d2.sqrt());
         }
@@ -612,7 +451,7 @@ fn eh_maint(rules: &crate::scheme::Rules, rows: &[RowP<'_>], x: f64, y: f64) -> 
 }
 
 /// EIR per edge and SR (STANDARDS.md §5), as `calc::evaluate` forms them.
-fn eir_of(scheme: &Scheme, rows: &[RowP<'_>], si: usize, xs: &[f64]) -> EirResult {
+fn eir_of(scheme: &Scheme, rows: &[RowCalc<'_>], si: usize, xs: &[f64]) -> EirResult {
     let rules = &scheme.rules;
     let strip = &scheme.strips[si];
     let w = rules.eir_max_width_m.min(strip.width() / 2.0);

@@ -206,7 +206,7 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
             });
         }
         let worst = worst_of(&results);
-        let eir = eir_of(scheme, &rows, si, &xs);
+        let eir = eir_of(scheme, rows, si, &xs);
         carriageways.push(CarriagewayResult {
             strip: si,
             id: strip.id.clone(),
@@ -224,7 +224,7 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
             strip.width(),
             illuminance_n_across(strip.width(), rules),
         );
-        let (metrics, metrics_initial) = strip_metrics(scheme, &rows, &xs, &ys, needs);
+        let (metrics, metrics_initial) = strip_metrics(scheme, rows, &xs, &ys, needs);
         strips.push(StripIlluminance {
             strip: si,
             id: strip.id.clone(),
@@ -307,19 +307,17 @@ fn strip_metrics(
                         eh += i * h / (d2 * d);
                         ehs += i * (1.0 + h / d) / (4.0 * d2);
                     }
-                    if needs.vertical && hv > 0.0 {
-                        if iv > 0.0 {
-                            let d2 = hd2 + hv * hv;
-                            let d3 = d2 * d2.sqrt();
-                            let bx = -dx;
-                            let bl = hd;
-                            scp += iv * (bl + bx) / d3;
-                            scn += iv * (bl - bx) / d3;
-                            if bx > 0.0 {
-                                evp += iv * bx / d3;
-                            } else {
-                                evn += iv * (-bx) / d3;
-                            }
+                    if needs.vertical && hv > 0.0 && iv > 0.0 {
+                        let d2 = hd2 + hv * hv;
+                        let d3 = d2 * d2.sqrt();
+                        let bx = -dx;
+                        let bl = hd;
+                        scp += iv * (bl + bx) / d3;
+                        scn += iv * (bl - bx) / d3;
+                        if bx > 0.0 {
+                            evp += iv * bx / d3;
+                        } else {
+                            evn += iv * (-bx) / d3;
                         }
                     }
                 }

@@ -7,24 +7,33 @@
 //! Exactness: every value is computed with the evaluator's own formulas in the evaluator's
 //! order of summation (per point: rows in scheme order, luminaires k ascending; per grid:
 //! points x-major then y), so the metrics are bit-identical to those of the full evaluation.
-//! The one shared piece of work is the intensity I(C, γ) of a luminaire towards a luminance
-//! point, computed once and used for every observer looking the same way (it does not depend
-//! on the observer). Tests (`tests/optimise_fast.rs`) compare against `calc::evaluate` on
-//! every field; the optimiser re-verifies every returned option with the full evaluation.
+//! `tests/optimise_fast.rs` compares every field; the optimiser still re-verifies every
+//! returned option with the full evaluation.
+//!
+//! Reuse: the work is split into geometry-only **raw sums per row** ([`Raw`]: Σ I·r/H² per
+//! luminance point and observer, k_age·Σ E_eye/θ² per TI position, Σ I·H/d³ … per illuminance
+//! point) and a cheap **finish** that multiplies by each row's factors (f_Φ, f_Φ·MF) and adds
+//! the rows in scheme order — exactly the evaluator's `sum · (1/H²) · f` accumulation. Layouts
+//! that differ only in flux factors share one [`Raw`]. The intensity towards a luminance point
+//! is computed once for all observers looking the same way. The luminance part comes first
+//! ([`Raw::luminance`]) so that a layout failing its luminance criteria needs nothing else.
 
 use crate::calc::frame::{Attitude, beta_deg};
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::ti::f_ti;
-use crate::calc::{Calculator, Grid, IlluminanceGrids};
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
     StripIlluminance, TiResult, Worst, age_factor, luminance_points_across, observers_of,
 };
+use crate::calc::{Grid, IlluminanceGrids};
 use crate::scheme::{Direction, Scheme, Screening, State, centred_points, illuminance_n_across};
 
-/// Which optional quantities are needed (everything else a class can ask for is always
-/// computed). Vertical-plane illuminances (E_sc, E_v) cost a second intensity look-up per
-/// luminaire and are only needed by classes with E_sc,min / E_v,min criteria.
+use super::lookup::{FastI, FastR};
+
+/// Which optional quantities are needed. Vertical-plane illuminances (E_sc, E_v) cost a
+/// second intensity look-up per luminaire and are only needed by classes with E_sc,min /
+/// E_v,min criteria; TI only by classes with a TI criterion. What is not computed is NaN
+/// (E_sc, E_v) or absent (TI) in the evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Needs {
     pub vertical: bool,
@@ -42,21 +51,17 @@ impl Default for Needs {
 
 /// One row prepared once per layout.
 struct RowP<'a> {
-    phot: &'a crate::photometry::Photometry,
+    fi: FastI<'a>,
     att: Attitude,
-    x0: f64,
-    s: f64,
     y: f64,
     h: f64,
-    f_init: f64,
-    f_maint: f64,
     spec: &'a crate::scheme::RowSpec,
 }
 
 impl RowP<'_> {
     #[inline]
     fn x(&self, k: i64) -> f64 {
-        self.x0 + k as f64 * self.s
+        self.spec.x_offset_m + k as f64 * self.spec.spacing_m
     }
     #[inline]
     fn span(&self, lo: f64, hi: f64) -> (i64, i64) {
@@ -65,26 +70,420 @@ impl RowP<'_> {
     #[inline]
     fn intensity(&self, v: [f64; 3]) -> f64 {
         let (c, g) = self.att.c_gamma(v);
-        self.phot.intensity(c, g)
+        self.fi.intensity(c, g)
     }
 }
 
-fn rows_of(scheme: &Scheme) -> Vec<RowP<'_>> {
+/// Per-row factors (initial f_Φ, maintained f_Φ·MF) of a layout.
+pub fn factors_of(scheme: &Scheme) -> Vec<(f64, f64)> {
     scheme
         .rows
         .iter()
-        .map(|r| RowP {
-            phot: &r.spec.photometry,
-            att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
-            x0: r.spec.x_offset_m,
-            s: r.spec.spacing_m,
-            y: r.spec.y_m,
-            h: r.spec.height_m,
-            f_init: r.spec.flux_factor,
-            f_maint: r.spec.flux_factor * r.spec.maintenance_factor,
-            spec: &r.spec,
+        .map(|r| {
+            (
+                r.spec.flux_factor,
+                r.spec.flux_factor * r.spec.maintenance_factor,
+            )
         })
         .collect()
+}
+
+/// Luminance raw sums of one carriageway.
+struct CwRaw {
+    si: usize,
+    observers: Vec<Observer>,
+    ny: usize,
+    /// `[(p·no + o)·nr + r]` = Σ_k I·r · (1/H²) of row r.
+    lum: Vec<f64>,
+}
+
+/// The rest of a carriageway: TI and EIR raw sums.
+struct CwRest {
+    /// `[(o·npos + i)·nr + r]` = k_age·Σ E_eye/θ² of row r (empty when TI is not needed).
+    ti: Vec<f64>,
+    npos: usize,
+    /// Four EIR strips (low out, low in, high in, high out): `[p·nr + r]` = Σ I·H/d³.
+    eir: [Vec<f64>; 4],
+    eir_w: f64,
+}
+
+/// Geometry-only sums of a layout, valid for any flux / maintenance factors of its rows.
+pub struct Raw<'a> {
+    scheme: &'a Scheme,
+    rows: Vec<RowP<'a>>,
+    xs: Vec<f64>,
+    needs: Needs,
+    cws: Vec<CwRaw>,
+    rest: Option<Rest>,
+}
+
+struct Rest {
+    cws: Vec<CwRest>,
+    /// Per strip `[(p·nr + r)·6 + q]`, q = eh, ehs, esc+x, esc−x, ev+x, ev−x.
+    strips: Vec<Vec<f64>>,
+}
+
+impl<'a> Raw<'a> {
+    /// Prepare `scheme` and compute the luminance sums (STANDARDS.md §2, §4.4).
+    pub fn luminance(scheme: &'a Scheme, needs: Needs) -> Self {
+        let rows: Vec<RowP<'a>> = scheme
+            .rows
+            .iter()
+            .map(|r| RowP {
+                fi: FastI::new(&r.spec.photometry.table),
+                att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
+                y: r.spec.y_m,
+                h: r.spec.height_m,
+                spec: &r.spec,
+            })
+            .collect();
+        let field = scheme.field;
+        let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+        let rules = &scheme.rules;
+        let nr = rows.len();
+        let mut cws = Vec::new();
+        for (si, strip) in scheme.carriageways() {
+            let Some((_, surface)) = &strip.surface else {
+                continue;
+            };
+            let fr = FastR::new(surface);
+            let observers = observers_of(scheme, strip);
+            let ys = luminance_points_across(strip, rules);
+            let (ny, no) = (ys.len(), observers.len());
+            let mut lum = vec![0.0; xs.len() * ny * no * nr];
+            let mut sums = vec![0.0f64; no];
+            for dir in [Direction::PosX, Direction::NegX] {
+                let members: Vec<usize> = (0..no)
+                    .filter(|&o| observers[o].direction == dir)
+                    .collect();
+                if members.is_empty() {
+                    continue;
+                }
+                let sigma = dir.sign();
+                for p in 0..xs.len() * ny {
+                    let (x, y) = (xs[p / ny], ys[p % ny]);
+                    for (ri, row) in rows.iter().enumerate() {
+                        let h = row.h;
+                        let (lo, hi) = if sigma > 0.0 {
+                            (
+                                x - rules.window_towards_h * h,
+                                x + rules.window_beyond_h * h,
+                            )
+                        } else {
+                            (
+                                x - rules.window_beyond_h * h,
+                                x + rules.window_towards_h * h,
+                            )
+                        };
+                        let dy = y - row.y;
+                        if let Some(lat) = rules.window_lateral_h
+                            && dy.abs() > lat * h
+                        {
+                            continue;
+                        }
+                        let (k0, k1) = row.span(lo, hi);
+                        let inv_h2 = 1.0 / (h * h);
+                        for &o in &members {
+                            sums[o] = 0.0;
+                        }
+                        for k in k0..=k1 {
+                            let dx = x - row.x(k);
+                            let tan_eps = (dx * dx + dy * dy).sqrt() / h;
+                            let mut i_cache: Option<f64> = None;
+                            for &o in &members {
+                                let obs = &observers[o];
+                                let a = [x - obs.x, y - obs.y];
+                                let beta = beta_deg(a, [-dx, -dy]);
+                                let r = fr.r(beta, tan_eps);
+                                if r == 0.0 {
+                                    continue;
+                                }
+                                let i =
+                                    *i_cache.get_or_insert_with(|| row.intensity([dx, dy, -h]));
+                                sums[o] += i * r;
+                            }
+                        }
+                        for &o in &members {
+                            lum[(p * no + o) * nr + ri] = sums[o] * inv_h2;
+                        }
+                    }
+                }
+            }
+            cws.push(CwRaw {
+                si,
+                observers,
+                ny,
+                lum,
+            });
+        }
+        Raw {
+            scheme,
+            rows,
+            xs,
+            needs,
+            cws,
+            rest: None,
+        }
+    }
+
+    /// Compute the TI, EIR and illuminance sums (once; later calls do nothing).
+    pub fn complete(&mut self) {
+        if self.rest.is_some() {
+            return;
+        }
+        let scheme = self.scheme;
+        let rules = &scheme.rules;
+        let field = scheme.field;
+        let nr = self.rows.len();
+        let ti_step = rules.ti.step_m.unwrap_or(field.d);
+        let npos = rules.ti.positions.unwrap_or(field.n);
+        let h_ref = scheme.rows[rules.reference_row].spec.height_m;
+        let mut cws = Vec::with_capacity(self.cws.len());
+        for cw in &self.cws {
+            let strip = &scheme.strips[cw.si];
+            let ti = if rules.ti.enabled && self.needs.ti {
+                let mut v = vec![0.0; cw.observers.len() * npos * nr];
+                for (o, obs) in cw.observers.iter().enumerate() {
+                    let start = match obs.direction {
+                        Direction::PosX => field.x0,
+                        Direction::NegX => field.x1(),
+                    };
+                    ti_raw(
+                        &self.rows,
+                        obs,
+                        start,
+                        h_ref,
+                        ti_step,
+                        &rules.ti,
+                        &mut v[o * npos * nr..(o + 1) * npos * nr],
+                    );
+                }
+                v
+            } else {
+                Vec::new()
+            };
+            let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+            let n = illuminance_n_across(w, rules);
+            let eir_at = |y0: f64| -> Vec<f64> {
+                let ys = centred_points(y0, w, n);
+                let mut v = Vec::with_capacity(self.xs.len() * n * nr);
+                for &x in &self.xs {
+                    for &y in &ys {
+                        for row in &self.rows {
+                            v.push(eh_row(rules, row, x, y));
+                        }
+                    }
+                }
+                v
+            };
+            cws.push(CwRest {
+                ti,
+                npos,
+                eir: [
+                    eir_at(strip.y0 - w),
+                    eir_at(strip.y0),
+                    eir_at(strip.y1 - w),
+                    eir_at(strip.y1),
+                ],
+                eir_w: w,
+            });
+        }
+        let strips = scheme
+            .strips
+            .iter()
+            .map(|strip| {
+                let ys = centred_points(
+                    strip.y0,
+                    strip.width(),
+                    illuminance_n_across(strip.width(), rules),
+                );
+                strip_raw(scheme, &self.rows, &self.xs, &ys, self.needs.vertical)
+            })
+            .collect();
+        self.rest = Some(Rest { cws, strips });
+    }
+
+    /// Luminance figures per carriageway and observer for `factors` (maintained, initial),
+    /// as `calc::evaluate` forms them (rows added in order: Σ_r raw_r·f_r).
+    fn lum_metrics(&self, c: usize, factors: &[(f64, f64)]) -> Vec<(LuminanceMetrics, LuminanceMetrics)> {
+        let cw = &self.cws[c];
+        let rules = &self.scheme.rules;
+        let nr = self.rows.len();
+        let no = cw.observers.len();
+        let (nx, ny) = (self.xs.len(), cw.ny);
+        let mut out = Vec::with_capacity(no);
+        let mut li = vec![0.0; nx * ny];
+        let mut lm = vec![0.0; nx * ny];
+        for (o, obs) in cw.observers.iter().enumerate() {
+            for p in 0..nx * ny {
+                let (mut a, mut b) = (0.0, 0.0);
+                let base = (p * no + o) * nr;
+                for (r, f) in factors.iter().enumerate() {
+                    let v = cw.lum[base + r];
+                    a += v * f.0;
+                    b += v * f.1;
+                }
+                li[p] = a;
+                lm[p] = b;
+            }
+            let ul_col = obs
+                .lane
+                .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+            out.push((
+                lum_metrics(&lm, nx, ny, ul_col),
+                lum_metrics(&li, nx, ny, ul_col),
+            ));
+        }
+        out
+    }
+
+    /// Worst luminance values of every carriageway (no TI, no EIR) — enough to decide the
+    /// luminance criteria. Index = position among the evaluated carriageways.
+    pub fn luminance_worst(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
+        (0..self.cws.len())
+            .map(|c| {
+                let m = self.lum_metrics(c, factors);
+                let obs: Vec<ObserverResult> = m
+                    .into_iter()
+                    .zip(&self.cws[c].observers)
+                    .map(|((m, mi), o)| observer_result(*o, m, mi, None))
+                    .collect();
+                (self.cws[c].si, worst_of(&obs))
+            })
+            .collect()
+    }
+
+    /// The full grid-free [`Evaluation`] for `factors` (call [`Raw::complete`] first, else
+    /// TI, EIR and illuminance come out empty).
+    pub fn finish(&self, factors: &[(f64, f64)]) -> Evaluation {
+        let scheme = self.scheme;
+        let rules = &scheme.rules;
+        let field = scheme.field;
+        let nr = self.rows.len();
+        let mut carriageways = Vec::with_capacity(self.cws.len());
+        for (c, cw) in self.cws.iter().enumerate() {
+            let strip = &scheme.strips[cw.si];
+            let m = self.lum_metrics(c, factors);
+            let rest = self.rest.as_ref().map(|r| &r.cws[c]);
+            let mut results = Vec::with_capacity(m.len());
+            for (o, ((metrics, metrics_initial), obs)) in m.into_iter().zip(&cw.observers).enumerate()
+            {
+                let ti = match rest {
+                    Some(rc) if !rc.ti.is_empty() => {
+                        let lav = match rules.ti.state {
+                            State::Initial => metrics_initial.lav,
+                            State::Maintained => metrics.lav,
+                        };
+                        Some(ti_finish(
+                            &rc.ti[o * rc.npos * nr..(o + 1) * rc.npos * nr],
+                            rc.npos,
+                            factors,
+                            lav,
+                            rules.ti.state,
+                        ))
+                    }
+                    _ => None,
+                };
+                results.push(observer_result(*obs, metrics, metrics_initial, ti));
+            }
+            let worst = worst_of(&results);
+            let eir = match rest {
+                Some(rc) => eir_finish(scheme, cw.si, rc, factors),
+                None => empty_eir(strip),
+            };
+            carriageways.push(CarriagewayResult {
+                strip: cw.si,
+                id: strip.id.clone(),
+                surface: strip
+                    .surface
+                    .as_ref()
+                    .map(|(n, _)| n.clone())
+                    .unwrap_or_default(),
+                observers: results,
+                worst,
+                eir,
+            });
+        }
+        let mut strips = Vec::new();
+        if let Some(rest) = &self.rest {
+            for (si, strip) in scheme.strips.iter().enumerate() {
+                let (metrics, metrics_initial) =
+                    strip_finish(&rest.strips[si], nr, factors, self.needs.vertical);
+                strips.push(StripIlluminance {
+                    strip: si,
+                    id: strip.id.clone(),
+                    kind: strip.kind,
+                    class: strip.class.clone(),
+                    grids: IlluminanceGrids::default(),
+                    grids_initial: IlluminanceGrids::default(),
+                    metrics,
+                    metrics_initial,
+                });
+            }
+        }
+        Evaluation {
+            conventions: crate::calc::CONVENTIONS,
+            rules: RulesUsed {
+                rules: rules.clone(),
+                field_x0: field.x0,
+                field_length_m: field.length,
+                n: field.n,
+                d_m: field.d,
+                ti_step_m: rules.ti.step_m.unwrap_or(field.d),
+                ti_positions: rules.ti.positions.unwrap_or(field.n),
+                i_table_interpolation: "bilinear in (C, γ); C wraps at 360°",
+                r_table_beyond: "r = 0 beyond the last tan ε of the table",
+                i_table_beyond: "I = 0 beyond the last measured γ",
+            },
+            rows: Vec::new(),
+            carriageways,
+            strips,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+fn observer_result(
+    observer: Observer,
+    metrics: LuminanceMetrics,
+    metrics_initial: LuminanceMetrics,
+    ti: Option<TiResult>,
+) -> ObserverResult {
+    ObserverResult {
+        observer,
+        grid: Grid::default(),
+        grid_initial: Grid::default(),
+        grid_real_alpha: None,
+        metrics,
+        metrics_initial,
+        ti,
+    }
+}
+
+fn empty_eir(strip: &crate::scheme::Strip) -> EirResult {
+    let e = |y| EirEdge {
+        edge_y: y,
+        width_m: 0.0,
+        e_outside: f64::NAN,
+        e_inside: f64::NAN,
+        eir: f64::NAN,
+        adjacent_strip: None,
+        adjacent_class: None,
+    };
+    EirResult {
+        low_y: e(strip.y0),
+        high_y: e(strip.y1),
+        sr: f64::NAN,
+    }
+}
+
+/// Grid-free evaluation of `scheme` with its own factors: an [`Evaluation`] whose metrics,
+/// worst values, EIR and TI maxima equal those of [`crate::calc::evaluate`], with empty grids,
+/// no TI positions and no row echo. Only for deciding compliance fast.
+pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
+    let mut raw = Raw::luminance(scheme, needs);
+    raw.complete();
+    raw.finish(&factors_of(scheme))
 }
 
 /// Running min / max / sum in the order of `Grid::{min, max, mean}`.
@@ -124,24 +523,18 @@ impl Acc {
     }
 }
 
-fn lum_metrics(
-    vals: &[f64],
-    nx: usize,
-    ny: usize,
-    ul_col: Option<usize>,
-    stride: usize,
-    off: usize,
-) -> LuminanceMetrics {
+/// `LuminanceMetrics::of` on a flat x-major grid.
+fn lum_metrics(vals: &[f64], nx: usize, ny: usize, ul_col: Option<usize>) -> LuminanceMetrics {
     let mut a = Acc::new();
-    for p in 0..nx * ny {
-        a.push(vals[p * stride + off]);
+    for &v in &vals[..nx * ny] {
+        a.push(v);
     }
     let lav = a.mean();
     let lmin = a.min();
     let ul = ul_col.map(|j| {
         let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
         for i in 0..nx {
-            let v = vals[(i * ny + j) * stride + off];
+            let v = vals[i * ny + j];
             mn = mn.min(v);
             mx = mx.max(v);
         }
@@ -156,40 +549,34 @@ fn lum_metrics(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-/// Maximum fTI of the moving observer (STANDARDS.md §4.6, §5) — the same positions, screening
-/// and sums as `calc::ti::moving_observer_ti`, without recording the positions.
-fn ti_of(
+/// Raw TI sums of one observer (STANDARDS.md §4.6, §5): positions, screening and θ range of
+/// `calc::ti::veiling_luminance`; `out[i·nr + r]` = k_age·Σ_k E_eye,k/θ_k² of row r.
+fn ti_raw(
     rows: &[RowP<'_>],
     obs: &Observer,
     field_start: f64,
     h_ref: f64,
     step: f64,
-    positions: usize,
-    lav: f64,
     rules: &crate::scheme::TiRules,
-) -> TiResult {
+    out: &mut [f64],
+) {
+    let nr = rows.len();
+    let npos = out.len() / nr.max(1);
     let sigma = obs.direction.sign();
     let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
     let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
     let s = [sigma * cd, 0.0, -sd];
     let k_age = age_factor(rules.age_years);
     let tan_screen = rules.screen_angle_deg.to_radians().tan();
-    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
-    for i in 0..positions {
+    for i in 0..npos {
         let ex = first + sigma * step * i as f64;
-        let mut lv = 0.0;
-        for row in rows {
+        for (ri, row) in rows.iter().enumerate() {
             let (lo, hi) = if sigma > 0.0 {
                 (ex, ex + rules.max_distance_m)
             } else {
                 (ex - rules.max_distance_m, ex)
             };
             let (k0, k1) = row.span(lo, hi);
-            let f = match rules.state {
-                State::Initial => row.f_init,
-                State::Maintained => row.f_maint,
-            };
             let dz = row.h - obs.z;
             let dy = row.y - obs.y;
             let mut sum = 0.0;
@@ -222,7 +609,29 @@ fn ti_of(
                 let e_eye = iv * (dot / d) / d2;
                 sum += e_eye / (theta * theta);
             }
-            lv += k_age * sum * f;
+            out[i * nr + ri] = k_age * sum;
+        }
+    }
+}
+
+/// Maximum fTI over the positions (`moving_observer_ti`), L_v = Σ_r raw_r·f_r.
+fn ti_finish(
+    raw: &[f64],
+    npos: usize,
+    factors: &[(f64, f64)],
+    lav: f64,
+    state: State,
+) -> TiResult {
+    let nr = factors.len();
+    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
+    for i in 0..npos {
+        let mut lv = 0.0;
+        for (r, f) in factors.iter().enumerate() {
+            let f = match state {
+                State::Initial => f.0,
+                State::Maintained => f.1,
+            };
+            lv += raw[i * nr + r] * f;
         }
         let ti = f_ti(lv, lav);
         best = match (best, ti) {
@@ -241,212 +650,106 @@ fn ti_of(
         ti: best,
         lv: best_lv,
         lav,
-        state: rules.state,
+        state,
         positions: Vec::new(),
     }
 }
 
-/// Grid-free evaluation of `scheme`: an [`Evaluation`] whose metrics, worst values, EIR and
-/// TI maxima equal those of [`crate::calc::evaluate`], with empty grids, no TI positions and
-/// no row echo. Only for deciding compliance fast; never returned to a user.
-pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
-    let rows = rows_of(scheme);
-    let rules = &scheme.rules;
-    let field = scheme.field;
-    let nx = field.n;
-    let xs: Vec<f64> = (0..nx).map(|i| field.x(i)).collect();
-    let ref_row = &scheme.rows[rules.reference_row];
-    let ti_step = rules.ti.step_m.unwrap_or(field.d);
-    let ti_positions = rules.ti.positions.unwrap_or(field.n);
-
-    let mut carriageways = Vec::new();
-    let mut vals: Vec<f64> = Vec::new();
-    for (si, strip) in scheme.carriageways() {
-        let Some((surface_name, surface)) = &strip.surface else {
+/// Σ_k I·H/d³ of one row at (x, y) within the illuminance window (`Calculator::eh`).
+#[inline]
+fn eh_row(rules: &crate::scheme::Rules, row: &RowP<'_>, x: f64, y: f64) -> f64 {
+    let h = row.h;
+    let reach = rules.illum_window_h * h;
+    let dy = y - row.y;
+    if dy.abs() > reach {
+        return 0.0;
+    }
+    let reach2 = reach * reach;
+    let (k0, k1) = row.span(x - reach, x + reach);
+    let mut eh = 0.0;
+    for k in k0..=k1 {
+        let dx = x - row.x(k);
+        let hd2 = dx * dx + dy * dy;
+        if hd2 > reach2 {
             continue;
-        };
-        let observers = observers_of(scheme, strip);
-        let ys = luminance_points_across(strip, rules);
-        let ny = ys.len();
-        let no = observers.len();
-        // per point and observer: [initial, maintained]
-        let stride = 2 * no;
-        vals.clear();
-        vals.resize(nx * ny * stride, 0.0);
-        // observers grouped by viewing direction share the window and the intensities
-        let all_same_dir = observers
-            .windows(2)
-            .all(|w| w[0].direction == w[1].direction);
-        let mut sums = vec![0.0f64; no];
-        for (p, out) in vals.chunks_mut(stride.max(1)).enumerate() {
-            let (x, y) = (xs[p / ny], ys[p % ny]);
-            if all_same_dir && no > 0 {
-                let sigma = observers[0].direction.sign();
-                for row in &rows {
-                    let h = row.h;
-                    let (lo, hi) = if sigma > 0.0 {
-                        (
-                            x - rules.window_towards_h * h,
-                            x + rules.window_beyond_h * h,
-                        )
-                    } else {
-                        (
-                            x - rules.window_beyond_h * h,
-                            x + rules.window_towards_h * h,
-                        )
-                    };
-                    let dy = y - row.y;
-                    if let Some(lat) = rules.window_lateral_h
-                        && dy.abs() > lat * h
-                    {
-                        continue;
-                    }
-                    let (k0, k1) = row.span(lo, hi);
-                    let inv_h2 = 1.0 / (h * h);
-                    sums.iter_mut().for_each(|s| *s = 0.0);
-                    for k in k0..=k1 {
-                        let dx = x - row.x(k);
-                        let tan_eps = (dx * dx + dy * dy).sqrt() / h;
-                        let mut i_cache: Option<f64> = None;
-                        for (o, obs) in observers.iter().enumerate() {
-                            let a = [x - obs.x, y - obs.y];
-                            let beta = beta_deg(a, [-dx, -dy]);
-                            let r = surface.r(beta, tan_eps);
-                            if r == 0.0 {
-                                continue;
-                            }
-                            let i = *i_cache.get_or_insert_with(|| row.intensity([dx, dy, -h]));
-                            sums[o] += i * r;
-                        }
-                    }
-                    for o in 0..no {
-                        out[2 * o] += sums[o] * inv_h2 * row.f_init;
-                        out[2 * o + 1] += sums[o] * inv_h2 * row.f_maint;
-                    }
-                }
-            } else {
-                let calc = Calculator::new(scheme);
-                for (o, obs) in observers.iter().enumerate() {
-                    let l = calc.luminance(surface, x, y, obs);
-                    out[2 * o] = l[0];
-                    out[2 * o + 1] = l[1];
-                }
+        }
+        let i = row.intensity([dx, dy, -h]);
+        let d2 = hd2 + h * h;
+        eh += i * h / (d2 * d2.sqrt());
+    }
+    eh
+}
+
+/// EIR per edge and SR (STANDARDS.md §5) from the raw E_h sums, as `calc::evaluate` forms
+/// them (maintained: Σ_r eh_r·f_Φ·MF, mean over the strip's points).
+fn eir_finish(scheme: &Scheme, si: usize, rc: &CwRest, factors: &[(f64, f64)]) -> EirResult {
+    let strip = &scheme.strips[si];
+    let nr = factors.len();
+    let mean = |raw: &[f64]| -> f64 {
+        let np = raw.len() / nr.max(1);
+        let mut s = 0.0;
+        for p in 0..np {
+            let mut v = 0.0;
+            for (r, f) in factors.iter().enumerate() {
+                v += raw[p * nr + r] * f.1;
             }
+            s += v;
         }
-        let mut results = Vec::with_capacity(no);
-        for (o, obs) in observers.iter().enumerate() {
-            let ul_col = obs
-                .lane
-                .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
-            let metrics = lum_metrics(&vals, nx, ny, ul_col, stride, 2 * o + 1);
-            let metrics_initial = lum_metrics(&vals, nx, ny, ul_col, stride, 2 * o);
-            let ti = if rules.ti.enabled && needs.ti {
-                let lav = match rules.ti.state {
-                    State::Initial => metrics_initial.lav,
-                    State::Maintained => metrics.lav,
-                };
-                let start = match obs.direction {
-                    Direction::PosX => field.x0,
-                    Direction::NegX => field.x1(),
-                };
-                Some(ti_of(
-                    &rows,
-                    obs,
-                    start,
-                    ref_row.spec.height_m,
-                    ti_step,
-                    ti_positions,
-                    lav,
-                    &rules.ti,
-                ))
-            } else {
-                None
-            };
-            results.push(ObserverResult {
-                observer: *obs,
-                grid: Grid::default(),
-                grid_initial: Grid::default(),
-                grid_real_alpha: None,
-                metrics,
-                metrics_initial,
-                ti,
-            });
-        }
-        let worst = worst_of(&results);
-        let eir = eir_of(scheme, &rows, si, &xs);
-        carriageways.push(CarriagewayResult {
-            strip: si,
-            id: strip.id.clone(),
-            surface: surface_name.clone(),
-            observers: results,
-            worst,
-            eir,
-        });
-    }
-
-    let mut strips = Vec::with_capacity(scheme.strips.len());
-    for (si, strip) in scheme.strips.iter().enumerate() {
-        let ys = centred_points(
-            strip.y0,
-            strip.width(),
-            illuminance_n_across(strip.width(), rules),
-        );
-        let (metrics, metrics_initial) = strip_metrics(scheme, &rows, &xs, &ys, needs);
-        strips.push(StripIlluminance {
-            strip: si,
-            id: strip.id.clone(),
-            kind: strip.kind,
-            class: strip.class.clone(),
-            grids: IlluminanceGrids::default(),
-            grids_initial: IlluminanceGrids::default(),
-            metrics,
-            metrics_initial,
-        });
-    }
-
-    Evaluation {
-        conventions: crate::calc::CONVENTIONS,
-        rules: RulesUsed {
-            rules: rules.clone(),
-            field_x0: field.x0,
-            field_length_m: field.length,
-            n: field.n,
-            d_m: field.d,
-            ti_step_m: ti_step,
-            ti_positions,
-            i_table_interpolation: "bilinear in (C, γ); C wraps at 360°",
-            r_table_beyond: "r = 0 beyond the last tan ε of the table",
-            i_table_beyond: "I = 0 beyond the last measured γ",
+        s / np.max(1) as f64
+    };
+    let lo_out = mean(&rc.eir[0]);
+    let lo_in = mean(&rc.eir[1]);
+    let hi_in = mean(&rc.eir[2]);
+    let hi_out = mean(&rc.eir[3]);
+    let neighbour = |idx: Option<usize>| -> (Option<String>, Option<String>) {
+        idx.and_then(|i| scheme.strips.get(i))
+            .map(|s| (Some(s.id.clone()), s.class.clone()))
+            .unwrap_or((None, None))
+    };
+    let (la, lc) = neighbour(si.checked_sub(1));
+    let (ha, hc) = neighbour(Some(si + 1));
+    EirResult {
+        low_y: EirEdge {
+            edge_y: strip.y0,
+            width_m: rc.eir_w,
+            e_outside: lo_out,
+            e_inside: lo_in,
+            eir: ratio(lo_out, lo_in),
+            adjacent_strip: la,
+            adjacent_class: lc,
         },
-        rows: Vec::new(),
-        carriageways,
-        strips,
-        warnings: Vec::new(),
+        high_y: EirEdge {
+            edge_y: strip.y1,
+            width_m: rc.eir_w,
+            e_outside: hi_out,
+            e_inside: hi_in,
+            eir: ratio(hi_out, hi_in),
+            adjacent_strip: ha,
+            adjacent_class: hc,
+        },
+        sr: ratio(lo_out + hi_out, lo_in + hi_in),
     }
 }
 
-/// Illuminance metrics of one strip [maintained, initial] (STANDARDS.md §2, §5) — the sums of
-/// `Calculator::illuminance`, reduced like `IlluminanceGrids::metrics`.
-fn strip_metrics(
+/// Raw illuminance sums of one strip (`Calculator::illuminance` per row, before the factor).
+fn strip_raw(
     scheme: &Scheme,
     rows: &[RowP<'_>],
     xs: &[f64],
     ys: &[f64],
-    needs: Needs,
-) -> (IlluminanceMetrics, IlluminanceMetrics) {
+    vertical: bool,
+) -> Vec<f64> {
     let rules = &scheme.rules;
     let zv = rules.vertical_plane_height_m;
-    // [state][quantity]: eh, ehs, esc+x, esc−x, ev+x, ev−x
-    let mut acc = [[Acc::new(); 6]; 2];
-    let pi = std::f64::consts::PI;
+    let mut v = Vec::with_capacity(xs.len() * ys.len() * rows.len() * 6);
     for &x in xs {
         for &y in ys {
-            let mut out = [[0.0f64; 6]; 2];
             for row in rows {
                 let h = row.h;
                 let reach = rules.illum_window_h * h;
                 let dy = y - row.y;
                 if dy.abs() > reach {
+                    v.extend_from_slice(&[0.0; 6]);
                     continue;
                 }
                 let reach2 = reach * reach;
@@ -467,7 +770,7 @@ fn strip_metrics(
                         eh += i * h / (d2 * d);
                         ehs += i * (1.0 + h / d) / (4.0 * d2);
                     }
-                    if needs.vertical && hv > 0.0 {
+                    if vertical && hv > 0.0 {
                         let iv = row.intensity([dx, dy, -hv]);
                         if iv > 0.0 {
                             let d2 = hd2 + hv * hv;
@@ -484,19 +787,39 @@ fn strip_metrics(
                         }
                     }
                 }
-                for (s, f) in [(0usize, row.f_init), (1usize, row.f_maint)] {
-                    out[s][0] += eh * f;
-                    out[s][1] += ehs * f;
-                    out[s][2] += scp * f / pi;
-                    out[s][3] += scn * f / pi;
-                    out[s][4] += evp * f;
-                    out[s][5] += evn * f;
-                }
+                v.extend_from_slice(&[eh, ehs, scp, scn, evp, evn]);
             }
-            for s in 0..2 {
-                for q in 0..6 {
-                    acc[s][q].push(out[s][q]);
-                }
+        }
+    }
+    v
+}
+
+/// Illuminance metrics [maintained, initial] of one strip (`IlluminanceGrids::metrics`).
+fn strip_finish(
+    raw: &[f64],
+    nr: usize,
+    factors: &[(f64, f64)],
+    vertical: bool,
+) -> (IlluminanceMetrics, IlluminanceMetrics) {
+    let pi = std::f64::consts::PI;
+    let np = raw.len() / (6 * nr.max(1));
+    let mut acc = [[Acc::new(); 6]; 2];
+    for p in 0..np {
+        let mut out = [[0.0f64; 6]; 2];
+        for (r, f) in factors.iter().enumerate() {
+            let q = &raw[(p * nr + r) * 6..(p * nr + r) * 6 + 6];
+            for (s, f) in [(0usize, f.0), (1usize, f.1)] {
+                out[s][0] += q[0] * f;
+                out[s][1] += q[1] * f;
+                out[s][2] += q[2] * f / pi;
+                out[s][3] += q[3] * f / pi;
+                out[s][4] += q[4] * f;
+                out[s][5] += q[5] * f;
+            }
+        }
+        for s in 0..2 {
+            for q in 0..6 {
+                acc[s][q].push(out[s][q]);
             }
         }
     }
@@ -505,7 +828,7 @@ fn strip_metrics(
         let emin = a[0].min();
         let ehs_av = a[1].mean();
         let ehs_min = a[1].min();
-        let (scp, scn, evp, evn) = if needs.vertical {
+        let (scp, scn, evp, evn) = if vertical {
             (a[2].min(), a[3].min(), a[4].min(), a[5].min())
         } else {
             (f64::NAN, f64::NAN, f64::NAN, f64::NAN)
@@ -580,83 +903,4 @@ fn worst_of(obs: &[ObserverResult]) -> Worst {
         w.uo = 0.0;
     }
     w
-}
-
-/// E_h (maintained) at (x, y): the sum of `Calculator::eh`.
-#[inline]
-fn eh_maint(rules: &crate::scheme::Rules, rows: &[RowP<'_>], x: f64, y: f64) -> f64 {
-    let mut out = 0.0;
-    for row in rows {
-        let h = row.h;
-        let reach = rules.illum_window_h * h;
-        let dy = y - row.y;
-        if dy.abs() > reach {
-            continue;
-        }
-        let reach2 = reach * reach;
-        let (k0, k1) = row.span(x - reach, x + reach);
-        let mut eh = 0.0;
-        for k in k0..=k1 {
-            let dx = x - row.x(k);
-            let hd2 = dx * dx + dy * dy;
-            if hd2 > reach2 {
-                continue;
-            }
-            let i = row.intensity([dx, dy, -h]);
-            let d2 = hd2 + h * h;
-            eh += i * h / (d2 * d2.sqrt());
-        }
-        out += eh * row.f_maint;
-    }
-    out
-}
-
-/// EIR per edge and SR (STANDARDS.md §5), as `calc::evaluate` forms them.
-fn eir_of(scheme: &Scheme, rows: &[RowP<'_>], si: usize, xs: &[f64]) -> EirResult {
-    let rules = &scheme.rules;
-    let strip = &scheme.strips[si];
-    let w = rules.eir_max_width_m.min(strip.width() / 2.0);
-    let n = illuminance_n_across(w, rules);
-    let mean_eh = |y0: f64| -> f64 {
-        let ys = centred_points(y0, w, n);
-        let mut s = 0.0;
-        for &x in xs {
-            for &y in &ys {
-                s += eh_maint(rules, rows, x, y);
-            }
-        }
-        s / (xs.len() * n).max(1) as f64
-    };
-    let lo_out = mean_eh(strip.y0 - w);
-    let lo_in = mean_eh(strip.y0);
-    let hi_in = mean_eh(strip.y1 - w);
-    let hi_out = mean_eh(strip.y1);
-    let neighbour = |idx: Option<usize>| -> (Option<String>, Option<String>) {
-        idx.and_then(|i| scheme.strips.get(i))
-            .map(|s| (Some(s.id.clone()), s.class.clone()))
-            .unwrap_or((None, None))
-    };
-    let (la, lc) = neighbour(si.checked_sub(1));
-    let (ha, hc) = neighbour(Some(si + 1));
-    EirResult {
-        low_y: EirEdge {
-            edge_y: strip.y0,
-            width_m: w,
-            e_outside: lo_out,
-            e_inside: lo_in,
-            eir: ratio(lo_out, lo_in),
-            adjacent_strip: la,
-            adjacent_class: lc,
-        },
-        high_y: EirEdge {
-            edge_y: strip.y1,
-            width_m: w,
-            e_outside: hi_out,
-            e_inside: hi_in,
-            eir: ratio(hi_out, hi_in),
-            adjacent_strip: ha,
-            adjacent_class: hc,
-        },
-        sr: ratio(lo_out + hi_out, lo_in + hi_in),
-    }
 }

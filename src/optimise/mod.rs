@@ -22,6 +22,7 @@
 pub mod batch;
 pub mod fast;
 pub mod front;
+pub mod lookup;
 pub mod plan;
 pub mod search;
 
@@ -297,7 +298,7 @@ pub struct Request {
 /// The values one combination takes (`None` = base value).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Combination {
-    /// Position in the combination grid (mixed radix, height slowest … spacing fastest).
+    /// Position in the combination grid (mixed radix, see [`Plan::combination`]).
     pub index: u64,
     pub height_m: Option<f64>,
     pub overhang_m: Option<f64>,

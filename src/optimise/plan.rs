@@ -31,12 +31,19 @@ pub struct Plan {
     /// The base spec with every row's street side made explicit.
     pub(crate) base_spec: SchemeSpec,
     pub(crate) needs: Needs,
+    /// Counting Lav / Uo / Ul criteria per classed strip: (strip, metric, op, required),
+    /// decided from the luminance sums alone (a failure there fails the layout).
+    pub(crate) lum_criteria: Vec<(usize, Metric, compliance::Op, f64)>,
     pub(crate) total: u64,
     pub(crate) layouts: u64,
     pub(crate) notes: Vec<String>,
 }
 
 impl Plan {
+    /// Combinations per group sharing one geometry (the flux-factor values).
+    pub(crate) fn group_size(&self) -> u64 {
+        self.fluxes.len() as u64
+    }
     /// Number of combinations.
     pub fn total(&self) -> u64 {
         self.total
@@ -367,6 +374,7 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
             street_side: street_side.clone(),
             base_spec: base_spec.clone(),
             needs,
+            lum_criteria: Vec::new(),
             total,
             layouts,
             notes: Vec::new(),
@@ -402,6 +410,12 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
                 Ok(classes) => {
                     for rc in &classes {
                         for cr in &rc.class.criteria {
+                            if matches!(cr.metric, Metric::Lav | Metric::Uo | Metric::Ul)
+                                && cr.kind == compliance::CriterionKind::Required
+                            {
+                                p.lum_criteria
+                                    .push((rc.strip, cr.metric, cr.op, cr.value));
+                            }
                             match cr.metric {
                                 Metric::EscMin | Metric::EvMin => needs.vertical = true,
                                 Metric::Ti => needs.ti = true,
@@ -430,7 +444,8 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
 }
 
 impl Plan {
-    /// Decode combination `index` (mixed radix: height slowest … spacing fastest).
+    /// Decode combination `index` (mixed radix, fastest first: flux factor, spacing,
+    /// arrangement, photometry, tilt, row y, overhang, height).
     pub fn combination(&self, index: u64) -> Combination {
         let mut rest = index;
         let mut take = |n: usize| -> usize {
@@ -439,10 +454,10 @@ impl Plan {
             rest /= n;
             i as usize
         };
-        // fastest first
+        // fastest first: flux (layouts differing only in f_Φ share their geometry sums)
+        let ifl = take(self.fluxes.len());
         let isp = take(self.spacings.len());
         let iar = take(self.arrangements.len());
-        let ifl = take(self.fluxes.len());
         let iph = take(self.photometry.len());
         let iti = take(self.tilts.len());
         let iry = take(self.row_ys.len());

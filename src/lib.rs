@@ -7,8 +7,12 @@
 pub mod api;
 pub mod calc;
 pub mod compliance;
+pub mod config;
 pub mod jobs;
 pub mod optimise;
 pub mod photometry;
+pub mod radiance;
 pub mod scheme;
+pub mod startup;
 pub mod surface;
+pub mod telemetry;

@@ -18,7 +18,8 @@
 //! is computed once for all observers looking the same way. The luminance part comes first
 //! ([`Raw::luminance`]) so that a layout failing its luminance criteria needs nothing else.
 
-use crate::calc::frame::{Attitude, beta_deg};
+use crate::calc::frame::atan2_deg;
+use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::ti::f_ti;
 use crate::calc::{
@@ -27,8 +28,6 @@ use crate::calc::{
 };
 use crate::calc::{Grid, IlluminanceGrids};
 use crate::scheme::{Direction, Scheme, Screening, State, centred_points, illuminance_n_across};
-
-use super::lookup::{FastI, FastR};
 
 /// Which optional quantities are needed. Vertical-plane illuminances (E_sc, E_v) cost a
 /// second intensity look-up per luminaire and are only needed by classes with E_sc,min /
@@ -49,30 +48,9 @@ impl Default for Needs {
     }
 }
 
-/// One row prepared once per layout.
-struct RowP<'a> {
-    fi: FastI<'a>,
-    att: Attitude,
-    y: f64,
-    h: f64,
-    spec: &'a crate::scheme::RowSpec,
-}
-
-impl RowP<'_> {
-    #[inline]
-    fn x(&self, k: i64) -> f64 {
-        self.spec.x_offset_m + k as f64 * self.spec.spacing_m
-    }
-    #[inline]
-    fn span(&self, lo: f64, hi: f64) -> (i64, i64) {
-        crate::scheme::k_span(self.spec, lo, hi)
-    }
-    #[inline]
-    fn intensity(&self, v: [f64; 3]) -> f64 {
-        let (c, g) = self.att.c_gamma(v);
-        self.fi.intensity(c, g)
-    }
-}
+/// One row prepared once per layout: the evaluator's own row (attitude, restated intensity
+/// look-up with the shared C cell), so every intensity is the evaluator's number.
+type RowP<'a> = RowCalc<'a>;
 
 /// Per-row factors (initial f_Φ, maintained f_Φ·MF) of a layout.
 pub fn factors_of(scheme: &Scheme) -> Vec<(f64, f64)> {
@@ -110,7 +88,7 @@ struct CwRest {
 /// Geometry-only sums of a layout, valid for any flux / maintenance factors of its rows.
 pub struct Raw<'a> {
     scheme: &'a Scheme,
-    rows: Vec<RowP<'a>>,
+    calc: Calculator<'a>,
     xs: Vec<f64>,
     needs: Needs,
     cws: Vec<CwRaw>,
@@ -124,88 +102,76 @@ struct Rest {
 }
 
 impl<'a> Raw<'a> {
-    /// Prepare `scheme` and compute the luminance sums (STANDARDS.md §2, §4.4).
+    /// Prepare `scheme` and compute the luminance sums (STANDARDS.md §2, §4.4), as
+    /// `Calculator::luminance_multi` forms them: per point and row, the intensity towards the
+    /// point is looked up once for all observers, each observer sums I·r over its own window
+    /// with k ascending, then the row's sum is scaled by 1/H².
     pub fn luminance(scheme: &'a Scheme, needs: Needs) -> Self {
-        let rows: Vec<RowP<'a>> = scheme
-            .rows
-            .iter()
-            .map(|r| RowP {
-                fi: FastI::new(&r.spec.photometry.table),
-                att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
-                y: r.spec.y_m,
-                h: r.spec.height_m,
-                spec: &r.spec,
-            })
-            .collect();
+        let calc = Calculator::new(scheme);
         let field = scheme.field;
         let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
         let rules = &scheme.rules;
-        let nr = rows.len();
+        let nr = calc.rows.len();
         let mut cws = Vec::new();
         for (si, strip) in scheme.carriageways() {
             let Some((_, surface)) = &strip.surface else {
                 continue;
             };
-            let fr = FastR::new(surface);
+            let look = RLookup::new(surface, calc.lookup);
             let observers = observers_of(scheme, strip);
             let ys = luminance_points_across(strip, rules);
             let (ny, no) = (ys.len(), observers.len());
             let mut lum = vec![0.0; xs.len() * ny * no * nr];
             let mut sums = vec![0.0f64; no];
-            for dir in [Direction::PosX, Direction::NegX] {
-                let members: Vec<usize> = (0..no)
-                    .filter(|&o| observers[o].direction == dir)
-                    .collect();
-                if members.is_empty() {
-                    continue;
+            let mut span = vec![(0i64, -1i64); no];
+            let mut phi_a = vec![0.0f64; no];
+            for p in 0..xs.len() * ny {
+                let (x, y) = (xs[p / ny], ys[p % ny]);
+                for (o, ob) in observers.iter().enumerate() {
+                    phi_a[o] = atan2_deg(y - ob.y, x - ob.x);
                 }
-                let sigma = dir.sign();
-                for p in 0..xs.len() * ny {
-                    let (x, y) = (xs[p / ny], ys[p % ny]);
-                    for (ri, row) in rows.iter().enumerate() {
-                        let h = row.h;
-                        let (lo, hi) = if sigma > 0.0 {
-                            (
-                                x - rules.window_towards_h * h,
-                                x + rules.window_beyond_h * h,
-                            )
-                        } else {
-                            (
-                                x - rules.window_beyond_h * h,
-                                x + rules.window_towards_h * h,
-                            )
-                        };
-                        let dy = y - row.y;
-                        if let Some(lat) = rules.window_lateral_h
-                            && dy.abs() > lat * h
-                        {
+                for (ri, row) in calc.rows.iter().enumerate() {
+                    let h = row.h;
+                    let dy = y - row.y;
+                    if let Some(lat) = rules.window_lateral_h
+                        && dy.abs() > lat * h
+                    {
+                        continue;
+                    }
+                    let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
+                    for (o, ob) in observers.iter().enumerate() {
+                        let (lo, hi) = window(rules, ob.direction.sign(), x, h);
+                        span[o] = row.span(lo, hi);
+                        k_lo = k_lo.min(span[o].0);
+                        k_hi = k_hi.max(span[o].1);
+                    }
+                    let inv_h2 = 1.0 / (h * h);
+                    sums.fill(0.0);
+                    for k in k_lo..=k_hi {
+                        let dx = x - row.x(k);
+                        let hd = (dx * dx + dy * dy).sqrt();
+                        let tan_eps = hd / h;
+                        if look.beyond(tan_eps) {
                             continue;
                         }
-                        let (k0, k1) = row.span(lo, hi);
-                        let inv_h2 = 1.0 / (h * h);
-                        for &o in &members {
-                            sums[o] = 0.0;
-                        }
-                        for k in k0..=k1 {
-                            let dx = x - row.x(k);
-                            let tan_eps = (dx * dx + dy * dy).sqrt() / h;
-                            let mut i_cache: Option<f64> = None;
-                            for &o in &members {
-                                let obs = &observers[o];
-                                let a = [x - obs.x, y - obs.y];
-                                let beta = beta_deg(a, [-dx, -dy]);
-                                let r = fr.r(beta, tan_eps);
-                                if r == 0.0 {
-                                    continue;
-                                }
-                                let i =
-                                    *i_cache.get_or_insert_with(|| row.intensity([dx, dy, -h]));
-                                sums[o] += i * r;
+                        let phi = atan2_deg(dy, dx);
+                        let mut i = f64::NAN;
+                        for o in 0..no {
+                            if k < span[o].0 || k > span[o].1 {
+                                continue;
                             }
+                            let r = look.r(beta_from_azimuths(phi, phi_a[o]), tan_eps);
+                            if r == 0.0 {
+                                continue;
+                            }
+                            if i.is_nan() {
+                                i = row.intensity_plan([dx, dy, -h], hd, phi);
+                            }
+                            sums[o] += i * r;
                         }
-                        for &o in &members {
-                            lum[(p * no + o) * nr + ri] = sums[o] * inv_h2;
-                        }
+                    }
+                    for o in 0..no {
+                        lum[(p * no + o) * nr + ri] = sums[o] * inv_h2;
                     }
                 }
             }
@@ -218,7 +184,7 @@ impl<'a> Raw<'a> {
         }
         Raw {
             scheme,
-            rows,
+            calc,
             xs,
             needs,
             cws,
@@ -234,7 +200,7 @@ impl<'a> Raw<'a> {
         let scheme = self.scheme;
         let rules = &scheme.rules;
         let field = scheme.field;
-        let nr = self.rows.len();
+        let nr = self.calc.rows.len();
         let ti_step = rules.ti.step_m.unwrap_or(field.d);
         let npos = rules.ti.positions.unwrap_or(field.n);
         let h_ref = scheme.rows[rules.reference_row].spec.height_m;
@@ -249,7 +215,7 @@ impl<'a> Raw<'a> {
                         Direction::NegX => field.x1(),
                     };
                     ti_raw(
-                        &self.rows,
+                        &self.calc.rows,
                         obs,
                         start,
                         h_ref,
@@ -269,7 +235,7 @@ impl<'a> Raw<'a> {
                 let mut v = Vec::with_capacity(self.xs.len() * n * nr);
                 for &x in &self.xs {
                     for &y in &ys {
-                        for row in &self.rows {
+                        for row in &self.calc.rows {
                             v.push(eh_row(rules, row, x, y));
                         }
                     }
@@ -297,7 +263,7 @@ impl<'a> Raw<'a> {
                     strip.width(),
                     illuminance_n_across(strip.width(), rules),
                 );
-                strip_raw(scheme, &self.rows, &self.xs, &ys, self.needs.vertical)
+                strip_raw(scheme, &self.calc.rows, &self.xs, &ys, self.needs.vertical)
             })
             .collect();
         self.rest = Some(Rest { cws, strips });
@@ -308,7 +274,7 @@ impl<'a> Raw<'a> {
     fn lum_metrics(&self, c: usize, factors: &[(f64, f64)]) -> Vec<(LuminanceMetrics, LuminanceMetrics)> {
         let cw = &self.cws[c];
         let rules = &self.scheme.rules;
-        let nr = self.rows.len();
+        let nr = self.calc.rows.len();
         let no = cw.observers.len();
         let (nx, ny) = (self.xs.len(), cw.ny);
         let mut out = Vec::with_capacity(no);
@@ -359,7 +325,7 @@ impl<'a> Raw<'a> {
         let scheme = self.scheme;
         let rules = &scheme.rules;
         let field = scheme.field;
-        let nr = self.rows.len();
+        let nr = self.calc.rows.len();
         let mut carriageways = Vec::with_capacity(self.cws.len());
         for (c, cw) in self.cws.iter().enumerate() {
             let strip = &scheme.strips[cw.si];
@@ -415,7 +381,7 @@ impl<'a> Raw<'a> {
                     kind: strip.kind,
                     class: strip.class.clone(),
                     grids: IlluminanceGrids::default(),
-                    grids_initial: IlluminanceGrids::default(),
+                    eh_initial: Grid::default(),
                     metrics,
                     metrics_initial,
                 });
@@ -484,6 +450,22 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
     let mut raw = Raw::luminance(scheme, needs);
     raw.complete();
     raw.finish(&factors_of(scheme))
+}
+
+/// Luminance window along the road (STANDARDS.md §4.4), as the evaluator's `window`.
+#[inline]
+fn window(rules: &crate::scheme::Rules, sigma: f64, x: f64, h: f64) -> (f64, f64) {
+    if sigma > 0.0 {
+        (
+            x - rules.window_towards_h * h,
+            x + rules.window_beyond_h * h,
+        )
+    } else {
+        (
+            x - rules.window_beyond_h * h,
+            x + rules.window_towards_h * h,
+        )
+    }
 }
 
 /// Running min / max / sum in the order of `Grid::{min, max, mean}`.
@@ -601,11 +583,15 @@ fn ti_raw(
                 let cx = w[1] * s[2] - w[2] * s[1];
                 let cy = w[2] * s[0] - w[0] * s[2];
                 let cz = w[0] * s[1] - w[1] * s[0];
-                let theta = (cx * cx + cy * cy + cz * cz).sqrt().atan2(dot).to_degrees();
+                let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
                 if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
                     continue;
                 }
-                let iv = row.intensity([-dx, -dy, -dz]);
+                let iv = row.intensity_plan(
+                    [-dx, -dy, -dz],
+                    (dx * dx + dy * dy).sqrt(),
+                    atan2_deg(-dy, -dx),
+                );
                 let e_eye = iv * (dot / d) / d2;
                 sum += e_eye / (theta * theta);
             }
@@ -673,7 +659,7 @@ fn eh_row(rules: &crate::scheme::Rules, row: &RowP<'_>, x: f64, y: f64) -> f64 {
         if hd2 > reach2 {
             continue;
         }
-        let i = row.intensity([dx, dy, -h]);
+        let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
         let d2 = hd2 + h * h;
         eh += i * h / (d2 * d2.sqrt());
     }
@@ -763,27 +749,31 @@ fn strip_raw(
                     if hd2 > reach2 {
                         continue;
                     }
-                    let i = row.intensity([dx, dy, -h]);
+                    let hd = hd2.sqrt();
+                    let phi = atan2_deg(dy, dx);
+                    // ground point, and the point at the vertical-plane height
+                    let (i, iv) = if vertical && hv > 0.0 {
+                        row.intensity_pair(dx, dy, hd, phi, -h, -hv)
+                    } else {
+                        (row.intensity_plan([dx, dy, -h], hd, phi), 0.0)
+                    };
                     if i > 0.0 {
                         let d2 = hd2 + h * h;
                         let d = d2.sqrt();
                         eh += i * h / (d2 * d);
                         ehs += i * (1.0 + h / d) / (4.0 * d2);
                     }
-                    if vertical && hv > 0.0 {
-                        let iv = row.intensity([dx, dy, -hv]);
-                        if iv > 0.0 {
-                            let d2 = hd2 + hv * hv;
-                            let d3 = d2 * d2.sqrt();
-                            let bx = -dx;
-                            let bl = hd2.sqrt();
-                            scp += iv * (bl + bx) / d3;
-                            scn += iv * (bl - bx) / d3;
-                            if bx > 0.0 {
-                                evp += iv * bx / d3;
-                            } else {
-                                evn += iv * (-bx) / d3;
-                            }
+                    if vertical && hv > 0.0 && iv > 0.0 {
+                        let d2 = hd2 + hv * hv;
+                        let d3 = d2 * d2.sqrt();
+                        let bx = -dx; // plan vector point → foot, x component
+                        let bl = hd;
+                        scp += iv * (bl + bx) / d3;
+                        scn += iv * (bl - bx) / d3;
+                        if bx > 0.0 {
+                            evp += iv * bx / d3;
+                        } else {
+                            evn += iv * (-bx) / d3;
                         }
                     }
                 }

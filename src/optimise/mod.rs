@@ -22,7 +22,6 @@
 pub mod batch;
 pub mod fast;
 pub mod front;
-pub mod lookup;
 pub mod plan;
 pub mod search;
 

@@ -60,6 +60,15 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_MAX_COMBINATIONS", default_value_t = 256)]
     pub max_combinations: usize,
 
+    /// Most combinations one optimisation job (or all optimisation items of one batch job
+    /// together) may ask for; above it POST /v1/jobs/optimise and /v1/jobs/batch answer 422.
+    #[arg(long, env = "ROADLUX_MAX_OPTIMISE_COMBINATIONS", default_value_t = 1_000_000)]
+    pub max_optimise_combinations: u64,
+
+    /// Most items of one batch job (POST /v1/jobs/batch); more get 422.
+    #[arg(long, env = "ROADLUX_MAX_BATCH_ITEMS", default_value_t = 1_000)]
+    pub max_batch_items: usize,
+
     /// Threads of the pool for synchronous work (POST /v1/evaluate, uploads, job validation);
     /// 0 = one per CPU core.
     #[arg(long, env = "ROADLUX_WORKERS", default_value_t = 0)]
@@ -123,6 +132,8 @@ impl Default for Limits {
             max_points: 200_000,
             max_luminaires: 2_000,
             max_combinations: 256,
+            max_optimise_combinations: 1_000_000,
+            max_batch_items: 1_000,
             workers: 0,
             job_workers: 0,
             max_concurrent_evaluations: 16,
@@ -168,6 +179,7 @@ impl Limits {
             ("--max-points", self.max_points),
             ("--max-luminaires", self.max_luminaires),
             ("--max-combinations", self.max_combinations),
+            ("--max-batch-items", self.max_batch_items),
             (
                 "--max-concurrent-evaluations",
                 self.max_concurrent_evaluations,
@@ -181,6 +193,9 @@ impl Limits {
             if v == 0 {
                 return Err(format!("{flag} must be at least 1"));
             }
+        }
+        if self.max_optimise_combinations == 0 {
+            return Err("--max-optimise-combinations must be at least 1".into());
         }
         for (flag, v) in [
             ("--request-timeout-s", self.request_timeout_s),

@@ -8,6 +8,7 @@ pub mod extract;
 pub mod metrics;
 pub mod middleware;
 pub mod openapi;
+pub mod optimise_service;
 pub mod routes;
 pub mod service;
 pub mod store;
@@ -100,6 +101,8 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
         .routes(routes!(routes::surfaces::get_one))
         .routes(routes!(routes::evaluate::evaluate))
         .routes(routes!(routes::jobs::submit))
+        .routes(routes!(routes::optimise::submit_optimise))
+        .routes(routes!(routes::optimise::submit_batch))
         .routes(routes!(routes::jobs::get_one, routes::jobs::cancel))
         .routes(routes!(routes::classes::list))
         .routes(routes!(routes::classes::get_one))

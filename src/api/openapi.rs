@@ -22,7 +22,7 @@ JSON path (for example `profile[1].width`).",
         (name = "photometry", description = "Luminaire photometry (IES LM-63, EULUMDAT)"),
         (name = "surfaces", description = "Road-surface reflection tables (r-tables)"),
         (name = "evaluate", description = "Synchronous evaluation of one scheme"),
-        (name = "jobs", description = "Background evaluations"),
+        (name = "jobs", description = "Background jobs: evaluation (POST /v1/jobs), optimisation (POST /v1/jobs/optimise), batch (POST /v1/jobs/batch); one GET / DELETE for all"),
         (name = "classes", description = "Lighting classes of the supported standards"),
     )
 )]

@@ -119,7 +119,12 @@ pub fn run(p: &Prepared, ctl: &Ctl) -> Result<EvaluationResult, EvalFailure> {
         cancel: ctl.cancel_flag(),
         progress: Some(ctl.done_counter()),
     };
-    let ev = calc::evaluate(&p.scheme, &control).map_err(|_| EvalFailure::Cancelled)?;
+    run_with(p, &control)
+}
+
+/// [`run`] with an engine control of the caller's (a batch item: cancel flag only).
+pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult, EvalFailure> {
+    let ev = calc::evaluate(&p.scheme, control).map_err(|_| EvalFailure::Cancelled)?;
     let mut out = result::from_evaluation(p.name.clone(), &p.scheme, &ev, p.include_grids);
     let opts = AssessOptions {
         standard: p.standard.clone(),
@@ -154,7 +159,7 @@ pub fn evaluate(
     run(&p, ctl)
 }
 
-fn compliance_dto(a: &compliance::AreaCompliance) -> ComplianceDto {
+pub fn compliance_dto(a: &compliance::AreaCompliance) -> ComplianceDto {
     let c = &a.check;
     ComplianceDto {
         standard: c.standard_id.clone(),

@@ -158,6 +158,15 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
     ) {
         let Some(e) = g.jobs.get_mut(&id) else { return };
         if e.status.is_final() {
+            // A cancelled job keeps the partial result its work returned after stopping
+            // (an optimisation's front so far); its status stays `cancelled`.
+            if e.status == JobStatus::Cancelled
+                && status == JobStatus::Done
+                && e.result.is_none()
+                && e.error.is_none()
+            {
+                e.result = result;
+            }
             return;
         }
         e.status = status;
@@ -328,7 +337,7 @@ mod tests {
     }
 
     #[test]
-    fn cancel_sets_flag_and_later_finish_is_ignored() {
+    fn cancel_sets_flag_and_later_finish_keeps_status() {
         let s = Store::new(4, Duration::from_secs(60), 10);
         let (id, ctl) = s.submit().unwrap();
         s.start(id);
@@ -337,12 +346,24 @@ mod tests {
         };
         assert_eq!(v.status, JobStatus::Cancelled);
         assert!(ctl.is_cancelled());
+        // an error after the cancel is dropped
+        s.finish(id, Err("stopped".into()));
+        let Lookup::Found(v) = s.get(id) else {
+            panic!()
+        };
+        assert_eq!((v.status, v.result, v.error), (JobStatus::Cancelled, None, None));
+        // a (partial) result the work returned after stopping is kept, still cancelled
         s.finish(id, Ok(1));
         let Lookup::Found(v) = s.get(id) else {
             panic!()
         };
-        assert_eq!(v.status, JobStatus::Cancelled);
-        assert_eq!(v.result, None);
+        assert_eq!((v.status, v.result), (JobStatus::Cancelled, Some(1)));
+        // and only the first one
+        s.finish(id, Ok(2));
+        let Lookup::Found(v) = s.get(id) else {
+            panic!()
+        };
+        assert_eq!(v.result, Some(1));
     }
 
     #[test]

@@ -5,7 +5,7 @@ use std::time::{SystemTime, UNIX_EPOCH};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::api::dto::result::EvaluationResult;
+use crate::api::dto::optimise::JobResultSchema;
 use crate::api::error::Problem;
 use crate::jobs::JobStatus;
 
@@ -53,9 +53,11 @@ pub struct JobDto {
     pub created_at: String,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub finished_at: Option<String>,
-    /// The evaluation result (status `done`).
+    /// The result (status `done`; also a cancelled optimisation's or batch's partial result):
+    /// an evaluation result (POST /v1/jobs), an optimisation result (`kind: optimise`) or a
+    /// batch result (`kind: batch`, items paged).
     #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<EvaluationResult>)]
+    #[schema(value_type = Option<JobResultSchema>)]
     pub result: Option<serde_json::Value>,
     /// Why the job failed or was cancelled by the service (status `failed` / `cancelled`).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -682,7 +682,7 @@ fn surface_object(
     }
 }
 
-fn photometry_of(
+pub(crate) fn photometry_of(
     r: &PhotometryRefDto,
     p: &str,
     res: &dyn Resolver,

@@ -3,14 +3,14 @@
 use std::sync::Arc;
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use uuid::Uuid;
 
 use crate::api::dto::jobs::{JobAccepted, JobDto, JobStatusDto, rfc3339};
 use crate::api::dto::scheme::SchemeRequest;
-use crate::api::error::{ApiError, Problem};
+use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::ApiJson;
 use crate::api::metrics::EvalOutcome;
 use crate::api::service::{self, EvalFailure};
@@ -85,6 +85,14 @@ pub async fn submit(
             }
         }
     };
+    enqueue(&s, work)
+}
+
+/// Accepts `work` as a background job on the job pool: 202 with `Location`, or 429 / 503.
+pub(crate) fn enqueue<F>(s: &Arc<AppState>, work: F) -> Result<Response, ApiError>
+where
+    F: FnOnce(&crate::jobs::Ctl) -> Result<JobResult, Problem> + Send + 'static,
+{
     let m = s.clone();
     let failure = move |f: JobFailure| -> Problem {
         m.metrics.record_evaluation(EvalOutcome::Failed);
@@ -140,14 +148,92 @@ pub async fn submit(
     }
 }
 
-fn view_dto(v: JobView<JobResult, Problem>) -> JobDto {
+/// Batch items returned by GET when no `limit` is given, and the largest `limit`.
+pub const DEFAULT_PAGE: usize = 100;
+pub const MAX_PAGE: usize = 1_000;
+
+/// Which batch items a GET returns.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Page {
+    offset: usize,
+    limit: usize,
+}
+
+impl Default for Page {
+    fn default() -> Self {
+        Page {
+            offset: 0,
+            limit: DEFAULT_PAGE,
+        }
+    }
+}
+
+fn parse_page(q: Option<&str>) -> Result<Page, ApiError> {
+    let mut page = Page::default();
+    let mut errors = Vec::new();
+    for pair in q.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+        let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+        let n = v.parse::<usize>();
+        match (k, n) {
+            ("offset", Ok(n)) => page.offset = n,
+            ("limit", Ok(n)) if (1..=MAX_PAGE).contains(&n) => page.limit = n,
+            ("offset", Err(_)) => errors.push(FieldError::new(
+                "offset",
+                format!("must be a whole number ≥ 0, got \"{v}\""),
+            )),
+            ("limit", _) => errors.push(FieldError::new(
+                "limit",
+                format!("must be a whole number 1 … {MAX_PAGE}, got \"{v}\""),
+            )),
+            _ => errors.push(FieldError::new(
+                k,
+                "unknown query parameter (only offset and limit)",
+            )),
+        }
+    }
+    if errors.is_empty() {
+        Ok(page)
+    } else {
+        Err(ApiError::invalid("Bad query parameters", errors))
+    }
+}
+
+/// The result as returned: a batch result's `items` cut to the page, with `page` saying which.
+fn paged(r: &serde_json::Value, page: Page) -> serde_json::Value {
+    let Some(items) = r
+        .get("items")
+        .and_then(|i| i.as_array())
+        .filter(|_| r.get("kind").and_then(|k| k.as_str()) == Some("batch"))
+    else {
+        return r.clone();
+    };
+    let total = items.len();
+    let from = page.offset.min(total);
+    let to = from.saturating_add(page.limit).min(total);
+    let mut out = serde_json::Map::new();
+    if let Some(m) = r.as_object() {
+        for (k, v) in m {
+            if k != "items" {
+                out.insert(k.clone(), v.clone());
+            }
+        }
+    }
+    out.insert("items".into(), serde_json::Value::Array(items[from..to].to_vec()));
+    out.insert(
+        "page".into(),
+        serde_json::json!({"offset": from, "limit": page.limit, "returned": to - from, "total": total}),
+    );
+    serde_json::Value::Object(out)
+}
+
+fn view_dto(v: JobView<JobResult, Problem>, page: Page) -> JobDto {
     JobDto {
         id: v.id.to_string(),
         status: v.status.into(),
         progress: v.progress,
         created_at: rfc3339(v.created_at),
         finished_at: v.finished_at.map(rfc3339),
-        result: v.result.map(|r| (*r).clone()),
+        result: v.result.map(|r| paged(&r, page)),
         error: v.error,
     }
 }
@@ -155,9 +241,10 @@ fn view_dto(v: JobView<JobResult, Problem>) -> JobDto {
 fn lookup(
     id: &str,
     l: Option<Lookup<JobView<JobResult, Problem>>>,
+    page: Page,
 ) -> Result<Json<JobDto>, ApiError> {
     match l {
-        Some(Lookup::Found(v)) => Ok(Json(view_dto(v))),
+        Some(Lookup::Found(v)) => Ok(Json(view_dto(v, page))),
         Some(Lookup::Gone) => Err(ApiError::new(
             StatusCode::GONE,
             "gone",
@@ -174,8 +261,14 @@ fn lookup(
 }
 
 /// A job's status, progress and (when done) result.
+///
+/// A batch result's `items` are paged: `offset` (default 0) and `limit` (default 100, at most
+/// 1 000); the result's `page` says which items were returned. Evaluation and optimisation
+/// results come whole (an optimisation returns at most `top_k` ≤ 100 plus 200 front options).
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
-    params(("id" = String, Path, description = "Job id from POST /v1/jobs")),
+    params(("id" = String, Path, description = "Job id from POST /v1/jobs, /v1/jobs/optimise or /v1/jobs/batch"),
+        ("offset" = Option<usize>, Query, description = "Batch results: first item returned (default 0)"),
+        ("limit" = Option<usize>, Query, description = "Batch results: items returned, 1 … 1000 (default 100)")),
     responses(
         (status = 200, description = "The job", body = JobDto),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
@@ -183,9 +276,11 @@ fn lookup(
 pub async fn get_one(
     State(s): State<Arc<AppState>>,
     Path(id): Path<String>,
+    RawQuery(q): RawQuery,
 ) -> Result<Json<JobDto>, ApiError> {
+    let page = parse_page(q.as_deref())?;
     let l = Uuid::parse_str(&id).ok().map(|u| s.jobs.store.get(u));
-    lookup(&id, l)
+    lookup(&id, l, page)
 }
 
 /// Cancel a queued or running job (the calculation stops promptly). A finished job is
@@ -203,5 +298,5 @@ pub async fn cancel(
     let l = Uuid::parse_str(&id)
         .ok()
         .map(|u| s.jobs.store.cancel(u, None));
-    lookup(&id, l)
+    lookup(&id, l, Page::default())
 }

@@ -60,3 +60,24 @@ fn fast_metrics_equal_full_evaluation_two_way_observers_from_traffic_side() {
     let full = calc::evaluate(&sc, &Control::none()).unwrap();
     same(&full, &evaluate_metrics(&sc, Needs::default()));
 }
+
+/// The geometry sums of one layout, finished with other flux factors, equal the full
+/// evaluation of the layout built with those flux factors (the optimiser shares one set of
+/// sums between combinations that differ only in f_Φ).
+#[test]
+fn raw_sums_finished_with_other_flux_factors_equal_full_evaluation() {
+    use roadlux::optimise::fast::{Raw, factors_of};
+    let mut spec = support::standard("M3");
+    spec.arrangements[0].kind = ArrangementKind::Opposite;
+    spec.arrangements[0].row.tilt_deg = 5.0;
+    let sc = scheme(spec.clone());
+    let mut raw = Raw::luminance(&sc, Needs::default());
+    raw.complete();
+    for f in [0.55, 1.0, 1.37] {
+        let mut sf = spec.clone();
+        sf.arrangements[0].row.flux_factor = f;
+        let sf = scheme(sf);
+        let full = calc::evaluate(&sf, &Control::none()).unwrap();
+        same(&full, &raw.finish(&factors_of(&sf)));
+    }
+}

@@ -235,6 +235,84 @@ pub fn verify_spec(
     })
 }
 
+/// Score the layouts of one geometry that differ only in their flux factor (`fluxes`, one
+/// per combination of the group; `spec` is the first one's layout). The geometry sums
+/// ([`fast::Raw`]: Σ I·r/H², Σ E_eye/θ², Σ I·H/d³ … per row, without any factor) are computed
+/// once and finished per flux factor; finishing multiplies by each row's f_Φ and f_Φ·MF and
+/// adds the rows in the evaluator's order, so every score equals [`score`] of that layout on
+/// its own (`tests/optimise_fast.rs` checks the finished metrics against `calc::evaluate`).
+pub(crate) fn score_group(
+    plan: &Plan,
+    ctx: &Ctx<'_>,
+    spec: SchemeSpec,
+    fluxes: &[Option<f64>],
+) -> Vec<Result<Score, String>> {
+    if fluxes.len() <= 1 {
+        return vec![score(plan, ctx, spec)];
+    }
+    let poles = poles_of(&spec, ctx.energy);
+    let scheme = match plan.scheme(spec) {
+        Ok(s) => s,
+        Err(es) => {
+            let m = es
+                .first()
+                .map(|e| e.to_string())
+                .unwrap_or_else(|| "invalid scheme".into());
+            return fluxes.iter().map(|_| Err(m.clone())).collect();
+        }
+    };
+    let mut raw = fast::Raw::luminance(&scheme, ctx.needs);
+    raw.complete();
+    fluxes
+        .iter()
+        .map(|f| {
+            let mut sc = scheme.clone();
+            if let Some(f) = f {
+                for r in &mut sc.rows {
+                    r.spec.flux_factor = *f;
+                }
+            }
+            let ev = raw.finish(&fast::factors_of(&sc));
+            let areas = compliance::assess(&sc, &ev, &ctx.checks).map_err(|es| {
+                es.first()
+                    .map(|e| e.to_string())
+                    .unwrap_or_else(|| "assessment failed".into())
+            })?;
+            let energy = energy_of(&sc, &ev, &areas, poles, ctx.energy).ok();
+            Ok(Score {
+                pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
+                min_margin: min_margin(&areas),
+                objectives: objectives_of(&sc, energy.as_ref()),
+            })
+        })
+        .collect()
+}
+
+fn sample_of(s: f64, refined: bool, r: Result<Score, String>) -> (SpacingSample, Option<Score>) {
+    match r {
+        Ok(sc) => (
+            SpacingSample {
+                spacing_m: s,
+                pass: sc.pass,
+                min_margin: sc.min_margin,
+                refined,
+                error: None,
+            },
+            Some(sc),
+        ),
+        Err(m) => (
+            SpacingSample {
+                spacing_m: s,
+                pass: false,
+                min_margin: None,
+                refined,
+                error: Some(m),
+            },
+            None,
+        ),
+    }
+}
+
 /// Max-spacing search for one combination (method in the module docs). `Err(())` = cancelled.
 pub(crate) fn search_max(
     plan: &Plan,
@@ -244,75 +322,87 @@ pub(crate) fn search_max(
     control: &Control<'_>,
     parallel: bool,
 ) -> Result<(MaxSpacing, Option<Score>), ()> {
+    search_max_group(plan, ctx, std::slice::from_ref(c), search, control, parallel)
+        .map(|mut v| v.remove(0))
+}
+
+/// Max-spacing searches of the combinations of one geometry group (same layout but for the
+/// flux factor): the sweep scores each spacing sample for all of them with one set of geometry
+/// sums ([`score_group`]); the refinement runs per combination (its intervals differ).
+pub(crate) fn search_max_group(
+    plan: &Plan,
+    ctx: &Ctx<'_>,
+    combos: &[super::Combination],
+    search: &SpacingSearch,
+    control: &Control<'_>,
+    parallel: bool,
+) -> Result<Vec<(MaxSpacing, Option<Score>)>, ()> {
     let sweep = search_samples(search).unwrap_or_default();
-    let one = |s: f64, refined: bool| -> Option<(SpacingSample, Option<Score>)> {
+    let fluxes: Vec<Option<f64>> = combos.iter().map(|c| c.flux_factor).collect();
+    let group = |s: f64| -> Option<Vec<(SpacingSample, Option<Score>)>> {
         if control.cancelled() {
             return None;
         }
-        let r = score(plan, ctx, plan.spec_for(c, Some(s)));
-        control.add_layouts(1);
-        Some(match r {
-            Ok(sc) => (
-                SpacingSample {
-                    spacing_m: s,
-                    pass: sc.pass,
-                    min_margin: sc.min_margin,
-                    refined,
-                    error: None,
-                },
-                Some(sc),
-            ),
-            Err(m) => (
-                SpacingSample {
-                    spacing_m: s,
-                    pass: false,
-                    min_margin: None,
-                    refined,
-                    error: Some(m),
-                },
-                None,
-            ),
-        })
+        let r = score_group(plan, ctx, plan.spec_for(&combos[0], Some(s)), &fluxes);
+        control.add_layouts(r.len() as u64);
+        Some(r.into_iter().map(|r| sample_of(s, false, r)).collect())
     };
-    let run_all = |vals: &[f64], refined: bool| -> Option<Vec<(SpacingSample, Option<Score>)>> {
-        if parallel {
-            vals.par_iter().map(|&s| one(s, refined)).collect()
-        } else {
-            vals.iter().map(|&s| one(s, refined)).collect()
-        }
-    };
-    let mut all = run_all(&sweep, false).ok_or(())?;
-    if let Some(r) = search.refine_m {
-        let mut fine = Vec::new();
-        for w in all.windows(2) {
-            let (a, b) = (&w[0].0, &w[1].0);
-            if a.pass != b.pass {
-                let mut j = 1u64;
-                loop {
-                    let s = a.spacing_m + j as f64 * r;
-                    if s >= b.spacing_m - 1e-9 * r {
-                        break;
+    let swept: Vec<Vec<(SpacingSample, Option<Score>)>> = if parallel {
+        sweep.par_iter().map(|&s| group(s)).collect::<Option<_>>()
+    } else {
+        sweep.iter().map(|&s| group(s)).collect::<Option<_>>()
+    }
+    .ok_or(())?;
+    let mut out = Vec::with_capacity(combos.len());
+    for (ci, c) in combos.iter().enumerate() {
+        let one = |s: f64| -> Option<(SpacingSample, Option<Score>)> {
+            if control.cancelled() {
+                return None;
+            }
+            let r = score(plan, ctx, plan.spec_for(c, Some(s)));
+            control.add_layouts(1);
+            Some(sample_of(s, true, r))
+        };
+        let mut all: Vec<(SpacingSample, Option<Score>)> =
+            swept.iter().map(|v| v[ci].clone()).collect();
+        if let Some(r) = search.refine_m {
+            let mut fine = Vec::new();
+            for w in all.windows(2) {
+                let (a, b) = (&w[0].0, &w[1].0);
+                if a.pass != b.pass {
+                    let mut j = 1u64;
+                    loop {
+                        let s = a.spacing_m + j as f64 * r;
+                        if s >= b.spacing_m - 1e-9 * r {
+                            break;
+                        }
+                        fine.push(s);
+                        j += 1;
                     }
-                    fine.push(s);
-                    j += 1;
                 }
             }
+            let more: Vec<(SpacingSample, Option<Score>)> = if parallel {
+                fine.par_iter().map(|&s| one(s)).collect::<Option<_>>()
+            } else {
+                fine.iter().map(|&s| one(s)).collect::<Option<_>>()
+            }
+            .ok_or(())?;
+            all.extend(more);
+            all.sort_by(|x, y| x.0.spacing_m.total_cmp(&y.0.spacing_m));
         }
-        let more = run_all(&fine, true).ok_or(())?;
-        all.extend(more);
-        all.sort_by(|x, y| x.0.spacing_m.total_cmp(&y.0.spacing_m));
+        let best = all.iter().rev().find(|(s, _)| s.pass);
+        let best_score = best.and_then(|(_, sc)| *sc);
+        let spacing_m = best.map(|(s, _)| s.spacing_m);
+        out.push((
+            MaxSpacing {
+                spacing_m,
+                samples: all.into_iter().map(|(s, _)| s).collect(),
+                verified: None,
+            },
+            best_score,
+        ));
     }
-    let best = all.iter().rev().find(|(s, _)| s.pass);
-    let best_score = best.and_then(|(_, sc)| *sc);
-    let spacing_m = best.map(|(s, _)| s.spacing_m);
-    Ok((
-        MaxSpacing {
-            spacing_m,
-            samples: all.into_iter().map(|(s, _)| s).collect(),
-            verified: None,
-        },
-        best_score,
-    ))
+    Ok(out)
 }
 
 /// Outcome of one combination in the sweep.
@@ -324,57 +414,77 @@ struct ComboOut {
     layouts: u64,
 }
 
-fn run_combo(
+/// Run the combinations of geometry group `g` (indices g·n_f … g·n_f + n_f − 1, n_f = number of
+/// flux factors, the fastest digit of the combination index). `None` = cancelled.
+fn run_group(
     plan: &Plan,
     ctx: &Ctx<'_>,
-    index: u64,
+    g: u64,
     control: &Control<'_>,
     parallel_inside: bool,
-) -> Option<ComboOut> {
+) -> Option<Vec<ComboOut>> {
     if control.cancelled() {
         return None;
     }
-    let c = plan.combination(index);
+    let nf = plan.group_size();
+    let combos: Vec<super::Combination> = (g * nf..((g + 1) * nf).min(plan.total))
+        .map(|i| plan.combination(i))
+        .collect();
     match &plan.request.spacing {
         Spacing::Max(search) => {
-            let (ms, sc) = search_max(plan, ctx, &c, search, control, parallel_inside).ok()?;
-            let layouts = ms.samples.len() as u64;
-            let invalid = if ms.samples.iter().all(|s| s.error.is_some()) {
-                ms.samples.first().and_then(|s| s.error.clone())
-            } else {
-                None
-            };
-            let best = match (ms.spacing_m, sc) {
-                (Some(s), Some(sc)) => Some((sc.objectives, s, Some(ms))),
-                _ => None,
-            };
-            Some(ComboOut {
-                index,
-                best,
-                invalid,
-                layouts,
-            })
+            let found =
+                search_max_group(plan, ctx, &combos, search, control, parallel_inside).ok()?;
+            Some(
+                combos
+                    .iter()
+                    .zip(found)
+                    .map(|(c, (ms, sc))| {
+                        let layouts = ms.samples.len() as u64;
+                        let invalid = if ms.samples.iter().all(|s| s.error.is_some()) {
+                            ms.samples.first().and_then(|s| s.error.clone())
+                        } else {
+                            None
+                        };
+                        let best = match (ms.spacing_m, sc) {
+                            (Some(s), Some(sc)) => Some((sc.objectives, s, Some(ms))),
+                            _ => None,
+                        };
+                        ComboOut {
+                            index: c.index,
+                            best,
+                            invalid,
+                            layouts,
+                        }
+                    })
+                    .collect(),
+            )
         }
         _ => {
-            let spec = plan.spec_for(&c, None);
-            let r = score(plan, ctx, spec);
-            control.add_layouts(1);
-            Some(match r {
-                Ok(sc) => ComboOut {
-                    index,
-                    best: sc
-                        .pass
-                        .then_some((sc.objectives, sc.objectives.spacing_m, None)),
-                    invalid: None,
-                    layouts: 1,
-                },
-                Err(m) => ComboOut {
-                    index,
-                    best: None,
-                    invalid: Some(m),
-                    layouts: 1,
-                },
-            })
+            let fluxes: Vec<Option<f64>> = combos.iter().map(|c| c.flux_factor).collect();
+            let r = score_group(plan, ctx, plan.spec_for(&combos[0], None), &fluxes);
+            control.add_layouts(r.len() as u64);
+            Some(
+                combos
+                    .iter()
+                    .zip(r)
+                    .map(|(c, r)| match r {
+                        Ok(sc) => ComboOut {
+                            index: c.index,
+                            best: sc
+                                .pass
+                                .then_some((sc.objectives, sc.objectives.spacing_m, None)),
+                            invalid: None,
+                            layouts: 1,
+                        },
+                        Err(m) => ComboOut {
+                            index: c.index,
+                            best: None,
+                            invalid: Some(m),
+                            layouts: 1,
+                        },
+                    })
+                    .collect(),
+            )
         }
     }
 }
@@ -405,17 +515,22 @@ pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
     };
     // few combinations with a long sweep each: parallelise inside the sweep instead
     let threads = rayon::current_num_threads() as u64;
-    let parallel_inside = total < threads;
-    let chunk: u64 = 256;
+    // geometry groups (combinations differing only in the flux factor), 256 combinations at a time
+    let nf = plan.group_size().max(1);
+    let groups = total.div_ceil(nf);
+    let parallel_inside = groups < threads;
+    let chunk: u64 = (256 / nf).max(1);
     let mut start = 0u64;
     let mut invalid_notes = 0;
-    while start < total && !control.cancelled() {
-        let end = (start + chunk).min(total);
-        let results: Vec<Option<ComboOut>> = (start..end)
+    while start < groups && !control.cancelled() {
+        let end = (start + chunk).min(groups);
+        let results: Vec<Option<Vec<ComboOut>>> = (start..end)
             .into_par_iter()
-            .map(|i| run_combo(plan, &ctx, i, control, parallel_inside))
+            .map(|g| run_group(plan, &ctx, g, control, parallel_inside))
             .collect();
-        for r in results.into_iter().flatten() {
+        let mut finished = 0u64;
+        for r in results.into_iter().flatten().flatten() {
+            finished += 1;
             out.done += 1;
             out.layouts_evaluated += r.layouts;
             if let Some(m) = r.invalid {
@@ -436,7 +551,7 @@ pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
                 top.insert(v, r.index, (s, ms));
             }
         }
-        control.add_done(end - start);
+        control.add_done(finished);
         start = end;
     }
     out.cancelled = control.cancelled() && out.done < total;

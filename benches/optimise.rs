@@ -53,19 +53,29 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    // a plain figure as well: layouts per second over a longer run (all cores)
-    let req = request(20_000);
-    let p = plan(&req).unwrap();
-    let t = Instant::now();
-    let out = roadlux::optimise::run(&p, &Control::none()).unwrap();
-    let dt = t.elapsed();
-    println!(
-        "standard case: {} layouts in {:.3} s = {:.0} layouts/s on {} threads",
-        out.layouts_evaluated,
-        dt.as_secs_f64(),
-        out.layouts_evaluated as f64 / dt.as_secs_f64(),
-        rayon::current_num_threads()
-    );
+    // plain figures as well: layouts per second over a longer run (all cores)
+    let run = |label: &str, req: &Request| {
+        let p = plan(req).unwrap();
+        let t = Instant::now();
+        let out = roadlux::optimise::run(&p, &Control::none()).unwrap();
+        let dt = t.elapsed();
+        println!(
+            "standard case, {label}: {} layouts in {:.3} s = {:.0} layouts/s on {} threads \
+             ({} re-verified in full)",
+            out.layouts_evaluated,
+            dt.as_secs_f64(),
+            out.layouts_evaluated as f64 / dt.as_secs_f64(),
+            rayon::current_num_threads(),
+            out.layouts_verified,
+        );
+    };
+    // every layout its own geometry (20 000 spacings)
+    run("20 000 spacings", &request(20_000));
+    // a designer's sweep: 4 000 spacings × 5 dimming levels (layouts of one spacing share
+    // their geometry sums and differ only in f_Φ)
+    let mut req = request(4_000);
+    req.vary.flux_factor = Values::List(vec![0.6, 0.7, 0.8, 0.9, 1.0]);
+    run("4 000 spacings × 5 flux factors", &req);
     let _ = Duration::from_secs(0);
 }
 

@@ -14,9 +14,15 @@
 //! luminance point and observer, k_age·Σ E_eye/θ² per TI position, Σ I·H/d³ … per illuminance
 //! point) and a cheap **finish** that multiplies by each row's factors (f_Φ, f_Φ·MF) and adds
 //! the rows in scheme order — exactly the evaluator's `sum · (1/H²) · f` accumulation. Layouts
-//! that differ only in flux factors share one [`Raw`]. The intensity towards a luminance point
-//! is computed once for all observers looking the same way. The luminance part comes first
-//! ([`Raw::luminance`]) so that a layout failing its luminance criteria needs nothing else.
+//! that differ only in flux factors share one [`Raw`] (`search::score_group`). The intensity
+//! towards a luminance point is computed once for all observers. The luminance part can be had
+//! alone ([`Raw::luminance`], [`Raw::luminance_worst`]); the optimiser does not reject layouts
+//! on it early, because a rejection is never re-verified and must be exactly the verdict of
+//! `compliance::assess`.
+//!
+//! The per-row intensity, r and angle look-ups are the evaluator's own
+//! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
+//! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
 use crate::calc::frame::atan2_deg;
 use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};

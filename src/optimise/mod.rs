@@ -11,7 +11,8 @@
 //!
 //! Speed: every layout of the sweep is scored with [`fast::evaluate_metrics`] (the evaluator's
 //! formulas and summation order, no grids, bit-identical metrics) and the compliance checks of
-//! [`crate::compliance`]; per-photometry work that does not depend on the layout (the street
+//! [`crate::compliance`]; combinations that differ only in the flux factor share one set of
+//! geometry sums ([`fast::Raw`], finished per f_Φ, same numbers); per-photometry work that does not depend on the layout (the street
 //! side detected from the throw direction) is done once per candidate. Combinations run in
 //! parallel on the current rayon pool, merged in combination order, so results are identical
 //! whatever the thread count. Returned options are re-evaluated with [`crate::calc::evaluate`]

@@ -31,9 +31,6 @@ pub struct Plan {
     /// The base spec with every row's street side made explicit.
     pub(crate) base_spec: SchemeSpec,
     pub(crate) needs: Needs,
-    /// Counting Lav / Uo / Ul criteria per classed strip: (strip, metric, op, required),
-    /// decided from the luminance sums alone (a failure there fails the layout).
-    pub(crate) lum_criteria: Vec<(usize, Metric, compliance::Op, f64)>,
     pub(crate) total: u64,
     pub(crate) layouts: u64,
     pub(crate) notes: Vec<String>,
@@ -374,7 +371,6 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
             street_side: street_side.clone(),
             base_spec: base_spec.clone(),
             needs,
-            lum_criteria: Vec::new(),
             total,
             layouts,
             notes: Vec::new(),
@@ -410,12 +406,6 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
                 Ok(classes) => {
                     for rc in &classes {
                         for cr in &rc.class.criteria {
-                            if matches!(cr.metric, Metric::Lav | Metric::Uo | Metric::Ul)
-                                && cr.kind == compliance::CriterionKind::Required
-                            {
-                                p.lum_criteria
-                                    .push((rc.strip, cr.metric, cr.op, cr.value));
-                            }
                             match cr.metric {
                                 Metric::EscMin | Metric::EvMin => needs.vertical = true,
                                 Metric::Ti => needs.ti = true,

@@ -62,7 +62,11 @@ pub struct Limits {
 
     /// Most combinations one optimisation job (or all optimisation items of one batch job
     /// together) may ask for; above it POST /v1/jobs/optimise and /v1/jobs/batch answer 422.
-    #[arg(long, env = "ROADLUX_MAX_OPTIMISE_COMBINATIONS", default_value_t = 1_000_000)]
+    #[arg(
+        long,
+        env = "ROADLUX_MAX_OPTIMISE_COMBINATIONS",
+        default_value_t = 1_000_000
+    )]
     pub max_optimise_combinations: u64,
 
     /// Most items of one batch job (POST /v1/jobs/batch); more get 422.

@@ -31,7 +31,11 @@ fn scheme_of(req: &Value, option: &Value) -> Value {
     let mut sc = req["base"].clone();
     let c = &option["combination"];
     let row = &mut sc["rows"][0];
-    for (k, field) in [("height", "height"), ("row_y", "y"), ("flux_factor", "flux_factor")] {
+    for (k, field) in [
+        ("height", "height"),
+        ("row_y", "y"),
+        ("flux_factor", "flux_factor"),
+    ] {
         if let Some(v) = c.get(k) {
             row[field] = v.clone();
         }
@@ -47,7 +51,13 @@ fn criteria(c: &Value) -> Vec<(String, Value, Value)> {
         .as_array()
         .unwrap()
         .iter()
-        .map(|k| (k["metric"].as_str().unwrap().to_string(), k["value"].clone(), k["pass"].clone()))
+        .map(|k| {
+            (
+                k["metric"].as_str().unwrap().to_string(),
+                k["value"].clone(),
+                k["pass"].clone(),
+            )
+        })
         .collect()
 }
 
@@ -57,20 +67,32 @@ async fn optimisation_runs_to_done_with_reverified_options_sorted_by_objective()
     let req = optimise_example();
     let t0 = Instant::now();
     let id = submit(&s, "/v1/jobs/optimise", &req).await;
-    let done = wait_job(&s, &id, Duration::from_secs(60), |st| st == "done" || st == "failed").await;
+    let done = wait_job(&s, &id, Duration::from_secs(60), |st| {
+        st == "done" || st == "failed"
+    })
+    .await;
     assert_eq!(done["status"], "done", "{done}");
-    assert!(t0.elapsed() < Duration::from_secs(60), "the example runs in well under a minute");
+    assert!(
+        t0.elapsed() < Duration::from_secs(60),
+        "the example runs in well under a minute"
+    );
     assert_eq!(done["progress"], 1.0);
     let r = &done["result"];
     assert_eq!(r["kind"], "optimise");
     // 3 heights × 3 row positions × 3 flux factors
-    assert_eq!((r["total"].as_u64(), r["done"].as_u64()), (Some(27), Some(27)));
+    assert_eq!(
+        (r["total"].as_u64(), r["done"].as_u64()),
+        (Some(27), Some(27))
+    );
     assert_eq!(r["partial"], false);
     assert_eq!(r["reverify_failures"], 0);
     let top = r["top"].as_array().unwrap();
     assert!(!top.is_empty() && top.len() <= 5, "{}", top.len());
     // sorted by W/km, best first
-    let wkm: Vec<f64> = top.iter().map(|o| o["objectives"]["w_per_km"].as_f64().unwrap()).collect();
+    let wkm: Vec<f64> = top
+        .iter()
+        .map(|o| o["objectives"]["w_per_km"].as_f64().unwrap())
+        .collect();
     assert!(wkm.windows(2).all(|w| w[0] <= w[1]), "{wkm:?}");
     for o in top {
         assert_eq!(o["pass"], true);
@@ -147,24 +169,43 @@ async fn invalid_optimisation_requests_name_the_field() {
     req["vary"]["height"] = json!([10.0, 1.0]);
     req["spacing"]["fixed"] = json!(30.0);
     req["top_k"] = json!(0);
-    let p = problem(s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(), 422).await;
+    let p = problem(
+        s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(),
+        422,
+    )
+    .await;
     let paths = error_paths(&p);
     assert!(paths.contains(&"spacing".to_string()), "{paths:?}");
     assert!(paths.contains(&"top_k".to_string()), "{paths:?}");
     // with the spacing and top_k fixed, the height is the engine's finding
     req["spacing"] = json!({"fixed": 30.0});
     req["top_k"] = json!(3);
-    let p = problem(s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(), 422).await;
+    let p = problem(
+        s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(),
+        422,
+    )
+    .await;
     assert_eq!(error_paths(&p), ["vary.height[1]"]);
     // a bad base scheme: path inside base
     let mut req = optimise_example();
     req["base"]["profile"][1]["width"] = json!(-7.0);
-    let p = problem(s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(), 422).await;
-    assert!(error_paths(&p).iter().any(|x| x == "base.profile[1].width"), "{p}");
+    let p = problem(
+        s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(),
+        422,
+    )
+    .await;
+    assert!(
+        error_paths(&p).iter().any(|x| x == "base.profile[1].width"),
+        "{p}"
+    );
     // wrong type
     let mut req = optimise_example();
     req["vary"]["tilt"] = json!("steep");
-    let p = problem(s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(), 422).await;
+    let p = problem(
+        s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(),
+        422,
+    )
+    .await;
     assert_eq!(error_paths(&p), ["vary.tilt"]);
 }
 
@@ -192,7 +233,11 @@ async fn combination_cap_refuses_with_422_naming_the_field() {
         {"kind": "optimise", "optimise": small},
         {"kind": "optimise", "optimise": small}
     ]});
-    let p = problem(s.post_json("/v1/jobs/batch", &batch).send().await.unwrap(), 422).await;
+    let p = problem(
+        s.post_json("/v1/jobs/batch", &batch).send().await.unwrap(),
+        422,
+    )
+    .await;
     assert_eq!(p["type"], "urn:roadlux:problem:too-many-combinations");
     assert_eq!(error_paths(&p), ["items"]);
 }
@@ -214,7 +259,10 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
         {"kind": "evaluate"}
     ]});
     let id = submit(&s, "/v1/jobs/batch", &items).await;
-    let done = wait_job(&s, &id, Duration::from_secs(60), |st| st == "done" || st == "failed").await;
+    let done = wait_job(&s, &id, Duration::from_secs(60), |st| {
+        st == "done" || st == "failed"
+    })
+    .await;
     assert_eq!(done["status"], "done", "{done}");
     let r = &done["result"];
     assert_eq!(r["kind"], "batch");
@@ -238,11 +286,17 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
         .await
         .unwrap();
     assert_eq!(it[0]["result"], sync);
-    assert_eq!(error_paths(&it[1]["problem"]), ["items[1].scheme.profile[1].width"]);
+    assert_eq!(
+        error_paths(&it[1]["problem"]),
+        ["items[1].scheme.profile[1].width"]
+    );
     assert_eq!(error_paths(&it[2]["problem"]), ["items[2].scheme.profile"]);
     assert_eq!(error_paths(&it[4]["problem"]), ["items[4].scheme"]);
     let o = &it[3]["result"];
-    assert_eq!((o["kind"].as_str(), o["total"].as_u64()), (Some("optimise"), Some(4)));
+    assert_eq!(
+        (o["kind"].as_str(), o["total"].as_u64()),
+        (Some("optimise"), Some(4))
+    );
     assert!(!o["top"].as_array().unwrap().is_empty());
 
     // paging
@@ -256,9 +310,19 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
         .unwrap();
     let pi = page["result"]["items"].as_array().unwrap();
     assert_eq!(pi.len(), 2);
-    assert_eq!((pi[0]["index"].as_u64(), pi[1]["index"].as_u64()), (Some(1), Some(2)));
+    assert_eq!(
+        (pi[0]["index"].as_u64(), pi[1]["index"].as_u64()),
+        (Some(1), Some(2))
+    );
     assert_eq!(page["result"]["page"]["total"], 5);
-    let p = problem(s.get(&format!("/v1/jobs/{id}?limit=0")).send().await.unwrap(), 422).await;
+    let p = problem(
+        s.get(&format!("/v1/jobs/{id}?limit=0"))
+            .send()
+            .await
+            .unwrap(),
+        422,
+    )
+    .await;
     assert_eq!(error_paths(&p), ["limit"]);
 }
 
@@ -276,7 +340,14 @@ async fn delete_cancels_an_optimisation_promptly_and_keeps_the_partial_front() {
     // wait until some combinations are done
     let t0 = Instant::now();
     let running = loop {
-        let v: Value = s.get(&format!("/v1/jobs/{id}")).send().await.unwrap().json().await.unwrap();
+        let v: Value = s
+            .get(&format!("/v1/jobs/{id}"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
         if v["status"] == "running" && v["progress"].as_f64().unwrap() > 0.0 {
             break v;
         }
@@ -284,16 +355,33 @@ async fn delete_cancels_an_optimisation_promptly_and_keeps_the_partial_front() {
         tokio::time::sleep(Duration::from_millis(20)).await;
     };
     assert!(running["progress"].as_f64().unwrap() < 1.0);
-    let del: Value = s.delete(&format!("/v1/jobs/{id}")).send().await.unwrap().json().await.unwrap();
+    let del: Value = s
+        .delete(&format!("/v1/jobs/{id}"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
     let t_cancel = Instant::now();
     assert_eq!(del["status"], "cancelled");
     // the pool stops (sweep stopped, partial options re-verified) and the partial result appears
     let v = loop {
-        let v: Value = s.get(&format!("/v1/jobs/{id}")).send().await.unwrap().json().await.unwrap();
+        let v: Value = s
+            .get(&format!("/v1/jobs/{id}"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
         if v.get("result").is_some() {
             break v;
         }
-        assert!(t_cancel.elapsed() < Duration::from_secs(10), "no partial result: {v}");
+        assert!(
+            t_cancel.elapsed() < Duration::from_secs(10),
+            "no partial result: {v}"
+        );
         tokio::time::sleep(Duration::from_millis(10)).await;
     };
     let idle = wait_pool_idle(&s, Duration::from_secs(10)).await;
@@ -305,7 +393,12 @@ async fn delete_cancels_an_optimisation_promptly_and_keeps_the_partial_front() {
     assert_eq!(total, 41 * 11 * 11);
     assert!(done > 0 && done < total, "{done} of {total}");
     // what was found so far is re-verified and passes
-    for o in r["top"].as_array().unwrap().iter().chain(r["pareto"].as_array().unwrap()) {
+    for o in r["top"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(r["pareto"].as_array().unwrap())
+    {
         assert_eq!(o["pass"], true);
     }
 }

@@ -9,8 +9,8 @@ use axum::http::StatusCode;
 use rayon::prelude::*;
 
 use crate::api::dto::optimise::{
-    BatchItemDto, BatchItemResultDto, BatchRequest, BatchResultDto, ItemKindDto,
-    OptimiseRefusal, OptimiseRequest, OptimiseResultDto, outcome_dto, plan_request,
+    BatchItemDto, BatchItemResultDto, BatchRequest, BatchResultDto, ItemKindDto, OptimiseRefusal,
+    OptimiseRequest, OptimiseResultDto, outcome_dto, plan_request,
 };
 use crate::api::dto::scheme::Resolver;
 use crate::api::error::{ApiError, FieldError, Problem};
@@ -34,7 +34,9 @@ pub fn too_many(e: FieldError) -> ApiError {
 
 fn refusal_error(r: OptimiseRefusal) -> ApiError {
     match r {
-        OptimiseRefusal::Invalid(es) => ApiError::invalid("The optimisation request is not valid", es),
+        OptimiseRefusal::Invalid(es) => {
+            ApiError::invalid("The optimisation request is not valid", es)
+        }
         OptimiseRefusal::TooMany(e) => too_many(e),
     }
 }
@@ -155,7 +157,11 @@ pub fn prepare_batch(
                         _ => ItemKindDto::Evaluate,
                     };
                     let name = v.get("name").and_then(|n| n.as_str()).map(String::from);
-                    return (name, kind, invalid_item(prefixed(e.problem.errors, &prefix)));
+                    return (
+                        name,
+                        kind,
+                        invalid_item(prefixed(e.problem.errors, &prefix)),
+                    );
                 }
             };
             let work = match (item.kind, &item.scheme, &item.optimise) {

@@ -351,7 +351,10 @@ mod tests {
         let Lookup::Found(v) = s.get(id) else {
             panic!()
         };
-        assert_eq!((v.status, v.result, v.error), (JobStatus::Cancelled, None, None));
+        assert_eq!(
+            (v.status, v.result, v.error),
+            (JobStatus::Cancelled, None, None)
+        );
         // a (partial) result the work returned after stopping is kept, still cancelled
         s.finish(id, Ok(1));
         let Lookup::Found(v) = s.get(id) else {

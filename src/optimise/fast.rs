@@ -25,8 +25,8 @@
 //! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
 use crate::calc::frame::atan2_deg;
-use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
+use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};
 use crate::calc::ti::f_ti;
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
@@ -277,7 +277,11 @@ impl<'a> Raw<'a> {
 
     /// Luminance figures per carriageway and observer for `factors` (maintained, initial),
     /// as `calc::evaluate` forms them (rows added in order: Σ_r raw_r·f_r).
-    fn lum_metrics(&self, c: usize, factors: &[(f64, f64)]) -> Vec<(LuminanceMetrics, LuminanceMetrics)> {
+    fn lum_metrics(
+        &self,
+        c: usize,
+        factors: &[(f64, f64)],
+    ) -> Vec<(LuminanceMetrics, LuminanceMetrics)> {
         let cw = &self.cws[c];
         let rules = &self.scheme.rules;
         let nr = self.calc.rows.len();
@@ -338,7 +342,8 @@ impl<'a> Raw<'a> {
             let m = self.lum_metrics(c, factors);
             let rest = self.rest.as_ref().map(|r| &r.cws[c]);
             let mut results = Vec::with_capacity(m.len());
-            for (o, ((metrics, metrics_initial), obs)) in m.into_iter().zip(&cw.observers).enumerate()
+            for (o, ((metrics, metrics_initial), obs)) in
+                m.into_iter().zip(&cw.observers).enumerate()
             {
                 let ti = match rest {
                     Some(rc) if !rc.ti.is_empty() => {
@@ -607,13 +612,7 @@ fn ti_raw(
 }
 
 /// Maximum fTI over the positions (`moving_observer_ti`), L_v = Σ_r raw_r·f_r.
-fn ti_finish(
-    raw: &[f64],
-    npos: usize,
-    factors: &[(f64, f64)],
-    lav: f64,
-    state: State,
-) -> TiResult {
+fn ti_finish(raw: &[f64], npos: usize, factors: &[(f64, f64)], lav: f64, state: State) -> TiResult {
     let nr = factors.len();
     let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
     for i in 0..npos {

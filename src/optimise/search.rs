@@ -322,8 +322,15 @@ pub(crate) fn search_max(
     control: &Control<'_>,
     parallel: bool,
 ) -> Result<(MaxSpacing, Option<Score>), ()> {
-    search_max_group(plan, ctx, std::slice::from_ref(c), search, control, parallel)
-        .map(|mut v| v.remove(0))
+    search_max_group(
+        plan,
+        ctx,
+        std::slice::from_ref(c),
+        search,
+        control,
+        parallel,
+    )
+    .map(|mut v| v.remove(0))
 }
 
 /// Max-spacing searches of the combinations of one geometry group (same layout but for the

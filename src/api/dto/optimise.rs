@@ -404,7 +404,12 @@ pub fn plan_request(
         Ok(p) => Ok(p),
         Err(optimise::RequestError::Invalid(ps)) => Err(OptimiseRefusal::Invalid(
             ps.into_iter()
-                .map(|p| pre(FieldError::new(json_path_of_optimiser(&p.path, sp), p.message)))
+                .map(|p| {
+                    pre(FieldError::new(
+                        json_path_of_optimiser(&p.path, sp),
+                        p.message,
+                    ))
+                })
                 .collect(),
         )),
         Err(optimise::RequestError::TooManyCombinations {

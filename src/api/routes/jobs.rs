@@ -218,7 +218,10 @@ fn paged(r: &serde_json::Value, page: Page) -> serde_json::Value {
             }
         }
     }
-    out.insert("items".into(), serde_json::Value::Array(items[from..to].to_vec()));
+    out.insert(
+        "items".into(),
+        serde_json::Value::Array(items[from..to].to_vec()),
+    );
     out.insert(
         "page".into(),
         serde_json::json!({"offset": from, "limit": page.limit, "returned": to - from, "total": total}),

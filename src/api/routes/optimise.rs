@@ -16,6 +16,8 @@ use crate::api::routes::evaluate::busy;
 use crate::api::routes::jobs::enqueue;
 use crate::api::{AppState, JobResult};
 
+// The error is stored as the job's problem document; its size does not matter here.
+#[allow(clippy::result_large_err)]
 fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
     serde_json::to_value(v)
         .map(Arc::new)

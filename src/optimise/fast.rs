@@ -4,29 +4,41 @@
 //! real-α luminance, and without inner parallelism (the optimiser parallelises across
 //! layouts instead).
 //!
-//! Exactness: every value is computed with the evaluator's own code or formulas in the
-//! evaluator's order of summation (per point: rows in scheme order, luminaires k ascending; per
-//! grid: points x-major then y), so the metrics are bit-identical to those of the full
-//! evaluation. Luminance is `Calculator::luminance_multi` itself (the intensity towards a point
-//! is looked up once per luminaire and shared by the observers), TI is
-//! `calc::ti::moving_observer_ti` itself, and the illuminance sums use the evaluator's
-//! rows (`RowCalc`) and plan-azimuth intensity look-ups. Tests (`tests/optimise_fast.rs`) compare against `calc::evaluate` on
-//! every field; the optimiser re-verifies every returned option with the full evaluation.
+//! Exactness: every value is computed with the evaluator's own formulas in the evaluator's
+//! order of summation (per point: rows in scheme order, luminaires k ascending; per grid:
+//! points x-major then y), so the metrics are bit-identical to those of the full evaluation.
+//! `tests/optimise_fast.rs` compares every field; the optimiser still re-verifies every
+//! returned option with the full evaluation.
+//!
+//! Reuse: the work is split into geometry-only **raw sums per row** ([`Raw`]: Σ I·r/H² per
+//! luminance point and observer, k_age·Σ E_eye/θ² per TI position, Σ I·H/d³ … per illuminance
+//! point) and a cheap **finish** that multiplies by each row's factors (f_Φ, f_Φ·MF) and adds
+//! the rows in scheme order — exactly the evaluator's `sum · (1/H²) · f` accumulation. Layouts
+//! that differ only in flux factors share one [`Raw`] (`search::score_group`). The intensity
+//! towards a luminance point is computed once for all observers. The luminance part can be had
+//! alone ([`Raw::luminance`], [`Raw::luminance_worst`]); the optimiser does not reject layouts
+//! on it early, because a rejection is never re-verified and must be exactly the verdict of
+//! `compliance::assess`.
+//!
+//! The per-row intensity, r and angle look-ups are the evaluator's own
+//! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
+//! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
-use crate::calc::quantities::{RLookup, RowCalc};
-use crate::calc::ti::{TiPath, moving_observer_ti};
-use crate::calc::{Calculator, Grid, IlluminanceGrids};
+use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};
+use crate::calc::ti::f_ti;
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
-    StripIlluminance, TiResult, Worst, luminance_points_across, observers_of,
+    StripIlluminance, TiResult, Worst, age_factor, luminance_points_across, observers_of,
 };
-use crate::scheme::{Direction, Scheme, State, centred_points, illuminance_n_across};
+use crate::calc::{Grid, IlluminanceGrids};
+use crate::scheme::{Direction, Scheme, Screening, State, centred_points, illuminance_n_across};
 
-/// Which optional quantities are needed (everything else a class can ask for is always
-/// computed). Vertical-plane illuminances (E_sc, E_v) cost a second intensity look-up per
-/// luminaire and are only needed by classes with E_sc,min / E_v,min criteria.
+/// Which optional quantities are needed. Vertical-plane illuminances (E_sc, E_v) cost a
+/// second intensity look-up per luminaire and are only needed by classes with E_sc,min /
+/// E_v,min criteria; TI only by classes with a TI criterion. What is not computed is NaN
+/// (E_sc, E_v) or absent (TI) in the evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Needs {
     pub vertical: bool,
@@ -39,6 +51,431 @@ impl Default for Needs {
             vertical: true,
             ti: true,
         }
+    }
+}
+
+/// One row prepared once per layout: the evaluator's own row (attitude, restated intensity
+/// look-up with the shared C cell), so every intensity is the evaluator's number.
+type RowP<'a> = RowCalc<'a>;
+
+/// Per-row factors (initial f_Φ, maintained f_Φ·MF) of a layout.
+pub fn factors_of(scheme: &Scheme) -> Vec<(f64, f64)> {
+    scheme
+        .rows
+        .iter()
+        .map(|r| {
+            (
+                r.spec.flux_factor,
+                r.spec.flux_factor * r.spec.maintenance_factor,
+            )
+        })
+        .collect()
+}
+
+/// Luminance raw sums of one carriageway.
+struct CwRaw {
+    si: usize,
+    observers: Vec<Observer>,
+    ny: usize,
+    /// `[(p·no + o)·nr + r]` = Σ_k I·r · (1/H²) of row r.
+    lum: Vec<f64>,
+}
+
+/// The rest of a carriageway: TI and EIR raw sums.
+struct CwRest {
+    /// `[(o·npos + i)·nr + r]` = k_age·Σ E_eye/θ² of row r (empty when TI is not needed).
+    ti: Vec<f64>,
+    npos: usize,
+    /// Four EIR strips (low out, low in, high in, high out): `[p·nr + r]` = Σ I·H/d³.
+    eir: [Vec<f64>; 4],
+    eir_w: f64,
+}
+
+/// Geometry-only sums of a layout, valid for any flux / maintenance factors of its rows.
+pub struct Raw<'a> {
+    scheme: &'a Scheme,
+    calc: Calculator<'a>,
+    xs: Vec<f64>,
+    needs: Needs,
+    cws: Vec<CwRaw>,
+    rest: Option<Rest>,
+}
+
+struct Rest {
+    cws: Vec<CwRest>,
+    /// Per strip `[(p·nr + r)·6 + q]`, q = eh, ehs, esc+x, esc−x, ev+x, ev−x.
+    strips: Vec<Vec<f64>>,
+}
+
+impl<'a> Raw<'a> {
+    /// Prepare `scheme` and compute the luminance sums (STANDARDS.md §2, §4.4), as
+    /// `Calculator::luminance_multi` forms them: per point and row, the intensity towards the
+    /// point is looked up once for all observers, each observer sums I·r over its own window
+    /// with k ascending, then the row's sum is scaled by 1/H².
+    pub fn luminance(scheme: &'a Scheme, needs: Needs) -> Self {
+        let calc = Calculator::new(scheme);
+        let field = scheme.field;
+        let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+        let rules = &scheme.rules;
+        let nr = calc.rows.len();
+        let mut cws = Vec::new();
+        for (si, strip) in scheme.carriageways() {
+            let Some((_, surface)) = &strip.surface else {
+                continue;
+            };
+            let look = RLookup::new(surface, calc.lookup);
+            let observers = observers_of(scheme, strip);
+            let ys = luminance_points_across(strip, rules);
+            let (ny, no) = (ys.len(), observers.len());
+            let mut lum = vec![0.0; xs.len() * ny * no * nr];
+            let mut sums = vec![0.0f64; no];
+            let mut span = vec![(0i64, -1i64); no];
+            let mut phi_a = vec![0.0f64; no];
+            for p in 0..xs.len() * ny {
+                let (x, y) = (xs[p / ny], ys[p % ny]);
+                for (o, ob) in observers.iter().enumerate() {
+                    phi_a[o] = atan2_deg(y - ob.y, x - ob.x);
+                }
+                for (ri, row) in calc.rows.iter().enumerate() {
+                    let h = row.h;
+                    let dy = y - row.y;
+                    if let Some(lat) = rules.window_lateral_h
+                        && dy.abs() > lat * h
+                    {
+                        continue;
+                    }
+                    let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
+                    for (o, ob) in observers.iter().enumerate() {
+                        let (lo, hi) = window(rules, ob.direction.sign(), x, h);
+                        span[o] = row.span(lo, hi);
+                        k_lo = k_lo.min(span[o].0);
+                        k_hi = k_hi.max(span[o].1);
+                    }
+                    let inv_h2 = 1.0 / (h * h);
+                    sums.fill(0.0);
+                    for k in k_lo..=k_hi {
+                        let dx = x - row.x(k);
+                        let hd = (dx * dx + dy * dy).sqrt();
+                        let tan_eps = hd / h;
+                        if look.beyond(tan_eps) {
+                            continue;
+                        }
+                        let phi = atan2_deg(dy, dx);
+                        let mut i = f64::NAN;
+                        for o in 0..no {
+                            if k < span[o].0 || k > span[o].1 {
+                                continue;
+                            }
+                            let r = look.r(beta_from_azimuths(phi, phi_a[o]), tan_eps);
+                            if r == 0.0 {
+                                continue;
+                            }
+                            if i.is_nan() {
+                                i = row.intensity_plan([dx, dy, -h], hd, phi);
+                            }
+                            sums[o] += i * r;
+                        }
+                    }
+                    for o in 0..no {
+                        lum[(p * no + o) * nr + ri] = sums[o] * inv_h2;
+                    }
+                }
+            }
+            cws.push(CwRaw {
+                si,
+                observers,
+                ny,
+                lum,
+            });
+        }
+        Raw {
+            scheme,
+            calc,
+            xs,
+            needs,
+            cws,
+            rest: None,
+        }
+    }
+
+    /// Compute the TI, EIR and illuminance sums (once; later calls do nothing).
+    pub fn complete(&mut self) {
+        if self.rest.is_some() {
+            return;
+        }
+        let scheme = self.scheme;
+        let rules = &scheme.rules;
+        let field = scheme.field;
+        let nr = self.calc.rows.len();
+        let ti_step = rules.ti.step_m.unwrap_or(field.d);
+        let npos = rules.ti.positions.unwrap_or(field.n);
+        let h_ref = scheme.rows[rules.reference_row].spec.height_m;
+        let mut cws = Vec::with_capacity(self.cws.len());
+        for cw in &self.cws {
+            let strip = &scheme.strips[cw.si];
+            let ti = if rules.ti.enabled && self.needs.ti {
+                let mut v = vec![0.0; cw.observers.len() * npos * nr];
+                for (o, obs) in cw.observers.iter().enumerate() {
+                    let start = match obs.direction {
+                        Direction::PosX => field.x0,
+                        Direction::NegX => field.x1(),
+                    };
+                    ti_raw(
+                        &self.calc.rows,
+                        obs,
+                        start,
+                        h_ref,
+                        ti_step,
+                        &rules.ti,
+                        &mut v[o * npos * nr..(o + 1) * npos * nr],
+                    );
+                }
+                v
+            } else {
+                Vec::new()
+            };
+            let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+            let n = illuminance_n_across(w, rules);
+            let eir_at = |y0: f64| -> Vec<f64> {
+                let ys = centred_points(y0, w, n);
+                let mut v = Vec::with_capacity(self.xs.len() * n * nr);
+                for &x in &self.xs {
+                    for &y in &ys {
+                        for row in &self.calc.rows {
+                            v.push(eh_row(rules, row, x, y));
+                        }
+                    }
+                }
+                v
+            };
+            cws.push(CwRest {
+                ti,
+                npos,
+                eir: [
+                    eir_at(strip.y0 - w),
+                    eir_at(strip.y0),
+                    eir_at(strip.y1 - w),
+                    eir_at(strip.y1),
+                ],
+                eir_w: w,
+            });
+        }
+        let strips = scheme
+            .strips
+            .iter()
+            .map(|strip| {
+                let ys = centred_points(
+                    strip.y0,
+                    strip.width(),
+                    illuminance_n_across(strip.width(), rules),
+                );
+                strip_raw(scheme, &self.calc.rows, &self.xs, &ys, self.needs.vertical)
+            })
+            .collect();
+        self.rest = Some(Rest { cws, strips });
+    }
+
+    /// Luminance figures per carriageway and observer for `factors` (maintained, initial),
+    /// as `calc::evaluate` forms them (rows added in order: Σ_r raw_r·f_r).
+    fn lum_metrics(
+        &self,
+        c: usize,
+        factors: &[(f64, f64)],
+    ) -> Vec<(LuminanceMetrics, LuminanceMetrics)> {
+        let cw = &self.cws[c];
+        let rules = &self.scheme.rules;
+        let nr = self.calc.rows.len();
+        let no = cw.observers.len();
+        let (nx, ny) = (self.xs.len(), cw.ny);
+        let mut out = Vec::with_capacity(no);
+        let mut li = vec![0.0; nx * ny];
+        let mut lm = vec![0.0; nx * ny];
+        for (o, obs) in cw.observers.iter().enumerate() {
+            for p in 0..nx * ny {
+                let (mut a, mut b) = (0.0, 0.0);
+                let base = (p * no + o) * nr;
+                for (r, f) in factors.iter().enumerate() {
+                    let v = cw.lum[base + r];
+                    a += v * f.0;
+                    b += v * f.1;
+                }
+                li[p] = a;
+                lm[p] = b;
+            }
+            let ul_col = obs
+                .lane
+                .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+            out.push((
+                lum_metrics(&lm, nx, ny, ul_col),
+                lum_metrics(&li, nx, ny, ul_col),
+            ));
+        }
+        out
+    }
+
+    /// Worst luminance values of every carriageway (no TI, no EIR) — enough to decide the
+    /// luminance criteria. Index = position among the evaluated carriageways.
+    pub fn luminance_worst(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
+        (0..self.cws.len())
+            .map(|c| {
+                let m = self.lum_metrics(c, factors);
+                let obs: Vec<ObserverResult> = m
+                    .into_iter()
+                    .zip(&self.cws[c].observers)
+                    .map(|((m, mi), o)| observer_result(*o, m, mi, None))
+                    .collect();
+                (self.cws[c].si, worst_of(&obs))
+            })
+            .collect()
+    }
+
+    /// The full grid-free [`Evaluation`] for `factors` (call [`Raw::complete`] first, else
+    /// TI, EIR and illuminance come out empty).
+    pub fn finish(&self, factors: &[(f64, f64)]) -> Evaluation {
+        let scheme = self.scheme;
+        let rules = &scheme.rules;
+        let field = scheme.field;
+        let nr = self.calc.rows.len();
+        let mut carriageways = Vec::with_capacity(self.cws.len());
+        for (c, cw) in self.cws.iter().enumerate() {
+            let strip = &scheme.strips[cw.si];
+            let m = self.lum_metrics(c, factors);
+            let rest = self.rest.as_ref().map(|r| &r.cws[c]);
+            let mut results = Vec::with_capacity(m.len());
+            for (o, ((metrics, metrics_initial), obs)) in
+                m.into_iter().zip(&cw.observers).enumerate()
+            {
+                let ti = match rest {
+                    Some(rc) if !rc.ti.is_empty() => {
+                        let lav = match rules.ti.state {
+                            State::Initial => metrics_initial.lav,
+                            State::Maintained => metrics.lav,
+                        };
+                        Some(ti_finish(
+                            &rc.ti[o * rc.npos * nr..(o + 1) * rc.npos * nr],
+                            rc.npos,
+                            factors,
+                            lav,
+                            rules.ti.state,
+                        ))
+                    }
+                    _ => None,
+                };
+                results.push(observer_result(*obs, metrics, metrics_initial, ti));
+            }
+            let worst = worst_of(&results);
+            let eir = match rest {
+                Some(rc) => eir_finish(scheme, cw.si, rc, factors),
+                None => empty_eir(strip),
+            };
+            carriageways.push(CarriagewayResult {
+                strip: cw.si,
+                id: strip.id.clone(),
+                surface: strip
+                    .surface
+                    .as_ref()
+                    .map(|(n, _)| n.clone())
+                    .unwrap_or_default(),
+                observers: results,
+                worst,
+                eir,
+            });
+        }
+        let mut strips = Vec::new();
+        if let Some(rest) = &self.rest {
+            for (si, strip) in scheme.strips.iter().enumerate() {
+                let (metrics, metrics_initial) =
+                    strip_finish(&rest.strips[si], nr, factors, self.needs.vertical);
+                strips.push(StripIlluminance {
+                    strip: si,
+                    id: strip.id.clone(),
+                    kind: strip.kind,
+                    class: strip.class.clone(),
+                    grids: IlluminanceGrids::default(),
+                    eh_initial: Grid::default(),
+                    metrics,
+                    metrics_initial,
+                });
+            }
+        }
+        Evaluation {
+            conventions: crate::calc::CONVENTIONS,
+            rules: RulesUsed {
+                rules: rules.clone(),
+                field_x0: field.x0,
+                field_length_m: field.length,
+                n: field.n,
+                d_m: field.d,
+                ti_step_m: rules.ti.step_m.unwrap_or(field.d),
+                ti_positions: rules.ti.positions.unwrap_or(field.n),
+                i_table_interpolation: "bilinear in (C, γ); C wraps at 360°",
+                r_table_beyond: "r = 0 beyond the last tan ε of the table",
+                i_table_beyond: "I = 0 beyond the last measured γ",
+            },
+            rows: Vec::new(),
+            carriageways,
+            strips,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+fn observer_result(
+    observer: Observer,
+    metrics: LuminanceMetrics,
+    metrics_initial: LuminanceMetrics,
+    ti: Option<TiResult>,
+) -> ObserverResult {
+    ObserverResult {
+        observer,
+        grid: Grid::default(),
+        grid_initial: Grid::default(),
+        grid_real_alpha: None,
+        metrics,
+        metrics_initial,
+        ti,
+    }
+}
+
+fn empty_eir(strip: &crate::scheme::Strip) -> EirResult {
+    let e = |y| EirEdge {
+        edge_y: y,
+        width_m: 0.0,
+        e_outside: f64::NAN,
+        e_inside: f64::NAN,
+        eir: f64::NAN,
+        adjacent_strip: None,
+        adjacent_class: None,
+    };
+    EirResult {
+        low_y: e(strip.y0),
+        high_y: e(strip.y1),
+        sr: f64::NAN,
+    }
+}
+
+/// Grid-free evaluation of `scheme` with its own factors: an [`Evaluation`] whose metrics,
+/// worst values, EIR and TI maxima equal those of [`crate::calc::evaluate`], with empty grids,
+/// no TI positions and no row echo. Only for deciding compliance fast.
+pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
+    let mut raw = Raw::luminance(scheme, needs);
+    raw.complete();
+    raw.finish(&factors_of(scheme))
+}
+
+/// Luminance window along the road (STANDARDS.md §4.4), as the evaluator's `window`.
+#[inline]
+fn window(rules: &crate::scheme::Rules, sigma: f64, x: f64, h: f64) -> (f64, f64) {
+    if sigma > 0.0 {
+        (
+            x - rules.window_towards_h * h,
+            x + rules.window_beyond_h * h,
+        )
+    } else {
+        (
+            x - rules.window_beyond_h * h,
+            x + rules.window_towards_h * h,
+        )
     }
 }
 
@@ -79,24 +516,18 @@ impl Acc {
     }
 }
 
-fn lum_metrics(
-    vals: &[f64],
-    nx: usize,
-    ny: usize,
-    ul_col: Option<usize>,
-    stride: usize,
-    off: usize,
-) -> LuminanceMetrics {
+/// `LuminanceMetrics::of` on a flat x-major grid.
+fn lum_metrics(vals: &[f64], nx: usize, ny: usize, ul_col: Option<usize>) -> LuminanceMetrics {
     let mut a = Acc::new();
-    for p in 0..nx * ny {
-        a.push(vals[p * stride + off]);
+    for &v in &vals[..nx * ny] {
+        a.push(v);
     }
     let lav = a.mean();
     let lmin = a.min();
     let ul = ul_col.map(|j| {
         let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
         for i in 0..nx {
-            let v = vals[(i * ny + j) * stride + off];
+            let v = vals[i * ny + j];
             mn = mn.min(v);
             mx = mx.max(v);
         }
@@ -111,175 +542,205 @@ fn lum_metrics(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-/// Maximum fTI of the moving observer (STANDARDS.md §4.6, §5): `calc::ti::moving_observer_ti`
-/// itself (the same positions, screening and sums), without keeping the positions.
-fn ti_of(
-    calc: &Calculator<'_>,
+/// Raw TI sums of one observer (STANDARDS.md §4.6, §5): positions, screening and θ range of
+/// `calc::ti::veiling_luminance`; `out[i·nr + r]` = k_age·Σ_k E_eye,k/θ_k² of row r.
+fn ti_raw(
+    rows: &[RowP<'_>],
     obs: &Observer,
-    path: TiPath,
-    lav: f64,
+    field_start: f64,
+    h_ref: f64,
+    step: f64,
     rules: &crate::scheme::TiRules,
-) -> TiResult {
-    TiResult {
-        positions: Vec::new(),
-        ..moving_observer_ti(calc, obs, path, lav, rules)
+    out: &mut [f64],
+) {
+    let nr = rows.len();
+    let npos = out.len() / nr.max(1);
+    let sigma = obs.direction.sign();
+    let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
+    let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
+    let s = [sigma * cd, 0.0, -sd];
+    let k_age = age_factor(rules.age_years);
+    let tan_screen = rules.screen_angle_deg.to_radians().tan();
+    for i in 0..npos {
+        let ex = first + sigma * step * i as f64;
+        for (ri, row) in rows.iter().enumerate() {
+            let (lo, hi) = if sigma > 0.0 {
+                (ex, ex + rules.max_distance_m)
+            } else {
+                (ex - rules.max_distance_m, ex)
+            };
+            let (k0, k1) = row.span(lo, hi);
+            let dz = row.h - obs.z;
+            let dy = row.y - obs.y;
+            let mut sum = 0.0;
+            for k in k0..=k1 {
+                let lx = row.x(k);
+                let ahead = sigma * (lx - ex);
+                if ahead <= 0.0 {
+                    continue;
+                }
+                let dx = lx - ex;
+                let hidden = match rules.screening {
+                    Screening::TransversePlane => dz > tan_screen * ahead,
+                    Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
+                };
+                if hidden {
+                    continue;
+                }
+                let w = [dx, dy, dz];
+                let d2 = dx * dx + dy * dy + dz * dz;
+                let d = d2.sqrt();
+                let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
+                let cx = w[1] * s[2] - w[2] * s[1];
+                let cy = w[2] * s[0] - w[0] * s[2];
+                let cz = w[0] * s[1] - w[1] * s[0];
+                let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
+                if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
+                    continue;
+                }
+                let iv = row.intensity_plan(
+                    [-dx, -dy, -dz],
+                    (dx * dx + dy * dy).sqrt(),
+                    atan2_deg(-dy, -dx),
+                );
+                let e_eye = iv * (dot / d) / d2;
+                sum += e_eye / (theta * theta);
+            }
+            out[i * nr + ri] = k_age * sum;
+        }
     }
 }
 
-/// Grid-free evaluation of `scheme`: an [`Evaluation`] whose metrics, worst values, EIR and
-/// TI maxima equal those of [`crate::calc::evaluate`], with empty grids, no TI positions and
-/// no row echo. Only for deciding compliance fast; never returned to a user.
-pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
-    let calc = Calculator::new(scheme);
-    let rows = &calc.rows;
-    let rules = &scheme.rules;
-    let field = scheme.field;
-    let nx = field.n;
-    let xs: Vec<f64> = (0..nx).map(|i| field.x(i)).collect();
-    let ref_row = &scheme.rows[rules.reference_row];
-    let ti_step = rules.ti.step_m.unwrap_or(field.d);
-    let ti_positions = rules.ti.positions.unwrap_or(field.n);
-
-    let mut carriageways = Vec::new();
-    let mut vals: Vec<f64> = Vec::new();
-    for (si, strip) in scheme.carriageways() {
-        let Some((surface_name, surface)) = &strip.surface else {
-            continue;
-        };
-        let observers = observers_of(scheme, strip);
-        let ys = luminance_points_across(strip, rules);
-        let ny = ys.len();
-        let no = observers.len();
-        // per point and observer: [initial, maintained]
-        let stride = 2 * no;
-        vals.clear();
-        vals.resize(nx * ny * stride, 0.0);
-        // the evaluator's own per-point sum (`Calculator::luminance_multi`): the intensity
-        // towards the point is looked up once per luminaire and shared by the observers
-        let look = RLookup::new(surface, calc.lookup);
-        let mut l3 = vec![0.0f64; 3 * no];
-        if no > 0 {
-            for (p, out) in vals.chunks_mut(stride).enumerate() {
-                let (x, y) = (xs[p / ny], ys[p % ny]);
-                calc.luminance_multi(&look, x, y, &observers, false, &mut l3);
-                for o in 0..no {
-                    out[2 * o] = l3[3 * o];
-                    out[2 * o + 1] = l3[3 * o + 1];
+/// Maximum fTI over the positions (`moving_observer_ti`), L_v = Σ_r raw_r·f_r.
+fn ti_finish(raw: &[f64], npos: usize, factors: &[(f64, f64)], lav: f64, state: State) -> TiResult {
+    let nr = factors.len();
+    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
+    for i in 0..npos {
+        let mut lv = 0.0;
+        for (r, f) in factors.iter().enumerate() {
+            let f = match state {
+                State::Initial => f.0,
+                State::Maintained => f.1,
+            };
+            lv += raw[i * nr + r] * f;
+        }
+        let ti = f_ti(lv, lav);
+        best = match (best, ti) {
+            (None, _) | (_, None) => None,
+            (Some(a), Some(b)) => {
+                if b > a || i == 0 {
+                    best_lv = lv;
+                    Some(b)
+                } else {
+                    Some(a)
                 }
             }
-        }
-        let mut results = Vec::with_capacity(no);
-        for (o, obs) in observers.iter().enumerate() {
-            let ul_col = obs
-                .lane
-                .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
-            let metrics = lum_metrics(&vals, nx, ny, ul_col, stride, 2 * o + 1);
-            let metrics_initial = lum_metrics(&vals, nx, ny, ul_col, stride, 2 * o);
-            let ti = if rules.ti.enabled && needs.ti {
-                let lav = match rules.ti.state {
-                    State::Initial => metrics_initial.lav,
-                    State::Maintained => metrics.lav,
-                };
-                let start = match obs.direction {
-                    Direction::PosX => field.x0,
-                    Direction::NegX => field.x1(),
-                };
-                let path = TiPath {
-                    field_start: start,
-                    h_ref: ref_row.spec.height_m,
-                    step: ti_step,
-                    positions: ti_positions,
-                };
-                Some(ti_of(&calc, obs, path, lav, &rules.ti))
-            } else {
-                None
-            };
-            results.push(ObserverResult {
-                observer: *obs,
-                grid: Grid::default(),
-                grid_initial: Grid::default(),
-                grid_real_alpha: None,
-                metrics,
-                metrics_initial,
-                ti,
-            });
-        }
-        let worst = worst_of(&results);
-        let eir = eir_of(scheme, rows, si, &xs);
-        carriageways.push(CarriagewayResult {
-            strip: si,
-            id: strip.id.clone(),
-            surface: surface_name.clone(),
-            observers: results,
-            worst,
-            eir,
-        });
+        };
     }
-
-    let mut strips = Vec::with_capacity(scheme.strips.len());
-    for (si, strip) in scheme.strips.iter().enumerate() {
-        let ys = centred_points(
-            strip.y0,
-            strip.width(),
-            illuminance_n_across(strip.width(), rules),
-        );
-        let (metrics, metrics_initial) = strip_metrics(scheme, rows, &xs, &ys, needs);
-        strips.push(StripIlluminance {
-            strip: si,
-            id: strip.id.clone(),
-            kind: strip.kind,
-            class: strip.class.clone(),
-            grids: IlluminanceGrids::default(),
-            eh_initial: Grid::default(),
-            metrics,
-            metrics_initial,
-        });
-    }
-
-    Evaluation {
-        conventions: crate::calc::CONVENTIONS,
-        rules: RulesUsed {
-            rules: rules.clone(),
-            field_x0: field.x0,
-            field_length_m: field.length,
-            n: field.n,
-            d_m: field.d,
-            ti_step_m: ti_step,
-            ti_positions,
-            i_table_interpolation: "bilinear in (C, γ); C wraps at 360°",
-            r_table_beyond: "r = 0 beyond the last tan ε of the table",
-            i_table_beyond: "I = 0 beyond the last measured γ",
-        },
-        rows: Vec::new(),
-        carriageways,
-        strips,
-        warnings: Vec::new(),
+    TiResult {
+        ti: best,
+        lv: best_lv,
+        lav,
+        state,
+        positions: Vec::new(),
     }
 }
 
-/// Illuminance metrics of one strip [maintained, initial] (STANDARDS.md §2, §5) — the sums of
-/// `Calculator::illuminance`, reduced like `IlluminanceGrids::metrics`.
-fn strip_metrics(
+/// Σ_k I·H/d³ of one row at (x, y) within the illuminance window (`Calculator::eh`).
+#[inline]
+fn eh_row(rules: &crate::scheme::Rules, row: &RowP<'_>, x: f64, y: f64) -> f64 {
+    let h = row.h;
+    let reach = rules.illum_window_h * h;
+    let dy = y - row.y;
+    if dy.abs() > reach {
+        return 0.0;
+    }
+    let reach2 = reach * reach;
+    let (k0, k1) = row.span(x - reach, x + reach);
+    let mut eh = 0.0;
+    for k in k0..=k1 {
+        let dx = x - row.x(k);
+        let hd2 = dx * dx + dy * dy;
+        if hd2 > reach2 {
+            continue;
+        }
+        let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
+        let d2 = hd2 + h * h;
+        eh += i * h / (d2 * d2.sqrt());
+    }
+    eh
+}
+
+/// EIR per edge and SR (STANDARDS.md §5) from the raw E_h sums, as `calc::evaluate` forms
+/// them (maintained: Σ_r eh_r·f_Φ·MF, mean over the strip's points).
+fn eir_finish(scheme: &Scheme, si: usize, rc: &CwRest, factors: &[(f64, f64)]) -> EirResult {
+    let strip = &scheme.strips[si];
+    let nr = factors.len();
+    let mean = |raw: &[f64]| -> f64 {
+        let np = raw.len() / nr.max(1);
+        let mut s = 0.0;
+        for p in 0..np {
+            let mut v = 0.0;
+            for (r, f) in factors.iter().enumerate() {
+                v += raw[p * nr + r] * f.1;
+            }
+            s += v;
+        }
+        s / np.max(1) as f64
+    };
+    let lo_out = mean(&rc.eir[0]);
+    let lo_in = mean(&rc.eir[1]);
+    let hi_in = mean(&rc.eir[2]);
+    let hi_out = mean(&rc.eir[3]);
+    let neighbour = |idx: Option<usize>| -> (Option<String>, Option<String>) {
+        idx.and_then(|i| scheme.strips.get(i))
+            .map(|s| (Some(s.id.clone()), s.class.clone()))
+            .unwrap_or((None, None))
+    };
+    let (la, lc) = neighbour(si.checked_sub(1));
+    let (ha, hc) = neighbour(Some(si + 1));
+    EirResult {
+        low_y: EirEdge {
+            edge_y: strip.y0,
+            width_m: rc.eir_w,
+            e_outside: lo_out,
+            e_inside: lo_in,
+            eir: ratio(lo_out, lo_in),
+            adjacent_strip: la,
+            adjacent_class: lc,
+        },
+        high_y: EirEdge {
+            edge_y: strip.y1,
+            width_m: rc.eir_w,
+            e_outside: hi_out,
+            e_inside: hi_in,
+            eir: ratio(hi_out, hi_in),
+            adjacent_strip: ha,
+            adjacent_class: hc,
+        },
+        sr: ratio(lo_out + hi_out, lo_in + hi_in),
+    }
+}
+
+/// Raw illuminance sums of one strip (`Calculator::illuminance` per row, before the factor).
+fn strip_raw(
     scheme: &Scheme,
-    rows: &[RowCalc<'_>],
+    rows: &[RowP<'_>],
     xs: &[f64],
     ys: &[f64],
-    needs: Needs,
-) -> (IlluminanceMetrics, IlluminanceMetrics) {
+    vertical: bool,
+) -> Vec<f64> {
     let rules = &scheme.rules;
     let zv = rules.vertical_plane_height_m;
-    // [state][quantity]: eh, ehs, esc+x, esc−x, ev+x, ev−x
-    let mut acc = [[Acc::new(); 6]; 2];
-    let pi = std::f64::consts::PI;
+    let mut v = Vec::with_capacity(xs.len() * ys.len() * rows.len() * 6);
     for &x in xs {
         for &y in ys {
-            let mut out = [[0.0f64; 6]; 2];
             for row in rows {
                 let h = row.h;
                 let reach = rules.illum_window_h * h;
                 let dy = y - row.y;
                 if dy.abs() > reach {
+                    v.extend_from_slice(&[0.0; 6]);
                     continue;
                 }
                 let reach2 = reach * reach;
@@ -293,10 +754,10 @@ fn strip_metrics(
                     if hd2 > reach2 {
                         continue;
                     }
-                    // the look-ups of `Calculator::illuminance` (plan azimuth shared)
                     let hd = hd2.sqrt();
                     let phi = atan2_deg(dy, dx);
-                    let (i, iv) = if needs.vertical && hv > 0.0 {
+                    // ground point, and the point at the vertical-plane height
+                    let (i, iv) = if vertical && hv > 0.0 {
                         row.intensity_pair(dx, dy, hd, phi, -h, -hv)
                     } else {
                         (row.intensity_plan([dx, dy, -h], hd, phi), 0.0)
@@ -307,10 +768,10 @@ fn strip_metrics(
                         eh += i * h / (d2 * d);
                         ehs += i * (1.0 + h / d) / (4.0 * d2);
                     }
-                    if needs.vertical && hv > 0.0 && iv > 0.0 {
+                    if vertical && hv > 0.0 && iv > 0.0 {
                         let d2 = hd2 + hv * hv;
                         let d3 = d2 * d2.sqrt();
-                        let bx = -dx;
+                        let bx = -dx; // plan vector point → foot, x component
                         let bl = hd;
                         scp += iv * (bl + bx) / d3;
                         scn += iv * (bl - bx) / d3;
@@ -321,19 +782,39 @@ fn strip_metrics(
                         }
                     }
                 }
-                for (s, f) in [(0usize, row.f_init), (1usize, row.f_maint)] {
-                    out[s][0] += eh * f;
-                    out[s][1] += ehs * f;
-                    out[s][2] += scp * f / pi;
-                    out[s][3] += scn * f / pi;
-                    out[s][4] += evp * f;
-                    out[s][5] += evn * f;
-                }
+                v.extend_from_slice(&[eh, ehs, scp, scn, evp, evn]);
             }
-            for s in 0..2 {
-                for q in 0..6 {
-                    acc[s][q].push(out[s][q]);
-                }
+        }
+    }
+    v
+}
+
+/// Illuminance metrics [maintained, initial] of one strip (`IlluminanceGrids::metrics`).
+fn strip_finish(
+    raw: &[f64],
+    nr: usize,
+    factors: &[(f64, f64)],
+    vertical: bool,
+) -> (IlluminanceMetrics, IlluminanceMetrics) {
+    let pi = std::f64::consts::PI;
+    let np = raw.len() / (6 * nr.max(1));
+    let mut acc = [[Acc::new(); 6]; 2];
+    for p in 0..np {
+        let mut out = [[0.0f64; 6]; 2];
+        for (r, f) in factors.iter().enumerate() {
+            let q = &raw[(p * nr + r) * 6..(p * nr + r) * 6 + 6];
+            for (s, f) in [(0usize, f.0), (1usize, f.1)] {
+                out[s][0] += q[0] * f;
+                out[s][1] += q[1] * f;
+                out[s][2] += q[2] * f / pi;
+                out[s][3] += q[3] * f / pi;
+                out[s][4] += q[4] * f;
+                out[s][5] += q[5] * f;
+            }
+        }
+        for s in 0..2 {
+            for q in 0..6 {
+                acc[s][q].push(out[s][q]);
             }
         }
     }
@@ -342,7 +823,7 @@ fn strip_metrics(
         let emin = a[0].min();
         let ehs_av = a[1].mean();
         let ehs_min = a[1].min();
-        let (scp, scn, evp, evn) = if needs.vertical {
+        let (scp, scn, evp, evn) = if vertical {
             (a[2].min(), a[3].min(), a[4].min(), a[5].min())
         } else {
             (f64::NAN, f64::NAN, f64::NAN, f64::NAN)
@@ -417,83 +898,4 @@ fn worst_of(obs: &[ObserverResult]) -> Worst {
         w.uo = 0.0;
     }
     w
-}
-
-/// E_h (maintained) at (x, y): the sum of `Calculator::eh`.
-#[inline]
-fn eh_maint(rules: &crate::scheme::Rules, rows: &[RowCalc<'_>], x: f64, y: f64) -> f64 {
-    let mut out = 0.0;
-    for row in rows {
-        let h = row.h;
-        let reach = rules.illum_window_h * h;
-        let dy = y - row.y;
-        if dy.abs() > reach {
-            continue;
-        }
-        let reach2 = reach * reach;
-        let (k0, k1) = row.span(x - reach, x + reach);
-        let mut eh = 0.0;
-        for k in k0..=k1 {
-            let dx = x - row.x(k);
-            let hd2 = dx * dx + dy * dy;
-            if hd2 > reach2 {
-                continue;
-            }
-            let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
-            let d2 = hd2 + h * h;
-            eh += i * h / (d2 * d2.sqrt());
-        }
-        out += eh * row.f_maint;
-    }
-    out
-}
-
-/// EIR per edge and SR (STANDARDS.md §5), as `calc::evaluate` forms them.
-fn eir_of(scheme: &Scheme, rows: &[RowCalc<'_>], si: usize, xs: &[f64]) -> EirResult {
-    let rules = &scheme.rules;
-    let strip = &scheme.strips[si];
-    let w = rules.eir_max_width_m.min(strip.width() / 2.0);
-    let n = illuminance_n_across(w, rules);
-    let mean_eh = |y0: f64| -> f64 {
-        let ys = centred_points(y0, w, n);
-        let mut s = 0.0;
-        for &x in xs {
-            for &y in &ys {
-                s += eh_maint(rules, rows, x, y);
-            }
-        }
-        s / (xs.len() * n).max(1) as f64
-    };
-    let lo_out = mean_eh(strip.y0 - w);
-    let lo_in = mean_eh(strip.y0);
-    let hi_in = mean_eh(strip.y1 - w);
-    let hi_out = mean_eh(strip.y1);
-    let neighbour = |idx: Option<usize>| -> (Option<String>, Option<String>) {
-        idx.and_then(|i| scheme.strips.get(i))
-            .map(|s| (Some(s.id.clone()), s.class.clone()))
-            .unwrap_or((None, None))
-    };
-    let (la, lc) = neighbour(si.checked_sub(1));
-    let (ha, hc) = neighbour(Some(si + 1));
-    EirResult {
-        low_y: EirEdge {
-            edge_y: strip.y0,
-            width_m: w,
-            e_outside: lo_out,
-            e_inside: lo_in,
-            eir: ratio(lo_out, lo_in),
-            adjacent_strip: la,
-            adjacent_class: lc,
-        },
-        high_y: EirEdge {
-            edge_y: strip.y1,
-            width_m: w,
-            e_outside: hi_out,
-            e_inside: hi_in,
-            eir: ratio(hi_out, hi_in),
-            adjacent_strip: ha,
-            adjacent_class: hc,
-        },
-        sr: ratio(lo_out + hi_out, lo_in + hi_in),
-    }
 }

@@ -37,6 +37,10 @@ pub struct Plan {
 }
 
 impl Plan {
+    /// Combinations per group sharing one geometry (the flux-factor values).
+    pub(crate) fn group_size(&self) -> u64 {
+        self.fluxes.len() as u64
+    }
     /// Number of combinations.
     pub fn total(&self) -> u64 {
         self.total
@@ -430,7 +434,8 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
 }
 
 impl Plan {
-    /// Decode combination `index` (mixed radix: height slowest … spacing fastest).
+    /// Decode combination `index` (mixed radix, fastest first: flux factor, spacing,
+    /// arrangement, photometry, tilt, row y, overhang, height).
     pub fn combination(&self, index: u64) -> Combination {
         let mut rest = index;
         let mut take = |n: usize| -> usize {
@@ -439,10 +444,10 @@ impl Plan {
             rest /= n;
             i as usize
         };
-        // fastest first
+        // fastest first: flux (layouts differing only in f_Φ share their geometry sums)
+        let ifl = take(self.fluxes.len());
         let isp = take(self.spacings.len());
         let iar = take(self.arrangements.len());
-        let ifl = take(self.fluxes.len());
         let iph = take(self.photometry.len());
         let iti = take(self.tilts.len());
         let iry = take(self.row_ys.len());

@@ -2,6 +2,7 @@
 
 pub mod compliance;
 pub mod jobs;
+pub mod optimise;
 pub mod photometry;
 pub mod result;
 pub mod scheme;

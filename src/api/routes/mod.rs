@@ -4,6 +4,7 @@ pub mod classes;
 pub mod evaluate;
 pub mod export;
 pub mod jobs;
+pub mod optimise;
 pub mod photometry;
 pub mod surfaces;
 pub mod system;

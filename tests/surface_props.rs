@@ -105,7 +105,10 @@ proptest! {
         let k = q / t.q0_nominal.unwrap();
         for o in all_options() {
             let (a, b) = (t.r_with(beta, tan, &o), s.r_with(beta, tan, &o));
-            prop_assert!((b - a * k).abs() <= 1e-14 * (a * k).max(1e-12), "{:?}: {} vs {}", o, b, a * k);
+            // Scaling multiplies every node by k, so r scales by k up to rounding; the quadratic
+            // (Lagrange) weights can be negative, so the rounding is a few hundred ulp, not one
+            // (W4, quadratic, tan ε 6.34 gave 1.15e-14 relative: the saved regression case).
+            prop_assert!((b - a * k).abs() <= 1e-12 * (a * k).max(1e-12), "{:?}: {} vs {}", o, b, a * k);
         }
         let d0 = surface::descriptors(&t);
         let d1 = surface::descriptors(&s);

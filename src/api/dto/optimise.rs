@@ -734,7 +734,7 @@ pub struct BatchResultDto {
 /// Documentation only: what a batch item's `result` holds.
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]
-#[allow(dead_code)]
+#[allow(dead_code, clippy::large_enum_variant)] // never built: it only names the schema
 pub enum ItemResultSchema {
     Evaluation(EvaluationResult),
     Optimisation(OptimiseResultDto),
@@ -743,7 +743,7 @@ pub enum ItemResultSchema {
 /// Documentation only: what a job's `result` holds, by the kind of job.
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]
-#[allow(dead_code)]
+#[allow(dead_code, clippy::large_enum_variant)] // never built: it only names the schema
 pub enum JobResultSchema {
     /// POST /v1/jobs
     Evaluation(EvaluationResult),

@@ -402,3 +402,39 @@ async fn delete_cancels_an_optimisation_promptly_and_keeps_the_partial_front() {
         assert_eq!(o["pass"], true);
     }
 }
+
+/// Over the job run-time limit an optimisation stops and keeps what it found: the job ends
+/// with its partial, re-verified result (`partial: true`, done < total).
+#[tokio::test]
+async fn run_time_limit_keeps_the_partial_front_of_an_optimisation() {
+    let s = Server::start_with(&[("ROADLUX_JOB_MAX_RUNTIME_S", "1")]);
+    let mut req = optimise_example();
+    req["vary"] = json!({
+        "height": {"min": 8.0, "max": 12.0, "step": 0.1},
+        "row_y": {"min": 2.0, "max": 3.0, "step": 0.1},
+        "flux_factor": {"min": 1.5, "max": 2.5, "step": 0.1}
+    });
+    let id = submit(&s, "/v1/jobs/optimise", &req).await;
+    let t0 = Instant::now();
+    let v = loop {
+        let v: Value = s
+            .get(&format!("/v1/jobs/{id}"))
+            .send()
+            .await
+            .unwrap()
+            .json()
+            .await
+            .unwrap();
+        if v["status"] != "running" && v["status"] != "queued" {
+            break v;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(20), "{v}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(v["status"], "done", "{v}");
+    let r = &v["result"];
+    assert_eq!(r["partial"], true, "{r}");
+    let (done, total) = (r["done"].as_u64().unwrap(), r["total"].as_u64().unwrap());
+    assert!(done < total, "{done} of {total}");
+    assert!(wait_pool_idle(&s, Duration::from_secs(10)).await.is_some());
+}

@@ -24,6 +24,10 @@ pub enum JobFailure {
     Lost,
 }
 
+/// How long a job over its run-time limit may take to hand back its partial result after
+/// the cancel flag is set (the parallel loops check the flag per point or combination).
+const TIMEOUT_GRACE: Duration = Duration::from_secs(5);
+
 /// Background jobs: accepted into the store, run on the shared pool at most `concurrency` at
 /// a time, each stopped after `max_runtime`.
 pub struct Jobs<R, E> {
@@ -75,8 +79,8 @@ where
                 return; // cancelled while queued
             }
             let c2 = ctl.clone();
-            let run = pool.run(Some(permit), move || work(&c2));
-            let outcome = match tokio::time::timeout(max_runtime, run).await {
+            let mut run = std::pin::pin!(pool.run(Some(permit), move || work(&c2)));
+            let outcome = match tokio::time::timeout(max_runtime, &mut run).await {
                 Ok(Ok(r)) => r,
                 Ok(Err(PoolError::Panicked(m))) => {
                     tracing::error!(job = %id, panic = %m, "job panicked");
@@ -84,8 +88,15 @@ where
                 }
                 Ok(Err(PoolError::Lost)) => Err(failure(JobFailure::Lost)),
                 Err(_) => {
+                    // Over the run-time limit: the cancel flag reaches the parallel loop, and
+                    // work that keeps what it has found (an optimisation's partial front,
+                    // marked `partial`) returns it promptly; that is kept as the result.
+                    // Anything else, or no answer within the grace period, is a timeout.
                     ctl.cancel();
-                    Err(failure(JobFailure::Timeout(max_runtime)))
+                    match tokio::time::timeout(TIMEOUT_GRACE, run).await {
+                        Ok(Ok(Ok(r))) => Ok(r),
+                        _ => Err(failure(JobFailure::Timeout(max_runtime))),
+                    }
                 }
             };
             store.finish(id, outcome);

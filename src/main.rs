@@ -34,6 +34,14 @@ enum Command {
         #[command(flatten)]
         limits: roadlux::config::Limits,
     },
+    /// Optimise: an optimisation request JSON file (same shape as POST /v1/jobs/optimise),
+    /// run here on all cores; prints the result JSON (top-K, Pareto front, each re-verified).
+    Optimise {
+        /// Optimisation request JSON file (`-` for standard input).
+        request: String,
+        #[command(flatten)]
+        limits: roadlux::config::Limits,
+    },
     /// Export a scheme JSON file (same shape as POST /v1/evaluate) as a Radiance scene in DIR;
     /// `sh DIR/run.sh` then computes the engine's grids with rtrace. Prints the file list as JSON.
     ExportRadiance {
@@ -65,6 +73,9 @@ fn main() -> ExitCode {
         Some(Command::Serve(c)) => serve(c),
         Some(Command::Evaluate { scheme, limits }) => {
             print_result(roadlux::api::cli::evaluate(&scheme, &limits))
+        }
+        Some(Command::Optimise { request, limits }) => {
+            print_result(roadlux::api::cli::optimise(&request, &limits))
         }
         Some(Command::ExportRadiance {
             scheme,

@@ -238,3 +238,58 @@ fn bad_limits_are_refused_with_the_flag_name() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--job-queue-len"));
 }
+
+/// `roadlux optimise` runs the same request as POST /v1/jobs/optimise: every combination
+/// done, the top options sorted by the objective (W/km ascending) and each passing; a bad
+/// request prints the same problem as the API and fails.
+#[test]
+fn optimise_example_and_bad_request() {
+    let out = run(&[
+        "optimise",
+        repo_file("examples/optimise-two-lane.json")
+            .to_str()
+            .unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let r: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(r["partial"], false);
+    assert_eq!(r["done"], r["total"]);
+    assert_eq!(
+        r["total"], 27,
+        "3 heights × 3 row positions × 3 flux factors"
+    );
+    let top = r["top"].as_array().unwrap();
+    assert!(!top.is_empty());
+    let w: Vec<f64> = top
+        .iter()
+        .map(|o| o["objectives"]["w_per_km"].as_f64().unwrap())
+        .collect();
+    assert!(w.windows(2).all(|p| p[0] <= p[1]), "sorted by W/km: {w:?}");
+    assert!(top.iter().all(|o| o["pass"] == true));
+
+    let dir = std::env::temp_dir().join(format!("roadlux-cli-opt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut req: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(repo_file("examples/optimise-two-lane.json")).unwrap(),
+    )
+    .unwrap();
+    req["vary"]["height"] = serde_json::json!({"min": 12.0, "max": 8.0, "step": 1.0});
+    let f = dir.join("bad.json");
+    std::fs::write(&f, req.to_string()).unwrap();
+    let out = run(&["optimise", f.to_str().unwrap()]);
+    assert!(!out.status.success());
+    let p: serde_json::Value = serde_json::from_slice(&out.stderr).unwrap();
+    assert_eq!(p["status"], 422);
+    assert!(
+        p["errors"][0]["path"]
+            .as_str()
+            .unwrap()
+            .starts_with("vary.height"),
+        "{p}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

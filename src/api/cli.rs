@@ -1,4 +1,5 @@
-//! The offline commands `roadlux evaluate`, `roadlux export-radiance` and `roadlux photometry`: the same conversions and
+//! The offline commands `roadlux evaluate`, `roadlux optimise`, `roadlux export-radiance` and
+//! `roadlux photometry`: the same conversions and
 //! engine calls as the HTTP routes, without a server. Output is JSON on stdout; bad input gives
 //! the same problem document as the API on stderr and a non-zero exit.
 
@@ -67,6 +68,21 @@ pub fn export_radiance(path: &str, dir: &str, limits: &Limits) -> Result<String,
         "files": names,
     }))
     .map_err(|e| e.to_string())
+}
+
+/// `roadlux optimise FILE`: the optimisation result JSON (same request and result as
+/// POST /v1/jobs/optimise), run in this process on all cores; bad input gives the same
+/// problem document as the API.
+pub fn optimise(path: &str, limits: &Limits) -> Result<String, String> {
+    limits.check()?;
+    let bytes = read_input(path)?;
+    let req: crate::api::dto::optimise::OptimiseRequest =
+        parse_json(&bytes).map_err(problem_text)?;
+    let catalog = Catalog::new(limits);
+    let plan = crate::api::optimise_service::prepare_optimise(&req, &catalog, limits)
+        .map_err(problem_text)?;
+    let result = crate::api::optimise_service::run_optimise(&plan, &Ctl::new());
+    serde_json::to_string_pretty(&result).map_err(|e| e.to_string())
 }
 
 /// `roadlux photometry FILE`: summary and validation report as JSON; a rejected file prints

@@ -30,6 +30,10 @@ pub(crate) struct ITable<'a> {
     cd: &'a [f64],
     c_step: Option<f64>,
     g_step: Option<f64>,
+    /// Number of γ angles, first and last γ (hoisted out of [`ITable::at`]).
+    ng: usize,
+    g0: f64,
+    gl: f64,
 }
 
 /// Equidistant step of an axis, as the photometry model decides it.
@@ -48,7 +52,7 @@ fn uniform_step(v: &[f64]) -> Option<f64> {
     ok.then_some(step)
 }
 
-#[inline]
+#[inline(always)]
 fn locate_axis(axis: &[f64], step: Option<f64>, x: f64) -> (usize, f64) {
     let n = axis.len();
     let i = match step {
@@ -77,20 +81,22 @@ impl<'a> ITable<'a> {
             cd: t.values(),
             c_step: uniform_step(c),
             g_step: if g[0] == 0.0 { uniform_step(g) } else { None },
+            ng: g.len(),
+            g0: g[0],
+            gl: g[g.len() - 1],
         }
     }
 
     /// C cell and fraction for C in [0°, 360°).
-    #[inline]
+    #[inline(always)]
     pub fn c_cell(&self, c: f64) -> (usize, f64) {
         locate_axis(self.c, self.c_step, c)
     }
 
     /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, cc: (usize, f64), gamma: f64) -> f64 {
-        let ng = self.g.len();
-        let (g0, gl) = (self.g[0], self.g[ng - 1]);
+        let (ng, g0, gl) = (self.ng, self.g0, self.gl);
         if !(gamma >= g0 - 1e-9 && gamma <= gl + 1e-9) {
             return 0.0;
         }
@@ -145,7 +151,7 @@ impl<'a> RowCalc<'a> {
 
     /// Rated intensity (cd) towards v = P − L given its horizontal length `hd` and plan
     /// azimuth `phi_deg` = atan2(v_y, v_x) in degrees (shared with β and other heights).
-    #[inline]
+    #[inline(always)]
     pub fn intensity_plan(&self, v: [f64; 3], hd: f64, phi_deg: f64) -> f64 {
         if self.untilted {
             self.itab.at(self.c_cell(phi_deg), atan2_deg(hd, -v[2]))
@@ -156,7 +162,7 @@ impl<'a> RowCalc<'a> {
 
     /// Rated intensities (cd) towards two points on the same vertical line (same plan
     /// azimuth `phi_deg` and horizontal distance `hd`), `dz1`, `dz2` = point z − luminaire z.
-    #[inline]
+    #[inline(always)]
     pub fn intensity_pair(
         &self,
         dx: f64,
@@ -178,7 +184,7 @@ impl<'a> RowCalc<'a> {
     }
 
     /// C cell of an untilted row for plan azimuth `phi_deg` (C = azimuth − ψ, in [0°, 360°)).
-    #[inline]
+    #[inline(always)]
     fn c_cell(&self, phi_deg: f64) -> (usize, f64) {
         let mut c = phi_deg - self.psi;
         if c < 0.0 {
@@ -372,13 +378,14 @@ impl<'a> Calculator<'a> {
                         continue;
                     }
                     let phi = atan2_deg(dy, dx);
+                    let tc = look.tan_cell(tan_eps);
                     let mut i = f64::NAN;
                     for o in 0..no {
                         if k < span[o].0 || k > span[o].1 {
                             continue;
                         }
                         let beta = beta_from_azimuths(phi, phi_a[o]);
-                        let r = look.r(beta, tan_eps);
+                        let r = look.r_in(&tc, beta);
                         let ra = if real_alpha {
                             look.surface
                                 .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
@@ -547,6 +554,17 @@ fn window(rules: &crate::scheme::Rules, sigma: f64, x: f64, h: f64) -> (f64, f64
     }
 }
 
+/// The tan ε cell of an r look-up ([`RLookup::tan_cell`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum TanCell {
+    /// No fast table: the surface's own look-up at this tan ε.
+    Slow(f64),
+    /// r = 0 for every β (tan ε beyond the table, negative or NaN).
+    Zero,
+    /// Interval index and fraction on the tan ε axis.
+    Cell(usize, f64),
+}
+
 /// r look-up prepared for the hot path. For a tabulated surface with the default options
 /// (bilinear, undefined cells = 0) the cells are found through bucket indices instead of a
 /// binary search; the interpolation formula is the one of `crate::surface` (bilinear in
@@ -657,18 +675,43 @@ impl<'s> RLookup<'s> {
     }
 
     /// r(β, tan ε), sr⁻¹, β in [0°, 180°] as produced by [`beta_deg`].
-    #[inline]
+    #[cfg(test)]
     pub fn r(&self, beta: f64, tan_eps: f64) -> f64 {
+        self.r_in(&self.tan_cell(tan_eps), beta)
+    }
+
+    /// The tan ε part of [`RLookup::r`], found once and shared by every β at this tan ε
+    /// (several observers looking at one point past one luminaire): same cell, same
+    /// fraction, so `r_in(&tan_cell(t), β)` is `r(β, t)` bit for bit.
+    #[inline]
+    pub fn tan_cell(&self, tan_eps: f64) -> TanCell {
         let Some(f) = &self.fast else {
-            return self.surface.r_with(beta, tan_eps, &self.opts);
+            return TanCell::Slow(tan_eps);
         };
-        if tan_eps.is_nan() || tan_eps < 0.0 || tan_eps > self.tan_max || !beta.is_finite() {
+        if tan_eps.is_nan() || tan_eps < 0.0 || tan_eps > self.tan_max {
+            return TanCell::Zero;
+        }
+        let t = tan_eps.max(f.tan[0]);
+        let (it, ft) = f.tan_idx.locate(f.tan, t);
+        TanCell::Cell(it, ft)
+    }
+
+    /// r(β, tan ε) with the tan ε cell from [`RLookup::tan_cell`].
+    #[inline]
+    pub fn r_in(&self, tc: &TanCell, beta: f64) -> f64 {
+        let (it, ft) = match *tc {
+            TanCell::Slow(tan_eps) => return self.surface.r_with(beta, tan_eps, &self.opts),
+            TanCell::Zero => return 0.0,
+            TanCell::Cell(it, ft) => (it, ft),
+        };
+        let Some(f) = &self.fast else {
+            unreachable!("a tan ε cell comes from the fast table")
+        };
+        if !beta.is_finite() {
             return 0.0;
         }
         let nb = f.beta.len();
         let b = beta.clamp(f.beta[0], f.beta[nb - 1]);
-        let t = tan_eps.max(f.tan[0]);
-        let (it, ft) = f.tan_idx.locate(f.tan, t);
         let (ib, fb) = f.beta_idx.locate(f.beta, b);
         let ib1 = (ib + 1).min(nb - 1);
         let r = f.r;

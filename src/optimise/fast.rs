@@ -161,12 +161,13 @@ impl<'a> Raw<'a> {
                             continue;
                         }
                         let phi = atan2_deg(dy, dx);
+                        let tc = look.tan_cell(tan_eps);
                         let mut i = f64::NAN;
                         for o in 0..no {
                             if k < span[o].0 || k > span[o].1 {
                                 continue;
                             }
-                            let r = look.r(beta_from_azimuths(phi, phi_a[o]), tan_eps);
+                            let r = look.r_in(&tc, beta_from_azimuths(phi, phi_a[o]));
                             if r == 0.0 {
                                 continue;
                             }

@@ -264,17 +264,26 @@ pub fn luminance_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
     v
 }
 
+/// Below this many luminaire·point contributions (≈ 100 ns each) a loop runs sequentially:
+/// waking the pool's threads and joining them costs more than the work saved (measured on the
+/// standard benchmark case, whose loops are all smaller: 1 thread ≈ 200 µs, 2 threads ≈ 240 µs).
+const PARALLEL_MIN_CONTRIBUTIONS: f64 = 4096.0;
+
 /// Fill `out` in chunks of `stride` (one chunk per calculation point) with `f(point, chunk)`:
 /// in parallel on the current rayon pool, or as a plain loop on a 1-thread pool (no task
-/// overhead — the optimiser runs many single-threaded evaluations side by side). Each chunk is
-/// written by one call, so the result does not depend on the thread count. Stops early (leaving
-/// zeros) when the cancel flag is set; the caller checks the flag afterwards.
+/// overhead — the optimiser runs many single-threaded evaluations side by side) and for small
+/// jobs (`per_point` ≈ contributions per point, total below [`PARALLEL_MIN_CONTRIBUTIONS`]).
+/// Each chunk is written by one call, so the result does not depend on the thread count or on
+/// the choice. Stops early (leaving zeros) when the cancel flag is set; the caller checks the
+/// flag afterwards.
 fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
     out: &mut [T],
     stride: usize,
+    per_point: f64,
     control: &Control<'_>,
     f: F,
 ) {
+    let points = out.len() / stride.max(1);
     let run = |(p, chunk): (usize, &mut [T])| {
         if control.cancelled() {
             return;
@@ -282,7 +291,8 @@ fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
         f(p, chunk);
         control.tick(1);
     };
-    if rayon::current_num_threads() == 1 {
+    if rayon::current_num_threads() == 1 || (points as f64) * per_point < PARALLEL_MIN_CONTRIBUTIONS
+    {
         out.chunks_mut(stride).enumerate().for_each(run);
     } else {
         out.par_chunks_mut(stride)
@@ -333,7 +343,8 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         let stride = 3 * no;
         let mut flat = vec![0.0; xs.len() * ny * stride];
         let look = RLookup::new(surface, calc.lookup);
-        fill(&mut flat, stride.max(1), control, |p, out| {
+        let per_point = no as f64 * calc.luminance_window_luminaires();
+        fill(&mut flat, stride.max(1), per_point, control, |p, out| {
             let (x, y) = (xs[p / ny], ys[p % ny]);
             calc.luminance_multi(&look, x, y, &observers, with_alpha, out);
         });
@@ -404,7 +415,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         );
         let ny = ys.len();
         let mut pts = vec![PointIlluminance::default(); xs.len() * ny];
-        fill(&mut pts, 1, control, |p, out| {
+        fill(&mut pts, 1, calc.illuminance_window_luminaires(), control, |p, out| {
             out[0] = calc.illuminance(xs[p / ny], ys[p % ny]);
         });
         if control.cancelled() {
@@ -548,7 +559,7 @@ fn eir_of(
         .collect();
     let per_strip = xs.len() * n;
     let mut vals = vec![0.0; 4 * per_strip];
-    fill(&mut vals, 1, control, |p, out| {
+    fill(&mut vals, 1, calc.illuminance_window_luminaires(), control, |p, out| {
         let (s, q) = (p / per_strip, p % per_strip);
         out[0] = calc.eh(xs[q / n], ys[s * n + q % n])[1];
     });

@@ -257,6 +257,26 @@ impl<'a> Calculator<'a> {
         }
     }
 
+    /// About how many luminaires of all rows fall in one observer's luminance window
+    /// (STANDARDS.md §4.4): a work estimate for scheduling only, never used in a result.
+    pub(crate) fn luminance_window_luminaires(&self) -> f64 {
+        let r = &self.scheme.rules;
+        self.rows
+            .iter()
+            .map(|row| (r.window_towards_h + r.window_beyond_h) * row.h / row.spec.spacing_m + 1.0)
+            .sum()
+    }
+
+    /// About how many luminaires of all rows fall in the illuminance window of a point
+    /// (STANDARDS.md §4.4): a work estimate for scheduling only.
+    pub(crate) fn illuminance_window_luminaires(&self) -> f64 {
+        let r = &self.scheme.rules;
+        self.rows
+            .iter()
+            .map(|row| 2.0 * r.illum_window_h * row.h / row.spec.spacing_m + 1.0)
+            .sum()
+    }
+
     /// The surface under (x, y): the surface of the strip containing y, if it has one.
     pub fn surface_at(&self, y: f64) -> Option<&'a Surface> {
         self.scheme

@@ -42,7 +42,7 @@ const ATAN_EIGHTHS: [f64; 9] = [
 /// and atan(u) summed as its Taylor series to u¹³ (remainder < 1e-18·|u|). Agrees with
 /// `f64::atan2` to a few ulp; plain multiplications and additions only, so the result is the
 /// same on every machine and thread. Signed-zero corner cases go to `f64::atan2`.
-#[inline]
+#[inline(always)]
 pub fn atan2_deg(y: f64, x: f64) -> f64 {
     let (ax, ay) = (x.abs(), y.abs());
     if !(ax > 0.0 || ay > 0.0) || !ax.is_finite() || !ay.is_finite() {

@@ -415,9 +415,15 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         );
         let ny = ys.len();
         let mut pts = vec![PointIlluminance::default(); xs.len() * ny];
-        fill(&mut pts, 1, calc.illuminance_window_luminaires(), control, |p, out| {
-            out[0] = calc.illuminance(xs[p / ny], ys[p % ny]);
-        });
+        fill(
+            &mut pts,
+            1,
+            calc.illuminance_window_luminaires(),
+            control,
+            |p, out| {
+                out[0] = calc.illuminance(xs[p / ny], ys[p % ny]);
+            },
+        );
         if control.cancelled() {
             return Err(Cancelled);
         }
@@ -559,10 +565,16 @@ fn eir_of(
         .collect();
     let per_strip = xs.len() * n;
     let mut vals = vec![0.0; 4 * per_strip];
-    fill(&mut vals, 1, calc.illuminance_window_luminaires(), control, |p, out| {
-        let (s, q) = (p / per_strip, p % per_strip);
-        out[0] = calc.eh(xs[q / n], ys[s * n + q % n])[1];
-    });
+    fill(
+        &mut vals,
+        1,
+        calc.illuminance_window_luminaires(),
+        control,
+        |p, out| {
+            let (s, q) = (p / per_strip, p % per_strip);
+            out[0] = calc.eh(xs[q / n], ys[s * n + q % n])[1];
+        },
+    );
     if control.cancelled() {
         return Err(Cancelled);
     }

@@ -492,7 +492,10 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
     })
 }
 
-fn worst_of(obs: &[ObserverResult]) -> Worst {
+/// Worst values over a carriageway's observers (EN 13201-3: the installation's Lav, Uo, Ul are
+/// the lowest and TI the highest over the observers; TI undefined if any observer's is).
+/// Shared with the optimiser's grid-free scorer so both form it the same way.
+pub(crate) fn worst_of(obs: &[ObserverResult]) -> Worst {
     let mut w = Worst {
         lav: f64::INFINITY,
         lav_observer: 0,

@@ -134,6 +134,33 @@ pub(crate) struct RowCalc<'a> {
 }
 
 impl<'a> RowCalc<'a> {
+    /// Luminaires k of this row inside the luminance window (STANDARDS.md §4.4) of each
+    /// observer looking at a point at x, dy across from the row: each observer's span goes
+    /// into `span[o]`, the union is returned; `None` when the lateral window excludes the row.
+    #[inline]
+    pub(crate) fn luminance_spans(
+        &self,
+        rules: &crate::scheme::Rules,
+        x: f64,
+        dy: f64,
+        obs: &[Observer],
+        span: &mut [(i64, i64)],
+    ) -> Option<(i64, i64)> {
+        if let Some(lat) = rules.window_lateral_h
+            && dy.abs() > lat * self.h
+        {
+            return None;
+        }
+        let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
+        for (o, ob) in obs.iter().enumerate() {
+            let (lo, hi) = window(rules, ob.direction.sign(), x, self.h);
+            span[o] = self.span(lo, hi);
+            k_lo = k_lo.min(span[o].0);
+            k_hi = k_hi.max(span[o].1);
+        }
+        Some((k_lo, k_hi))
+    }
+
     #[inline]
     pub fn x(&self, k: i64) -> f64 {
         self.spec.x_offset_m + k as f64 * self.spec.spacing_m
@@ -376,18 +403,9 @@ impl<'a> Calculator<'a> {
             for row in &self.rows {
                 let h = row.h;
                 let dy = y - row.y;
-                if let Some(lat) = rules.window_lateral_h
-                    && dy.abs() > lat * h
-                {
+                let Some((k_lo, k_hi)) = row.luminance_spans(rules, x, dy, obs, &mut span) else {
                     continue;
-                }
-                let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
-                for (o, ob) in obs.iter().enumerate() {
-                    let (lo, hi) = window(rules, ob.direction.sign(), x, h);
-                    span[o] = row.span(lo, hi);
-                    k_lo = k_lo.min(span[o].0);
-                    k_hi = k_hi.max(span[o].1);
-                }
+                };
                 let inv_h2 = 1.0 / (h * h);
                 let mut sum = [[0.0f64; 2]; CHUNK];
                 for k in k_lo..=k_hi {

@@ -24,6 +24,7 @@
 //! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
 //! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
+use crate::calc::evaluate::worst_of;
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};
@@ -139,18 +140,11 @@ impl<'a> Raw<'a> {
                 for (ri, row) in calc.rows.iter().enumerate() {
                     let h = row.h;
                     let dy = y - row.y;
-                    if let Some(lat) = rules.window_lateral_h
-                        && dy.abs() > lat * h
-                    {
+                    let Some((k_lo, k_hi)) =
+                        row.luminance_spans(rules, x, dy, &observers, &mut span)
+                    else {
                         continue;
-                    }
-                    let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
-                    for (o, ob) in observers.iter().enumerate() {
-                        let (lo, hi) = window(rules, ob.direction.sign(), x, h);
-                        span[o] = row.span(lo, hi);
-                        k_lo = k_lo.min(span[o].0);
-                        k_hi = k_hi.max(span[o].1);
-                    }
+                    };
                     let inv_h2 = 1.0 / (h * h);
                     sums.fill(0.0);
                     for k in k_lo..=k_hi {
@@ -462,22 +456,6 @@ pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
     let mut raw = Raw::luminance(scheme, needs);
     raw.complete();
     raw.finish(&factors_of(scheme))
-}
-
-/// Luminance window along the road (STANDARDS.md §4.4), as the evaluator's `window`.
-#[inline]
-fn window(rules: &crate::scheme::Rules, sigma: f64, x: f64, h: f64) -> (f64, f64) {
-    if sigma > 0.0 {
-        (
-            x - rules.window_towards_h * h,
-            x + rules.window_beyond_h * h,
-        )
-    } else {
-        (
-            x - rules.window_beyond_h * h,
-            x + rules.window_towards_h * h,
-        )
-    }
 }
 
 /// Running min / max / sum in the order of `Grid::{min, max, mean}`.
@@ -846,57 +824,4 @@ fn strip_finish(
         }
     };
     (m(&acc[1]), m(&acc[0]))
-}
-
-/// Worst values over the observers, as `calc::evaluate` forms them.
-fn worst_of(obs: &[ObserverResult]) -> Worst {
-    let mut w = Worst {
-        lav: f64::INFINITY,
-        lav_observer: 0,
-        uo: f64::INFINITY,
-        uo_observer: 0,
-        ul: None,
-        ul_observer: None,
-        ti: None,
-        ti_observer: None,
-    };
-    let mut ti_undefined = false;
-    for (i, o) in obs.iter().enumerate() {
-        if o.metrics.lav < w.lav {
-            w.lav = o.metrics.lav;
-            w.lav_observer = i;
-        }
-        if o.metrics.uo < w.uo {
-            w.uo = o.metrics.uo;
-            w.uo_observer = i;
-        }
-        if let Some(ul) = o.metrics.ul
-            && w.ul.is_none_or(|u| ul < u)
-        {
-            w.ul = Some(ul);
-            w.ul_observer = Some(i);
-        }
-        if let Some(t) = &o.ti {
-            match t.ti {
-                None => ti_undefined = true,
-                Some(v) => {
-                    if w.ti.is_none_or(|u| v > u) {
-                        w.ti = Some(v);
-                        w.ti_observer = Some(i);
-                    }
-                }
-            }
-        }
-    }
-    if ti_undefined {
-        w.ti = None;
-        w.ti_observer = None;
-    }
-    if !w.lav.is_finite() {
-        w.lav = 0.0;
-    }
-    if !w.uo.is_finite() {
-        w.uo = 0.0;
-    }
-    w
 }

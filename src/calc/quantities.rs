@@ -161,6 +161,156 @@ impl<'a> RowCalc<'a> {
         Some((k_lo, k_hi))
     }
 
+    /// Σ_k I·r for one row at road point (x, y) (`dy` = y − row y), per observer: the
+    /// luminance kernel of STANDARDS.md §2 before the 1/H² and the row factor. Luminaires k
+    /// run ascending over `k_lo..=k_hi` (the union of the observers' windows, `span[o]` each
+    /// observer's own, from [`RowCalc::luminance_spans`]); the intensity towards the point is
+    /// looked up once and shared by the observers, which differ only in β (`phi_a[o]` =
+    /// azimuth observer → point). `sum[o][0]` gets Σ I·r(α = 1°), `sum[o][1]` (only when
+    /// `REAL_ALPHA`) Σ I·r at the observer's real α `alpha[o]`. The one kernel of the
+    /// evaluator and the optimiser's scorer, so both give the same numbers bit for bit.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn luminance_sums<const REAL_ALPHA: bool>(
+        &self,
+        look: &RLookup<'_>,
+        x: f64,
+        dy: f64,
+        (k_lo, k_hi): (i64, i64),
+        span: &[(i64, i64)],
+        phi_a: &[f64],
+        alpha: &[f64],
+        sum: &mut [[f64; 2]],
+    ) {
+        let h = self.h;
+        let no = span.len();
+        for k in k_lo..=k_hi {
+            let dx = x - self.x(k);
+            let hd = (dx * dx + dy * dy).sqrt();
+            let tan_eps = hd / h;
+            if look.beyond(tan_eps) {
+                continue;
+            }
+            let phi = atan2_deg(dy, dx);
+            let tc = look.tan_cell(tan_eps);
+            let mut i = f64::NAN;
+            for o in 0..no {
+                if k < span[o].0 || k > span[o].1 {
+                    continue;
+                }
+                let beta = beta_from_azimuths(phi, phi_a[o]);
+                let r = look.r_in(&tc, beta);
+                let ra = if REAL_ALPHA {
+                    look.surface
+                        .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
+                } else {
+                    0.0
+                };
+                if r == 0.0 && ra == 0.0 {
+                    continue;
+                }
+                if i.is_nan() {
+                    i = self.intensity_plan([dx, dy, -h], hd, phi);
+                }
+                if r != 0.0 {
+                    sum[o][0] += i * r;
+                }
+                if REAL_ALPHA {
+                    sum[o][1] += i * ra;
+                }
+            }
+        }
+    }
+
+    /// Σ_k I·H/d³ of this row at road point (x, y) over the luminaires within the illuminance
+    /// window `illum_window_h`·H horizontal distance (STANDARDS.md §2, §4.4), before the row
+    /// factor; None when the whole row is out of reach.
+    #[inline(always)]
+    pub(crate) fn eh_sum(&self, rules: &crate::scheme::Rules, x: f64, y: f64) -> Option<f64> {
+        let h = self.h;
+        let reach = rules.illum_window_h * h;
+        let dy = y - self.y;
+        if dy.abs() > reach {
+            return None;
+        }
+        let reach2 = reach * reach;
+        let (k0, k1) = self.span(x - reach, x + reach);
+        let mut eh = 0.0;
+        for k in k0..=k1 {
+            let dx = x - self.x(k);
+            let hd2 = dx * dx + dy * dy;
+            if hd2 > reach2 {
+                continue;
+            }
+            let i = self.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
+            let d2 = hd2 + h * h;
+            eh += i * h / (d2 * d2.sqrt());
+        }
+        Some(eh)
+    }
+
+    /// The illuminance sums of this row at road point (x, y) (STANDARDS.md §2), before the
+    /// row factor: [Σ I·H/d³, Σ I·(1 + cos ε)/(4d²), Σ I·(|b| + b_x)/d'³, Σ I·(|b| − b_x)/d'³,
+    /// Σ I·max(b_x, 0)/d'³, Σ I·max(−b_x, 0)/d'³] with b the plan vector point → luminaire
+    /// foot and d' the distance from the point at `vertical_plane_height_m` (the E_sc sums
+    /// still lack their 1/π). The vertical-plane sums only when `vertical` (else 0). None when
+    /// the whole row is out of reach.
+    #[inline(always)]
+    pub(crate) fn illuminance_sums(
+        &self,
+        rules: &crate::scheme::Rules,
+        x: f64,
+        y: f64,
+        vertical: bool,
+    ) -> Option<[f64; 6]> {
+        let h = self.h;
+        let reach = rules.illum_window_h * h;
+        let dy = y - self.y;
+        if dy.abs() > reach {
+            return None;
+        }
+        let reach2 = reach * reach;
+        let (k0, k1) = self.span(x - reach, x + reach);
+        let hv = h - rules.vertical_plane_height_m;
+        let vertical = vertical && hv > 0.0;
+        let (mut eh, mut ehs, mut scp, mut scn, mut evp, mut evn) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        for k in k0..=k1 {
+            let dx = x - self.x(k);
+            let hd2 = dx * dx + dy * dy;
+            if hd2 > reach2 {
+                continue;
+            }
+            let hd = hd2.sqrt();
+            let phi = atan2_deg(dy, dx);
+            // ground point, and the point at the vertical-plane height
+            let (i, iv) = if vertical {
+                self.intensity_pair(dx, dy, hd, phi, -h, -hv)
+            } else {
+                (self.intensity_plan([dx, dy, -h], hd, phi), 0.0)
+            };
+            if i > 0.0 {
+                let d2 = hd2 + h * h;
+                let d = d2.sqrt();
+                eh += i * h / (d2 * d);
+                ehs += i * (1.0 + h / d) / (4.0 * d2);
+            }
+            if vertical && iv > 0.0 {
+                let d2 = hd2 + hv * hv;
+                let d3 = d2 * d2.sqrt();
+                let bx = -dx; // plan vector point → foot, x component
+                let bl = hd;
+                scp += iv * (bl + bx) / d3;
+                scn += iv * (bl - bx) / d3;
+                if bx > 0.0 {
+                    evp += iv * bx / d3;
+                } else {
+                    evn += iv * (-bx) / d3;
+                }
+            }
+        }
+        Some([eh, ehs, scp, scn, evp, evn])
+    }
+
     #[inline]
     pub fn x(&self, k: i64) -> f64 {
         self.spec.x_offset_m + k as f64 * self.spec.spacing_m
@@ -403,44 +553,16 @@ impl<'a> Calculator<'a> {
             for row in &self.rows {
                 let h = row.h;
                 let dy = y - row.y;
-                let Some((k_lo, k_hi)) = row.luminance_spans(rules, x, dy, obs, &mut span) else {
+                let Some(ks) = row.luminance_spans(rules, x, dy, obs, &mut span) else {
                     continue;
                 };
                 let inv_h2 = 1.0 / (h * h);
                 let mut sum = [[0.0f64; 2]; CHUNK];
-                for k in k_lo..=k_hi {
-                    let dx = x - row.x(k);
-                    let hd = (dx * dx + dy * dy).sqrt();
-                    let tan_eps = hd / h;
-                    if look.beyond(tan_eps) {
-                        continue;
-                    }
-                    let phi = atan2_deg(dy, dx);
-                    let tc = look.tan_cell(tan_eps);
-                    let mut i = f64::NAN;
-                    for o in 0..no {
-                        if k < span[o].0 || k > span[o].1 {
-                            continue;
-                        }
-                        let beta = beta_from_azimuths(phi, phi_a[o]);
-                        let r = look.r_in(&tc, beta);
-                        let ra = if real_alpha {
-                            look.surface
-                                .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
-                        } else {
-                            0.0
-                        };
-                        if r == 0.0 && ra == 0.0 {
-                            continue;
-                        }
-                        if i.is_nan() {
-                            i = row.intensity_plan([dx, dy, -h], hd, phi);
-                        }
-                        if r != 0.0 {
-                            sum[o][0] += i * r;
-                        }
-                        sum[o][1] += i * ra;
-                    }
+                let (sp, pa, al, sm) = (&span[..no], &phi_a[..no], &alpha[..no], &mut sum[..no]);
+                if real_alpha {
+                    row.luminance_sums::<true>(look, x, dy, ks, sp, pa, al, sm);
+                } else {
+                    row.luminance_sums::<false>(look, x, dy, ks, sp, pa, al, sm);
                 }
                 for o in 0..no {
                     acc[o][0] += sum[o][0] * inv_h2 * row.f_init;
@@ -466,55 +588,12 @@ impl<'a> Calculator<'a> {
     #[inline]
     pub fn illuminance(&self, x: f64, y: f64) -> PointIlluminance {
         let rules = &self.scheme.rules;
-        let zv = rules.vertical_plane_height_m;
         let mut out = PointIlluminance::default();
         for row in &self.rows {
-            let h = row.h;
-            let reach = rules.illum_window_h * h;
-            let dy = y - row.y;
-            if dy.abs() > reach {
+            let Some([eh, ehs, scp, scn, evp, evn]) = row.illuminance_sums(rules, x, y, true)
+            else {
                 continue;
-            }
-            let reach2 = reach * reach;
-            let (k0, k1) = row.span(x - reach, x + reach);
-            let hv = h - zv;
-            let (mut eh, mut ehs, mut scp, mut scn, mut evp, mut evn) =
-                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-            for k in k0..=k1 {
-                let dx = x - row.x(k);
-                let hd2 = dx * dx + dy * dy;
-                if hd2 > reach2 {
-                    continue;
-                }
-                let hd = hd2.sqrt();
-                let phi = atan2_deg(dy, dx);
-                // ground point, and the point at the vertical-plane height
-                let (i, iv) = if hv > 0.0 {
-                    row.intensity_pair(dx, dy, hd, phi, -h, -hv)
-                } else {
-                    (row.intensity_plan([dx, dy, -h], hd, phi), 0.0)
-                };
-                if i > 0.0 {
-                    let d2 = hd2 + h * h;
-                    let d = d2.sqrt();
-                    eh += i * h / (d2 * d);
-                    ehs += i * (1.0 + h / d) / (4.0 * d2);
-                }
-                // point at the vertical-plane height
-                if hv > 0.0 && iv > 0.0 {
-                    let d2 = hd2 + hv * hv;
-                    let d3 = d2 * d2.sqrt();
-                    let bx = -dx; // plan vector point → foot, x component
-                    let bl = hd;
-                    scp += iv * (bl + bx) / d3;
-                    scn += iv * (bl - bx) / d3;
-                    if bx > 0.0 {
-                        evp += iv * bx / d3;
-                    } else {
-                        evn += iv * (-bx) / d3;
-                    }
-                }
-            }
+            };
             let pi = std::f64::consts::PI;
             for (s, f) in [(0usize, row.f_init), (1usize, row.f_maint)] {
                 out.eh[s] += eh * f;
@@ -534,27 +613,10 @@ impl<'a> Calculator<'a> {
         let rules = &self.scheme.rules;
         let mut out = [0.0; 2];
         for row in &self.rows {
-            let h = row.h;
-            let reach = rules.illum_window_h * h;
-            let dy = y - row.y;
-            if dy.abs() > reach {
-                continue;
+            if let Some(eh) = row.eh_sum(rules, x, y) {
+                out[0] += eh * row.f_init;
+                out[1] += eh * row.f_maint;
             }
-            let reach2 = reach * reach;
-            let (k0, k1) = row.span(x - reach, x + reach);
-            let mut eh = 0.0;
-            for k in k0..=k1 {
-                let dx = x - row.x(k);
-                let hd2 = dx * dx + dy * dy;
-                if hd2 > reach2 {
-                    continue;
-                }
-                let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
-                let d2 = hd2 + h * h;
-                eh += i * h / (d2 * d2.sqrt());
-            }
-            out[0] += eh * row.f_init;
-            out[1] += eh * row.f_maint;
         }
         out
     }

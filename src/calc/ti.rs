@@ -1,7 +1,7 @@
 //! Threshold increment fTI with the moving observer (STANDARDS.md §4.6, §5).
 
 use crate::calc::frame::atan2_deg;
-use crate::calc::quantities::{Calculator, Observer};
+use crate::calc::quantities::{Calculator, Observer, RowCalc};
 use crate::scheme::{Screening, State, TiRules};
 
 /// Age factor of the veiling-luminance formula: 9.86·(1 + (A/66.4)⁴) (STANDARDS.md §5, [H]);
@@ -76,67 +76,105 @@ pub fn veiling_luminance(
     state: State,
     screened: &mut Vec<LuminaireRef>,
 ) -> (f64, usize) {
-    let sigma = obs.direction.sign();
-    let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
-    let s = [sigma * cd, 0.0, -sd];
+    let sight = Sight::new(obs.direction.sign(), rules);
     let k_age = age_factor(rules.age_years);
-    let tan_screen = rules.screen_angle_deg.to_radians().tan();
     let mut lv = 0.0;
     let mut counted = 0;
     for (ri, row) in calc.rows.iter().enumerate() {
-        let (lo, hi) = if sigma > 0.0 {
-            (obs.x, obs.x + rules.max_distance_m)
-        } else {
-            (obs.x - rules.max_distance_m, obs.x)
-        };
-        let (k0, k1) = row.span(lo, hi);
-        let f = row.factor(state);
-        let dz = row.h - obs.z;
-        let dy = row.y - obs.y;
-        let mut sum = 0.0;
-        for k in k0..=k1 {
-            let lx = row.x(k);
-            let ahead = sigma * (lx - obs.x);
-            if ahead <= 0.0 {
-                continue;
-            }
-            let dx = lx - obs.x;
-            let hidden = match rules.screening {
-                Screening::TransversePlane => dz > tan_screen * ahead,
-                Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
-            };
-            if hidden {
-                screened.push(LuminaireRef {
-                    row: ri,
-                    k,
-                    x: lx,
-                    y: row.y,
-                });
-                continue;
-            }
-            let w = [dx, dy, dz];
-            let d2 = dx * dx + dy * dy + dz * dz;
-            let d = d2.sqrt();
-            let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
-            let cx = w[1] * s[2] - w[2] * s[1];
-            let cy = w[2] * s[0] - w[0] * s[2];
-            let cz = w[0] * s[1] - w[1] * s[0];
-            let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
-            if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
-                continue;
-            }
-            let i = row.intensity_plan(
-                [-dx, -dy, -dz],
-                (dx * dx + dy * dy).sqrt(),
-                atan2_deg(-dy, -dx),
-            );
-            let e_eye = i * (dot / d) / d2;
-            sum += e_eye / (theta * theta);
-            counted += 1;
-        }
-        lv += k_age * sum * f;
+        let (sum, n) = row_veiling_sum(row, obs, &sight, rules, |k, x| {
+            screened.push(LuminaireRef {
+                row: ri,
+                k,
+                x,
+                y: row.y,
+            })
+        });
+        counted += n;
+        lv += k_age * sum * row.factor(state);
     }
     (lv, counted)
+}
+
+/// The eye's line of sight, shared by every row: unit vector `sight_down_deg` below the
+/// horizontal in the viewing direction σ (±1), and tan of the screening angle (STANDARDS.md
+/// §4.6).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Sight {
+    sigma: f64,
+    s: [f64; 3],
+    tan_screen: f64,
+}
+
+impl Sight {
+    pub(crate) fn new(sigma: f64, rules: &TiRules) -> Self {
+        let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
+        Self {
+            sigma,
+            s: [sigma * cd, 0.0, -sd],
+            tan_screen: rules.screen_angle_deg.to_radians().tan(),
+        }
+    }
+}
+
+/// Σ_k E_eye,k/θ_k² of one row for the eye at `eye` (STANDARDS.md §4.6, §5): luminaires ahead
+/// within `max_distance_m`, k ascending; screened ones are reported to `screened(k, x)` and
+/// skipped, θ outside [θ_min, θ_max] skipped. Returns the sum (before k_age and the row
+/// factor) and the number counted. The one kernel of the evaluator and the optimiser's scorer.
+#[inline(always)]
+pub(crate) fn row_veiling_sum(
+    row: &RowCalc<'_>,
+    eye: &Observer,
+    sight: &Sight,
+    rules: &TiRules,
+    mut screened: impl FnMut(i64, f64),
+) -> (f64, usize) {
+    let (sigma, s, tan_screen) = (sight.sigma, sight.s, sight.tan_screen);
+    let (lo, hi) = if sigma > 0.0 {
+        (eye.x, eye.x + rules.max_distance_m)
+    } else {
+        (eye.x - rules.max_distance_m, eye.x)
+    };
+    let (k0, k1) = row.span(lo, hi);
+    let dz = row.h - eye.z;
+    let dy = row.y - eye.y;
+    let mut sum = 0.0;
+    let mut counted = 0;
+    for k in k0..=k1 {
+        let lx = row.x(k);
+        let ahead = sigma * (lx - eye.x);
+        if ahead <= 0.0 {
+            continue;
+        }
+        let dx = lx - eye.x;
+        let hidden = match rules.screening {
+            Screening::TransversePlane => dz > tan_screen * ahead,
+            Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
+        };
+        if hidden {
+            screened(k, lx);
+            continue;
+        }
+        let w = [dx, dy, dz];
+        let d2 = dx * dx + dy * dy + dz * dz;
+        let d = d2.sqrt();
+        let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
+        let cx = w[1] * s[2] - w[2] * s[1];
+        let cy = w[2] * s[0] - w[0] * s[2];
+        let cz = w[0] * s[1] - w[1] * s[0];
+        let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
+        if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
+            continue;
+        }
+        let i = row.intensity_plan(
+            [-dx, -dy, -dz],
+            (dx * dx + dy * dy).sqrt(),
+            atan2_deg(-dy, -dx),
+        );
+        let e_eye = i * (dot / d) / d2;
+        sum += e_eye / (theta * theta);
+        counted += 1;
+    }
+    (sum, counted)
 }
 
 /// Where the moving TI observer goes.

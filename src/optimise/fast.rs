@@ -27,14 +27,14 @@
 use crate::calc::evaluate::worst_of;
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
-use crate::calc::quantities::{Calculator, RLookup, RowCalc, beta_from_azimuths};
-use crate::calc::ti::f_ti;
+use crate::calc::quantities::{Calculator, RLookup, RowCalc};
+use crate::calc::ti::{Sight, f_ti, row_veiling_sum};
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
     StripIlluminance, TiResult, Worst, age_factor, luminance_points_across, observers_of,
 };
 use crate::calc::{Grid, IlluminanceGrids};
-use crate::scheme::{Direction, Scheme, Screening, State, centred_points, illuminance_n_across};
+use crate::scheme::{Direction, Scheme, State, centred_points, illuminance_n_across};
 
 /// Which optional quantities are needed. Vertical-plane illuminances (E_sc, E_v) cost a
 /// second intensity look-up per luminaire and are only needed by classes with E_sc,min /
@@ -129,7 +129,7 @@ impl<'a> Raw<'a> {
             let ys = luminance_points_across(strip, rules);
             let (ny, no) = (ys.len(), observers.len());
             let mut lum = vec![0.0; xs.len() * ny * no * nr];
-            let mut sums = vec![0.0f64; no];
+            let mut sums = vec![[0.0f64; 2]; no];
             let mut span = vec![(0i64, -1i64); no];
             let mut phi_a = vec![0.0f64; no];
             for p in 0..xs.len() * ny {
@@ -140,39 +140,14 @@ impl<'a> Raw<'a> {
                 for (ri, row) in calc.rows.iter().enumerate() {
                     let h = row.h;
                     let dy = y - row.y;
-                    let Some((k_lo, k_hi)) =
-                        row.luminance_spans(rules, x, dy, &observers, &mut span)
-                    else {
+                    let Some(ks) = row.luminance_spans(rules, x, dy, &observers, &mut span) else {
                         continue;
                     };
                     let inv_h2 = 1.0 / (h * h);
-                    sums.fill(0.0);
-                    for k in k_lo..=k_hi {
-                        let dx = x - row.x(k);
-                        let hd = (dx * dx + dy * dy).sqrt();
-                        let tan_eps = hd / h;
-                        if look.beyond(tan_eps) {
-                            continue;
-                        }
-                        let phi = atan2_deg(dy, dx);
-                        let tc = look.tan_cell(tan_eps);
-                        let mut i = f64::NAN;
-                        for o in 0..no {
-                            if k < span[o].0 || k > span[o].1 {
-                                continue;
-                            }
-                            let r = look.r_in(&tc, beta_from_azimuths(phi, phi_a[o]));
-                            if r == 0.0 {
-                                continue;
-                            }
-                            if i.is_nan() {
-                                i = row.intensity_plan([dx, dy, -h], hd, phi);
-                            }
-                            sums[o] += i * r;
-                        }
-                    }
+                    sums.fill([0.0; 2]);
+                    row.luminance_sums::<false>(&look, x, dy, ks, &span, &phi_a, &[], &mut sums);
                     for o in 0..no {
-                        lum[(p * no + o) * nr + ri] = sums[o] * inv_h2;
+                        lum[(p * no + o) * nr + ri] = sums[o][0] * inv_h2;
                     }
                 }
             }
@@ -237,7 +212,7 @@ impl<'a> Raw<'a> {
                 for &x in &self.xs {
                     for &y in &ys {
                         for row in &self.calc.rows {
-                            v.push(eh_row(rules, row, x, y));
+                            v.push(row.eh_sum(rules, x, y).unwrap_or(0.0));
                         }
                     }
                 }
@@ -536,55 +511,15 @@ fn ti_raw(
     let npos = out.len() / nr.max(1);
     let sigma = obs.direction.sign();
     let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
-    let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
-    let s = [sigma * cd, 0.0, -sd];
+    let sight = Sight::new(sigma, rules);
     let k_age = age_factor(rules.age_years);
-    let tan_screen = rules.screen_angle_deg.to_radians().tan();
     for i in 0..npos {
-        let ex = first + sigma * step * i as f64;
+        let eye = Observer {
+            x: first + sigma * step * i as f64,
+            ..*obs
+        };
         for (ri, row) in rows.iter().enumerate() {
-            let (lo, hi) = if sigma > 0.0 {
-                (ex, ex + rules.max_distance_m)
-            } else {
-                (ex - rules.max_distance_m, ex)
-            };
-            let (k0, k1) = row.span(lo, hi);
-            let dz = row.h - obs.z;
-            let dy = row.y - obs.y;
-            let mut sum = 0.0;
-            for k in k0..=k1 {
-                let lx = row.x(k);
-                let ahead = sigma * (lx - ex);
-                if ahead <= 0.0 {
-                    continue;
-                }
-                let dx = lx - ex;
-                let hidden = match rules.screening {
-                    Screening::TransversePlane => dz > tan_screen * ahead,
-                    Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
-                };
-                if hidden {
-                    continue;
-                }
-                let w = [dx, dy, dz];
-                let d2 = dx * dx + dy * dy + dz * dz;
-                let d = d2.sqrt();
-                let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
-                let cx = w[1] * s[2] - w[2] * s[1];
-                let cy = w[2] * s[0] - w[0] * s[2];
-                let cz = w[0] * s[1] - w[1] * s[0];
-                let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
-                if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
-                    continue;
-                }
-                let iv = row.intensity_plan(
-                    [-dx, -dy, -dz],
-                    (dx * dx + dy * dy).sqrt(),
-                    atan2_deg(-dy, -dx),
-                );
-                let e_eye = iv * (dot / d) / d2;
-                sum += e_eye / (theta * theta);
-            }
+            let (sum, _) = row_veiling_sum(row, &eye, &sight, rules, |_, _| {});
             out[i * nr + ri] = k_age * sum;
         }
     }
@@ -623,31 +558,6 @@ fn ti_finish(raw: &[f64], npos: usize, factors: &[(f64, f64)], lav: f64, state: 
         state,
         positions: Vec::new(),
     }
-}
-
-/// Σ_k I·H/d³ of one row at (x, y) within the illuminance window (`Calculator::eh`).
-#[inline]
-fn eh_row(rules: &crate::scheme::Rules, row: &RowP<'_>, x: f64, y: f64) -> f64 {
-    let h = row.h;
-    let reach = rules.illum_window_h * h;
-    let dy = y - row.y;
-    if dy.abs() > reach {
-        return 0.0;
-    }
-    let reach2 = reach * reach;
-    let (k0, k1) = row.span(x - reach, x + reach);
-    let mut eh = 0.0;
-    for k in k0..=k1 {
-        let dx = x - row.x(k);
-        let hd2 = dx * dx + dy * dy;
-        if hd2 > reach2 {
-            continue;
-        }
-        let i = row.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
-        let d2 = hd2 + h * h;
-        eh += i * h / (d2 * d2.sqrt());
-    }
-    eh
 }
 
 /// EIR per edge and SR (STANDARDS.md §5) from the raw E_h sums, as `calc::evaluate` forms
@@ -710,58 +620,12 @@ fn strip_raw(
     vertical: bool,
 ) -> Vec<f64> {
     let rules = &scheme.rules;
-    let zv = rules.vertical_plane_height_m;
     let mut v = Vec::with_capacity(xs.len() * ys.len() * rows.len() * 6);
     for &x in xs {
         for &y in ys {
             for row in rows {
-                let h = row.h;
-                let reach = rules.illum_window_h * h;
-                let dy = y - row.y;
-                if dy.abs() > reach {
-                    v.extend_from_slice(&[0.0; 6]);
-                    continue;
-                }
-                let reach2 = reach * reach;
-                let (k0, k1) = row.span(x - reach, x + reach);
-                let hv = h - zv;
-                let (mut eh, mut ehs, mut scp, mut scn, mut evp, mut evn) =
-                    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-                for k in k0..=k1 {
-                    let dx = x - row.x(k);
-                    let hd2 = dx * dx + dy * dy;
-                    if hd2 > reach2 {
-                        continue;
-                    }
-                    let hd = hd2.sqrt();
-                    let phi = atan2_deg(dy, dx);
-                    // ground point, and the point at the vertical-plane height
-                    let (i, iv) = if vertical && hv > 0.0 {
-                        row.intensity_pair(dx, dy, hd, phi, -h, -hv)
-                    } else {
-                        (row.intensity_plan([dx, dy, -h], hd, phi), 0.0)
-                    };
-                    if i > 0.0 {
-                        let d2 = hd2 + h * h;
-                        let d = d2.sqrt();
-                        eh += i * h / (d2 * d);
-                        ehs += i * (1.0 + h / d) / (4.0 * d2);
-                    }
-                    if vertical && hv > 0.0 && iv > 0.0 {
-                        let d2 = hd2 + hv * hv;
-                        let d3 = d2 * d2.sqrt();
-                        let bx = -dx; // plan vector point → foot, x component
-                        let bl = hd;
-                        scp += iv * (bl + bx) / d3;
-                        scn += iv * (bl - bx) / d3;
-                        if bx > 0.0 {
-                            evp += iv * bx / d3;
-                        } else {
-                            evn += iv * (-bx) / d3;
-                        }
-                    }
-                }
-                v.extend_from_slice(&[eh, ehs, scp, scn, evp, evn]);
+                let q = row.illuminance_sums(rules, x, y, vertical);
+                v.extend_from_slice(&q.unwrap_or([0.0; 6]));
             }
         }
     }

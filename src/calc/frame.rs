@@ -37,40 +37,82 @@ const ATAN_EIGHTHS: [f64; 9] = [
     std::f64::consts::FRAC_PI_4,
 ];
 
-/// atan2(y, x) in degrees, (−180°, 180°], for the hot path: the ratio min/max is reduced by
-/// the nearest k/8 (atan(t) = atan(k/8) + atan(u), u = (t − k/8)/(1 + t·k/8), |u| ≤ 1/16)
-/// and atan(u) summed as its Taylor series to u¹³ (remainder < 1e-18·|u|). Agrees with
-/// `f64::atan2` to a few ulp; plain multiplications and additions only, so the result is the
-/// same on every machine and thread. Signed-zero corner cases go to `f64::atan2`.
+/// atan2(y, x) in degrees, (−180°, 180°], for the hot path: [`atan2_deg_lanes`] with one lane.
 #[inline(always)]
 pub fn atan2_deg(y: f64, x: f64) -> f64 {
-    let (ax, ay) = (x.abs(), y.abs());
-    if !(ax > 0.0 || ay > 0.0) || !ax.is_finite() || !ay.is_finite() {
-        return y.atan2(x).to_degrees();
+    atan2_deg_lanes([y], [x])[0]
+}
+
+/// atan2(yₗ, xₗ) in degrees, (−180°, 180°], for N independent lanes at once. With
+/// a = min(|x|, |y|), b = max(|x|, |y|), t = a/b and k = nearest integer to 8t:
+/// atan(t) = atan(k/8) + atan(u), u = (a − (k/8)·b)/(b + (k/8)·a), |u| ≤ 1/16, and atan(u)
+/// is its Taylor series to u¹³ (remainder < 1e-18·|u|) in Estrin's scheme; then the quadrant.
+///
+/// Why lanes: on this hot path the cost is the latency of that chain (two dependent
+/// divisions, the polynomial), not the number of operations; each step is written as a loop
+/// over the lanes, which the compiler turns into SSE2 vector operations (2 lanes per
+/// instruction, baseline x86-64), so 2 or 4 arc tangents cost little more than one.
+/// Every lane goes through the same IEEE operations whatever N, so a lane's value does not
+/// depend on N or on its neighbours (tested), on the machine or on the thread. Agrees with
+/// `f64::atan2` to a few ulp (tested). If any lane has a zero, infinite or NaN argument pair
+/// the lanes are done one by one, with `f64::atan2` for those.
+#[inline(always)]
+pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
+    let mut regular = true;
+    for l in 0..N {
+        let (ax, ay) = (x[l].abs(), y[l].abs());
+        regular &= (ax > 0.0 || ay > 0.0) & ax.is_finite() & ay.is_finite();
     }
-    let swap = ay > ax;
-    let t = if swap { ax / ay } else { ay / ax };
-    let k = (t * 8.0 + 0.5) as usize; // 0..=8
-    let c = k as f64 * 0.125;
-    let u = (t - c) / (1.0 + t * c);
-    let u2 = u * u;
-    let p = u
-        * (1.0
-            + u2 * (-1.0 / 3.0
-                + u2 * (1.0 / 5.0
-                    + u2 * (-1.0 / 7.0
-                        + u2 * (1.0 / 9.0 + u2 * (-1.0 / 11.0 + u2 * (1.0 / 13.0)))))));
-    let mut r = ATAN_EIGHTHS[k] + p;
-    if swap {
-        r = std::f64::consts::FRAC_PI_2 - r;
+    if !regular {
+        let mut r = [0.0; N];
+        for l in 0..N {
+            let (ax, ay) = (x[l].abs(), y[l].abs());
+            r[l] = if (ax > 0.0 || ay > 0.0) && ax.is_finite() && ay.is_finite() {
+                atan2_deg_lanes([y[l]], [x[l]])[0]
+            } else {
+                y[l].atan2(x[l]).to_degrees()
+            };
+        }
+        return r;
     }
-    if x < 0.0 {
-        r = std::f64::consts::PI - r;
+    let (mut a, mut b) = ([0.0; N], [0.0; N]);
+    for l in 0..N {
+        let (ax, ay) = (x[l].abs(), y[l].abs());
+        a[l] = ax.min(ay);
+        b[l] = ax.max(ay);
     }
-    if y.is_sign_negative() {
-        r = -r;
+    let (mut c, mut base) = ([0.0; N], [0.0; N]);
+    for l in 0..N {
+        let k = (a[l] / b[l] * 8.0 + 0.5) as i32; // 0..=8
+        c[l] = k as f64 * 0.125;
+        base[l] = ATAN_EIGHTHS[k as usize & 15];
     }
-    r.to_degrees()
+    let mut r = [0.0; N];
+    for l in 0..N {
+        let u = (a[l] - c[l] * b[l]) / (b[l] + c[l] * a[l]);
+        let z = u * u;
+        let z2 = z * z;
+        let z4 = z2 * z2;
+        let q = (1.0 + z * (-1.0 / 3.0))
+            + z2 * (1.0 / 5.0 + z * (-1.0 / 7.0))
+            + z4 * ((1.0 / 9.0 + z * (-1.0 / 11.0)) + z2 * (1.0 / 13.0));
+        r[l] = base[l] + u * q;
+    }
+    for l in 0..N {
+        let mut v = r[l];
+        v = if y[l].abs() > x[l].abs() {
+            std::f64::consts::FRAC_PI_2 - v
+        } else {
+            v
+        };
+        v = if x[l] < 0.0 {
+            std::f64::consts::PI - v
+        } else {
+            v
+        };
+        r[l] = v.copysign(y[l]).to_degrees();
+    }
+    r
 }
 
 /// The attitude of one luminaire row as three unit vectors (STANDARDS.md §1.2).
@@ -199,6 +241,26 @@ mod tests {
         }
         assert_eq!(atan2_deg(10.0, 10.0), 45.0);
         assert_eq!(atan2_deg(1.0, 0.0), 90.0);
+    }
+
+    /// A lane's value is the same whatever the number of lanes and the other lanes' values
+    /// (the kernels rely on it for results that do not depend on how luminaires are batched).
+    #[test]
+    fn lanes_agree_with_one_lane_bit_for_bit() {
+        let vals = [
+            -50.0, -30.5, -7.25, -1.0, -1e-9, 0.0, -0.0, 3e-12, 0.4, 1.0, 2.5, 9.0, 120.0,
+        ];
+        for &y in &vals {
+            for &x in &vals {
+                let one = atan2_deg(y, x);
+                for other in [(1.0, 2.0), (0.0, 0.0), (-3.0, f64::NAN)] {
+                    let two = atan2_deg_lanes([other.0, y], [other.1, x]);
+                    let four = atan2_deg_lanes([y, other.0, 7.0, -2.0], [x, other.1, -1.0, 5.0]);
+                    assert_eq!(two[1].to_bits(), one.to_bits(), "atan2({y}, {x})");
+                    assert_eq!(four[0].to_bits(), one.to_bits(), "atan2({y}, {x})");
+                }
+            }
+        }
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
-use crate::calc::frame::{Attitude, atan2_deg};
+use crate::calc::frame::{Attitude, atan2_deg, atan2_deg_lanes};
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
@@ -19,8 +19,9 @@ pub struct Observer {
 }
 
 /// The intensity look-up of [`crate::photometry::IntensityTable::intensity`] restated for
-/// the hot path: the same cells and the same bilinear formula (so the same numbers, checked by
-/// a test over every fixture file), but the C cell can be found once and reused for several γ
+/// the hot path: the same cells and the same bilinear formula, with the cell fractions formed
+/// by stored reciprocals instead of divisions (so the same numbers to a few ulp, checked by a
+/// test over every fixture file); the C cell can be found once and reused for several γ
 /// (the ground point and the 1.5 m point share their plan azimuth), and C is known to lie in
 /// [0°, 360°) already so no wrapping is needed (STANDARDS.md §3.2–§3.3).
 #[derive(Debug, Clone)]
@@ -28,8 +29,12 @@ pub(crate) struct ITable<'a> {
     c: &'a [f64],
     g: &'a [f64],
     cd: &'a [f64],
-    c_step: Option<f64>,
-    g_step: Option<f64>,
+    /// 1/step of an equidistant axis (cell index by one multiplication).
+    c_inv_step: Option<f64>,
+    g_inv_step: Option<f64>,
+    /// 1/(a[i+1] − a[i]) per cell: the fraction in a cell by one multiplication.
+    c_inv_gap: Vec<f64>,
+    g_inv_gap: Vec<f64>,
     /// Number of γ angles, first and last γ (hoisted out of [`ITable::at`]).
     ng: usize,
     g0: f64,
@@ -52,18 +57,27 @@ fn uniform_step(v: &[f64]) -> Option<f64> {
     ok.then_some(step)
 }
 
+/// 1/(a[i+1] − a[i]) for every cell of an ascending axis (one entry fewer than the axis).
+pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
+    axis.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect()
+}
+
+/// Cell i with axis[i] ≤ x < axis[i+1] (clamped to the last cell) and the fraction in it,
+/// with multiplications by the stored reciprocals instead of divisions: the divider is the
+/// scarcest unit on the hot path (one division or square root every ~4.5 cycles), and a
+/// reciprocal changes the fraction by an ulp at most. At a node the cell below may be
+/// chosen (fraction 1 − ulp instead of 0 in the cell above): the value differs by an ulp.
 #[inline(always)]
-fn locate_axis(axis: &[f64], step: Option<f64>, x: f64) -> (usize, f64) {
+fn locate_axis(axis: &[f64], inv_gap: &[f64], inv_step: Option<f64>, x: f64) -> (usize, f64) {
     let n = axis.len();
-    let i = match step {
-        Some(s) => (((x - axis[0]) / s) as usize).min(n - 2),
+    let i = match inv_step {
+        Some(s) => (((x - axis[0]) * s) as usize).min(n - 2),
         None => axis
             .partition_point(|&a| a <= x)
             .saturating_sub(1)
             .min(n - 2),
     };
-    let (a, b) = (axis[i], axis[i + 1]);
-    (i, ((x - a) / (b - a)).clamp(0.0, 1.0))
+    (i, ((x - axis[i]) * inv_gap[i]).clamp(0.0, 1.0))
 }
 
 #[inline(always)]
@@ -79,8 +93,14 @@ impl<'a> ITable<'a> {
             c,
             g,
             cd: t.values(),
-            c_step: uniform_step(c),
-            g_step: if g[0] == 0.0 { uniform_step(g) } else { None },
+            c_inv_step: uniform_step(c).map(|s| 1.0 / s),
+            g_inv_step: if g[0] == 0.0 {
+                uniform_step(g).map(|s| 1.0 / s)
+            } else {
+                None
+            },
+            c_inv_gap: inverse_gaps(c),
+            g_inv_gap: inverse_gaps(g),
             ng: g.len(),
             g0: g[0],
             gl: g[g.len() - 1],
@@ -90,7 +110,7 @@ impl<'a> ITable<'a> {
     /// C cell and fraction for C in [0°, 360°).
     #[inline(always)]
     pub fn c_cell(&self, c: f64) -> (usize, f64) {
-        locate_axis(self.c, self.c_step, c)
+        locate_axis(self.c, &self.c_inv_gap, self.c_inv_step, c)
     }
 
     /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
@@ -104,7 +124,12 @@ impl<'a> ITable<'a> {
         if ng == 1 {
             return lerp(self.cd[ic], self.cd[ic + 1], tc);
         }
-        let (ig, tg) = locate_axis(self.g, self.g_step, gamma.clamp(g0, gl));
+        let (ig, tg) = locate_axis(
+            self.g,
+            &self.g_inv_gap,
+            self.g_inv_step,
+            gamma.clamp(g0, gl),
+        );
         let b0 = ic * ng + ig;
         let b1 = b0 + ng;
         lerp(
@@ -183,42 +208,47 @@ impl<'a> RowCalc<'a> {
         sum: &mut [[f64; 2]],
     ) {
         let h = self.h;
+        let inv_h = 1.0 / h;
         let no = span.len();
-        for k in k_lo..=k_hi {
-            let dx = x - self.x(k);
-            let hd = (dx * dx + dy * dy).sqrt();
-            let tan_eps = hd / h;
-            if look.beyond(tan_eps) {
-                continue;
-            }
-            let phi = atan2_deg(dy, dx);
-            let tc = look.tan_cell(tan_eps);
-            let mut i = f64::NAN;
-            for o in 0..no {
-                if k < span[o].0 || k > span[o].1 {
+        let mut k = k_lo;
+        while k <= k_hi {
+            let blk = Block::new(self, x, dy, k, k_hi, h);
+            for j in 0..blk.n {
+                let (dx, hd, phi) = (blk.dx[j], blk.hd[j], blk.phi[j]);
+                let kj = k + j as i64;
+                let tan_eps = hd * inv_h;
+                if look.beyond(tan_eps) {
                     continue;
                 }
-                let beta = beta_from_azimuths(phi, phi_a[o]);
-                let r = look.r_in(&tc, beta);
-                let ra = if REAL_ALPHA {
-                    look.surface
-                        .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
-                } else {
-                    0.0
-                };
-                if r == 0.0 && ra == 0.0 {
-                    continue;
-                }
-                if i.is_nan() {
-                    i = self.intensity_plan([dx, dy, -h], hd, phi);
-                }
-                if r != 0.0 {
-                    sum[o][0] += i * r;
-                }
-                if REAL_ALPHA {
-                    sum[o][1] += i * ra;
+                let tc = look.tan_cell(tan_eps);
+                let mut i = f64::NAN;
+                for o in 0..no {
+                    if kj < span[o].0 || kj > span[o].1 {
+                        continue;
+                    }
+                    let beta = beta_from_azimuths(phi, phi_a[o]);
+                    let r = look.r_in(&tc, beta);
+                    let ra = if REAL_ALPHA {
+                        look.surface
+                            .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
+                    } else {
+                        0.0
+                    };
+                    if r == 0.0 && ra == 0.0 {
+                        continue;
+                    }
+                    if i.is_nan() {
+                        i = self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]);
+                    }
+                    if r != 0.0 {
+                        sum[o][0] += i * r;
+                    }
+                    if REAL_ALPHA {
+                        sum[o][1] += i * ra;
+                    }
                 }
             }
+            k += blk.n as i64;
         }
     }
 
@@ -236,15 +266,20 @@ impl<'a> RowCalc<'a> {
         let reach2 = reach * reach;
         let (k0, k1) = self.span(x - reach, x + reach);
         let mut eh = 0.0;
-        for k in k0..=k1 {
-            let dx = x - self.x(k);
-            let hd2 = dx * dx + dy * dy;
-            if hd2 > reach2 {
-                continue;
+        let mut k = k0;
+        while k <= k1 {
+            let blk = Block::new(self, x, dy, k, k1, h);
+            for j in 0..blk.n {
+                let dx = blk.dx[j];
+                let hd2 = dx * dx + dy * dy;
+                if hd2 > reach2 {
+                    continue;
+                }
+                let i = self.intensity_angles([dx, dy, -h], blk.phi[j], blk.gamma[j]);
+                let d2 = hd2 + h * h;
+                eh += i * h * (1.0 / (d2 * d2.sqrt()));
             }
-            let i = self.intensity_plan([dx, dy, -h], hd2.sqrt(), atan2_deg(dy, dx));
-            let d2 = hd2 + h * h;
-            eh += i * h / (d2 * d2.sqrt());
+            k += blk.n as i64;
         }
         Some(eh)
     }
@@ -281,30 +316,33 @@ impl<'a> RowCalc<'a> {
                 continue;
             }
             let hd = hd2.sqrt();
-            let phi = atan2_deg(dy, dx);
-            // ground point, and the point at the vertical-plane height
+            // plan azimuth, γ towards the ground point and towards the point at the
+            // vertical-plane height, in lanes (the fourth lane is unused)
+            let [phi, g, gv, _] = atan2_deg_lanes([dy, hd, hd, 1.0], [dx, h, hv, 1.0]);
             let (i, iv) = if vertical {
-                self.intensity_pair(dx, dy, hd, phi, -h, -hv)
+                self.intensity_pair_angles(dx, dy, phi, (-h, g), (-hv, gv))
             } else {
-                (self.intensity_plan([dx, dy, -h], hd, phi), 0.0)
+                (self.intensity_angles([dx, dy, -h], phi, g), 0.0)
             };
+            // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
             if i > 0.0 {
                 let d2 = hd2 + h * h;
                 let d = d2.sqrt();
-                eh += i * h / (d2 * d);
-                ehs += i * (1.0 + h / d) / (4.0 * d2);
+                let inv_d3 = 1.0 / (d2 * d);
+                eh += i * h * inv_d3;
+                ehs += i * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
             }
             if vertical && iv > 0.0 {
                 let d2 = hd2 + hv * hv;
-                let d3 = d2 * d2.sqrt();
+                let inv_d3 = 1.0 / (d2 * d2.sqrt());
                 let bx = -dx; // plan vector point → foot, x component
                 let bl = hd;
-                scp += iv * (bl + bx) / d3;
-                scn += iv * (bl - bx) / d3;
+                scp += iv * (bl + bx) * inv_d3;
+                scn += iv * (bl - bx) * inv_d3;
                 if bx > 0.0 {
-                    evp += iv * bx / d3;
+                    evp += iv * bx * inv_d3;
                 } else {
-                    evn += iv * (-bx) / d3;
+                    evn += iv * (-bx) * inv_d3;
                 }
             }
         }
@@ -337,26 +375,36 @@ impl<'a> RowCalc<'a> {
         }
     }
 
-    /// Rated intensities (cd) towards two points on the same vertical line (same plan
-    /// azimuth `phi_deg` and horizontal distance `hd`), `dz1`, `dz2` = point z − luminaire z.
+    /// [`RowCalc::intensity_plan`] with γ = atan2(hd, −v_z) already computed (`gamma_deg`,
+    /// used by untilted rows only): the kernels compute their arc tangents in lanes.
     #[inline(always)]
-    pub fn intensity_pair(
+    pub fn intensity_angles(&self, v: [f64; 3], phi_deg: f64, gamma_deg: f64) -> f64 {
+        if self.untilted {
+            self.itab.at(self.c_cell(phi_deg), gamma_deg)
+        } else {
+            self.intensity(v)
+        }
+    }
+
+    /// Rated intensities (cd) towards two points on the same vertical line (same plan
+    /// azimuth `phi_deg`), each given as (point z − luminaire z, γ towards it).
+    #[inline(always)]
+    pub fn intensity_pair_angles(
         &self,
         dx: f64,
         dy: f64,
-        hd: f64,
         phi_deg: f64,
-        dz1: f64,
-        dz2: f64,
+        p1: (f64, f64),
+        p2: (f64, f64),
     ) -> (f64, f64) {
         if self.untilted {
             let cc = self.c_cell(phi_deg);
-            (
-                self.itab.at(cc, atan2_deg(hd, -dz1)),
-                self.itab.at(cc, atan2_deg(hd, -dz2)),
-            )
+            (self.itab.at(cc, p1.1), self.itab.at(cc, p2.1))
         } else {
-            (self.intensity([dx, dy, dz1]), self.intensity([dx, dy, dz2]))
+            (
+                self.intensity([dx, dy, p1.0]),
+                self.intensity([dx, dy, p2.0]),
+            )
         }
     }
 
@@ -378,6 +426,54 @@ impl<'a> RowCalc<'a> {
             State::Initial => self.f_init,
             State::Maintained => self.f_maint,
         }
+    }
+}
+
+/// Up to [`Block::MAX`] consecutive luminaires of a row seen from one point: dx, horizontal
+/// distance and the two arc tangents every kernel needs (plan azimuth φ = atan2(dy, dx) and
+/// γ = atan2(hd, H) towards the road point), the arc tangents computed two luminaires at a
+/// time in four lanes ([`atan2_deg_lanes`]; a lane's value does not depend on its
+/// neighbours, so the values are those of one-by-one calls).
+struct Block {
+    n: usize,
+    dx: [f64; Block::MAX],
+    hd: [f64; Block::MAX],
+    phi: [f64; Block::MAX],
+    gamma: [f64; Block::MAX],
+}
+
+impl Block {
+    const MAX: usize = 16;
+
+    /// Luminaires k, k + 1, … (at most up to `k_end`) of `row` from point (x, row y + dy);
+    /// h = mounting height (γ towards the road point).
+    #[inline(always)]
+    fn new(row: &RowCalc<'_>, x: f64, dy: f64, k: i64, k_end: i64, h: f64) -> Self {
+        let n = ((k_end - k + 1).max(0) as usize).min(Self::MAX);
+        let mut b = Block {
+            n,
+            dx: [0.0; Self::MAX],
+            hd: [0.0; Self::MAX],
+            phi: [0.0; Self::MAX],
+            gamma: [0.0; Self::MAX],
+        };
+        for j in 0..n {
+            let dx = x - row.x(k + j as i64);
+            b.dx[j] = dx;
+            b.hd[j] = (dx * dx + dy * dy).sqrt();
+        }
+        let mut j = 0;
+        while j + 2 <= n {
+            let [p0, g0, p1, g1] =
+                atan2_deg_lanes([dy, b.hd[j], dy, b.hd[j + 1]], [b.dx[j], h, b.dx[j + 1], h]);
+            (b.phi[j], b.gamma[j], b.phi[j + 1], b.gamma[j + 1]) = (p0, g0, p1, g1);
+            j += 2;
+        }
+        if j < n {
+            let [p, g] = atan2_deg_lanes([dy, b.hd[j]], [b.dx[j], h]);
+            (b.phi[j], b.gamma[j]) = (p, g);
+        }
+        b
     }
 }
 
@@ -690,6 +786,8 @@ struct Bucket {
     first: f64,
     inv_w: f64,
     start: Vec<u16>,
+    /// 1/(axis[i+1] − axis[i]): fractions by multiplication (see `locate_axis`).
+    inv_gap: Vec<f64>,
 }
 
 impl Bucket {
@@ -720,6 +818,7 @@ impl Bucket {
             first: axis[0],
             inv_w: 1.0 / gap,
             start,
+            inv_gap: inverse_gaps(axis),
         })
     }
 
@@ -736,8 +835,7 @@ impl Bucket {
         while i + 2 < n && axis[i + 1] <= x {
             i += 1;
         }
-        let (a0, a1) = (axis[i], axis[i + 1]);
-        (i, ((x - a0) / (a1 - a0)).clamp(0.0, 1.0))
+        (i, ((x - axis[i]) * self.inv_gap[i]).clamp(0.0, 1.0))
     }
 }
 
@@ -819,7 +917,7 @@ impl<'s> RLookup<'s> {
         let r01 = r[it * nb + ib1];
         let r10 = r[(it + 1) * nb + ib];
         let r11 = r[(it + 1) * nb + ib1];
-        // Same weighted form as `surface::rtable::bilinear` (bit-identical results).
+        // Same weighted form as `surface::rtable::bilinear` (fractions by reciprocals: a few ulp).
         let a = r00 * (1.0 - fb) + r01 * fb;
         let c = r10 * (1.0 - fb) + r11 * fb;
         a * (1.0 - ft) + c * ft
@@ -854,8 +952,9 @@ mod tests {
     use super::*;
     use crate::surface::{RInterpolation, UndefinedCells, builtin_names};
 
-    /// The bucketed look-up must give exactly the values of `crate::surface` (same cell, same
-    /// formula) on nodes, between nodes, at the edges and beyond the table.
+    /// The bucketed look-up must give the values of `crate::surface` (same cell, same formula,
+    /// to a few ulp: reciprocals instead of divisions) on nodes, between nodes, at the edges
+    /// and beyond the table.
     #[test]
     fn fast_r_lookup_equals_surface_lookup() {
         for name in builtin_names() {
@@ -894,23 +993,32 @@ mod tests {
                 (90.0, 12.0 + 1e-9),
                 (10.0, 13.0),
             ]);
+            // The fractions are formed with stored reciprocals instead of divisions, so the
+            // values may differ by a few ulp of the largest r in the table, never more.
+            let r_max = t
+                .reference_plane()
+                .r
+                .iter()
+                .fold(0.0f64, |m, &v| m.max(v.abs()));
+            let tol = 8.0 * f64::EPSILON * r_max;
             for (b, te) in probes {
                 if !(0.0..=180.0).contains(&b) || te < 0.0 {
                     continue;
                 }
                 let want = s.r_with(b, te, &LookupOptions::default());
-                assert_eq!(
-                    look.r(b, te).to_bits(),
-                    want.to_bits(),
-                    "{name} β {b} tan ε {te}"
+                let got = look.r(b, te);
+                assert!(
+                    (got - want).abs() <= tol && (got == 0.0) == (want == 0.0),
+                    "{name} β {b} tan ε {te}: {got} vs {want}"
                 );
             }
         }
     }
 
-    /// The restated intensity look-up gives exactly `IntensityTable::intensity` for C in
-    /// [0°, 360°) and any γ, on every fixture photometry (fails if the model's interpolation
-    /// changes and this copy is not updated).
+    /// The restated intensity look-up gives `IntensityTable::intensity` (to a few ulp of the
+    /// peak: reciprocals instead of divisions) for C in [0°, 360°) and any γ, on every
+    /// fixture photometry (fails if the model's interpolation changes and this copy is not
+    /// updated).
     #[test]
     fn restated_intensity_lookup_equals_the_photometry_model() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
@@ -948,12 +1056,15 @@ mod tests {
             for _ in 0..3000 {
                 probes.push((360.0 * next(), 181.0 * next()));
             }
+            // reciprocals instead of divisions for the fractions: a few ulp of the peak at most
+            let i_max = p.table.values().iter().fold(0.0f64, |m, &v| m.max(v.abs()));
+            let tol = 8.0 * f64::EPSILON * i_max;
             for (c, g) in probes {
                 let want = p.intensity(c, g);
-                assert_eq!(
-                    it.at(it.c_cell(c), g).to_bits(),
-                    want.to_bits(),
-                    "{} C {c} γ {g}",
+                let got = it.at(it.c_cell(c), g);
+                assert!(
+                    (got - want).abs() <= tol,
+                    "{} C {c} γ {g}: {got} vs {want}",
                     p.meta.luminaire
                 );
             }

@@ -1,6 +1,6 @@
 //! Threshold increment fTI with the moving observer (STANDARDS.md §4.6, §5).
 
-use crate::calc::frame::atan2_deg;
+use crate::calc::frame::atan2_deg_lanes;
 use crate::calc::quantities::{Calculator, Observer, RowCalc};
 use crate::scheme::{Screening, State, TiRules};
 
@@ -161,17 +161,19 @@ pub(crate) fn row_veiling_sum(
         let cx = w[1] * s[2] - w[2] * s[1];
         let cy = w[2] * s[0] - w[0] * s[2];
         let cz = w[0] * s[1] - w[1] * s[0];
-        let theta = atan2_deg((cx * cx + cy * cy + cz * cz).sqrt(), dot);
+        // θ to the line of sight, and the luminaire's plan azimuth and γ towards the eye, in
+        // lanes (the fourth unused)
+        let hd = (dx * dx + dy * dy).sqrt();
+        let [theta, phi, gamma, _] = atan2_deg_lanes(
+            [(cx * cx + cy * cy + cz * cz).sqrt(), -dy, hd, 1.0],
+            [dot, -dx, dz, 1.0],
+        );
         if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
             continue;
         }
-        let i = row.intensity_plan(
-            [-dx, -dy, -dz],
-            (dx * dx + dy * dy).sqrt(),
-            atan2_deg(-dy, -dx),
-        );
-        let e_eye = i * (dot / d) / d2;
-        sum += e_eye / (theta * theta);
+        let i = row.intensity_angles([-dx, -dy, -dz], phi, gamma);
+        // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division
+        sum += i * dot / (d2 * d * (theta * theta));
         counted += 1;
     }
     (sum, counted)

@@ -453,7 +453,7 @@ fn b_cosine_emitter_r3() {
     assert!((m.uo - 0.3733).abs() < 0.005, "Uo(E) {}", m.uo);
     for (i, row) in B_E.iter().enumerate() {
         for (j, e) in row.iter().enumerate() {
-            let v = st.grids.eh.values[i][j];
+            let v = st.grids.eh.at(i, j);
             assert!(rel(v, *e) < 0.005, "E[{i}][{j}] = {v}, expected {e}");
         }
     }
@@ -471,7 +471,7 @@ fn b_cosine_emitter_r3() {
         assert!(rel(t, ti) < 0.10, "obs {o} TI {t}");
         for (i, row) in grid.iter().enumerate() {
             for (j, l) in row.iter().enumerate() {
-                let v = r.grid.values[i][j];
+                let v = r.grid.at(i, j);
                 assert!(rel(v, *l) < 0.02, "obs {o} L[{i}][{j}] = {v}, expected {l}");
             }
         }
@@ -590,11 +590,11 @@ fn informative_luminance_at_the_real_observation_angle() {
             for (j, &y) in o.grid.y.iter().enumerate() {
                 let hd = ((x - o.observer.x).powi(2) + (y - o.observer.y).powi(2)).sqrt();
                 let alpha = o.observer.z.atan2(hd).to_degrees().clamp(1.0, 2.0);
-                let want = o.grid.values[i][j] * alpha;
+                let want = o.grid.at(i, j) * alpha;
                 assert!(
-                    rel(ra.values[i][j], want) < 1e-12,
+                    rel(ra.at(i, j), want) < 1e-12,
                     "({x},{y}): {} vs {want}",
-                    ra.values[i][j]
+                    ra.at(i, j)
                 );
             }
         }

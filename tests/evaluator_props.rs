@@ -42,7 +42,7 @@ fn row(y: f64, s: f64, h: f64, tilt: f64, side: Side, ff: f64) -> RowSpec {
 }
 
 fn all_finite(ev: &Evaluation) -> bool {
-    let g = |g: &roadlux::calc::Grid| g.values.iter().flatten().all(|v| v.is_finite());
+    let g = |g: &roadlux::calc::Grid| g.values.iter().all(|v| v.is_finite());
     ev.carriageways.iter().all(|c| {
         c.worst.lav.is_finite()
             && c.worst.uo.is_finite()
@@ -136,8 +136,8 @@ proptest! {
             let ny = ga.y.len();
             for i in 0..ga.x.len() {
                 for j in 0..ny {
-                    prop_assert!(close(ga.values[i][j], gb.values[i][ny - 1 - j], 1e-9),
-                        "obs {} L[{}][{}] {} vs mirrored {}", o, i, j, ga.values[i][j], gb.values[i][ny - 1 - j]);
+                    prop_assert!(close(ga.at(i, j), gb.at(i, ny - 1 - j), 1e-9),
+                        "obs {} L[{}][{}] {} vs mirrored {}", o, i, j, ga.at(i, j), gb.at(i, ny - 1 - j));
                 }
             }
             let (ta, tb) = (ca.observers[o].ti.as_ref().unwrap(), cb.observers[1 - o].ti.as_ref().unwrap());
@@ -147,7 +147,7 @@ proptest! {
         let ny = ea.y.len();
         for i in 0..ea.x.len() {
             for j in 0..ny {
-                prop_assert!(close(ea.values[i][j], eb.values[i][ny - 1 - j], 1e-9));
+                prop_assert!(close(ea.at(i, j), eb.at(i, ny - 1 - j), 1e-9));
             }
         }
     }
@@ -158,10 +158,8 @@ proptest! {
         let a = evaluate(&scheme(7.0, 2, table("R3"), vec![row(y, s, h, 5.0, Side::PosY, ff)]), &Control::none()).unwrap();
         let b = evaluate(&scheme(7.0, 2, table("R3"), vec![row(y, s, h, 5.0, Side::PosY, 2.0 * ff)]), &Control::none()).unwrap();
         for (oa, ob) in a.carriageways[0].observers.iter().zip(&b.carriageways[0].observers) {
-            for (ra, rb) in oa.grid.values.iter().zip(&ob.grid.values) {
-                for (va, vb) in ra.iter().zip(rb) {
-                    prop_assert!(close(2.0 * va, *vb, 1e-12));
-                }
+            for (va, vb) in oa.grid.values.iter().zip(&ob.grid.values) {
+                prop_assert!(close(2.0 * va, *vb, 1e-12));
             }
             prop_assert!(close(oa.metrics.uo, ob.metrics.uo, 1e-12));
             let (ta, tb) = (oa.ti.as_ref().unwrap().ti.unwrap(), ob.ti.as_ref().unwrap().ti.unwrap());
@@ -184,14 +182,14 @@ proptest! {
             let (gb, gl, gr) = (&both.carriageways[0].observers[o].grid, &l.carriageways[0].observers[o].grid, &r.carriageways[0].observers[o].grid);
             for i in 0..gb.x.len() {
                 for j in 0..gb.y.len() {
-                    prop_assert!(close(gb.values[i][j], gl.values[i][j] + gr.values[i][j], 1e-12));
+                    prop_assert!(close(gb.at(i, j), gl.at(i, j) + gr.at(i, j), 1e-12));
                 }
             }
         }
         let (eb, el, er) = (&both.strips[0].grids.eh, &l.strips[0].grids.eh, &r.strips[0].grids.eh);
         for i in 0..eb.x.len() {
             for j in 0..eb.y.len() {
-                prop_assert!(close(eb.values[i][j], el.values[i][j] + er.values[i][j], 1e-12));
+                prop_assert!(close(eb.at(i, j), el.at(i, j) + er.at(i, j), 1e-12));
             }
         }
     }

@@ -800,9 +800,7 @@ fn grid_like(g: &Grid, v: &[[f64; 3]]) -> Grid {
     Grid {
         x: g.x.clone(),
         y: g.y.clone(),
-        values: (0..g.x.len())
-            .map(|i| (0..ny).map(|j| v[i * ny + j][2]).collect())
-            .collect(),
+        values: (0..g.x.len() * ny).map(|p| v[p][2]).collect(),
     }
 }
 
@@ -811,7 +809,7 @@ fn compare_grid(label: &str, engine: &Grid, rad: &[[f64; 3]]) -> f64 {
     let ny = engine.y.len();
     assert_eq!(rad.len(), engine.x.len() * ny, "{label}: point count");
     let mut worst: f64 = 0.0;
-    for (i, row) in engine.values.iter().enumerate() {
+    for (i, row) in engine.rows().enumerate() {
         for (j, e) in row.iter().enumerate() {
             let r = &rad[i * ny + j];
             // the points come back in the engine's order, at the engine's coordinates

@@ -307,12 +307,8 @@ fn to_grid(x: &[f64], y: &[f64], flat: &[f64], stride: usize, offset: usize) -> 
     Grid {
         x: x.to_vec(),
         y: y.to_vec(),
-        values: (0..x.len())
-            .map(|i| {
-                (0..ny)
-                    .map(|j| flat[(i * ny + j) * stride + offset])
-                    .collect()
-            })
+        values: (0..x.len() * ny)
+            .map(|p| flat[p * stride + offset])
             .collect(),
     }
 }
@@ -430,7 +426,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
             x: xs.clone(),
             y: ys.clone(),
-            values: pts.chunks(ny).map(|r| r.iter().map(f).collect()).collect(),
+            values: pts.iter().map(f).collect(),
         };
         let grids = IlluminanceGrids {
             eh: g(&|p| p.eh[1]),

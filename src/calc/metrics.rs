@@ -1,42 +1,46 @@
 //! Quality characteristics from grids (STANDARDS.md §5). Sequential reductions in a fixed
 //! order, so results are bit-identical whatever the thread count.
 
-/// A grid of values: `values[i][j]` at (x[i], y[j]).
+/// A grid of values: the value at (x[i], y[j]) is `values[i·ny + j]` ([`Grid::at`]), x-major.
+/// One flat vector, not one per x: an evaluation builds some 25 grids, and a vector per grid
+/// row was a tenth of the standard case's time in the allocator.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Grid {
     pub x: Vec<f64>,
     pub y: Vec<f64>,
-    pub values: Vec<Vec<f64>>,
+    pub values: Vec<f64>,
 }
 
 impl Grid {
+    /// The value at (x[i], y[j]).
+    #[inline]
+    pub fn at(&self, i: usize, j: usize) -> f64 {
+        self.values[i * self.y.len() + j]
+    }
+    /// The values at x[i], for every y (one slice per x, in x order).
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> + '_ {
+        self.values.chunks(self.y.len().max(1))
+    }
     /// Arithmetic mean over all points (0 for an empty grid).
     pub fn mean(&self) -> f64 {
         let (mut s, mut n) = (0.0, 0usize);
-        for row in &self.values {
-            for v in row {
-                s += v;
-                n += 1;
-            }
+        for v in &self.values {
+            s += v;
+            n += 1;
         }
         if n == 0 { 0.0 } else { s / n as f64 }
     }
     /// Minimum (0 for an empty grid).
     pub fn min(&self) -> f64 {
-        let m = self
-            .values
-            .iter()
-            .flatten()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
+        let m = self.values.iter().copied().fold(f64::INFINITY, f64::min);
         if m.is_finite() { m } else { 0.0 }
     }
     pub fn max(&self) -> f64 {
-        self.values.iter().flatten().copied().fold(0.0, f64::max)
+        self.values.iter().copied().fold(0.0, f64::max)
     }
     /// Column j (all x at y[j]).
     pub fn column(&self, j: usize) -> impl Iterator<Item = f64> + '_ {
-        self.values.iter().map(move |r| r[j])
+        self.rows().map(move |r| r[j])
     }
 }
 

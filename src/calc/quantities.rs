@@ -309,42 +309,56 @@ impl<'a> RowCalc<'a> {
         let hv = h - rules.vertical_plane_height_m;
         let vertical = vertical && hv > 0.0;
         let (mut eh, mut ehs, mut scp, mut scn, mut evp, mut evn) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        for k in k0..=k1 {
-            let dx = x - self.x(k);
-            let hd2 = dx * dx + dy * dy;
-            if hd2 > reach2 {
-                continue;
-            }
-            let hd = hd2.sqrt();
-            // plan azimuth, γ towards the ground point and towards the point at the
-            // vertical-plane height, in lanes (the fourth lane is unused)
-            let [phi, g, gv, _] = atan2_deg_lanes([dy, hd, hd, 1.0], [dx, h, hv, 1.0]);
-            let (i, iv) = if vertical {
-                self.intensity_pair_angles(dx, dy, phi, (-h, g), (-hv, gv))
-            } else {
-                (self.intensity_angles([dx, dy, -h], phi, g), 0.0)
-            };
-            // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
-            if i > 0.0 {
-                let d2 = hd2 + h * h;
-                let d = d2.sqrt();
-                let inv_d3 = 1.0 / (d2 * d);
-                eh += i * h * inv_d3;
-                ehs += i * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
-            }
-            if vertical && iv > 0.0 {
-                let d2 = hd2 + hv * hv;
-                let inv_d3 = 1.0 / (d2 * d2.sqrt());
-                let bx = -dx; // plan vector point → foot, x component
-                let bl = hd;
-                scp += iv * (bl + bx) * inv_d3;
-                scn += iv * (bl - bx) * inv_d3;
-                if bx > 0.0 {
-                    evp += iv * bx * inv_d3;
-                } else {
-                    evn += iv * (-bx) * inv_d3;
+        let mut k = k0;
+        while k <= k1 {
+            let blk = Block::new(self, x, dy, k, k1, h);
+            // γ towards the point at the vertical-plane height, two luminaires per call
+            let mut gvs = [0.0; Block::MAX];
+            if vertical {
+                let mut j = 0;
+                while j + 2 <= blk.n {
+                    [gvs[j], gvs[j + 1]] = atan2_deg_lanes([blk.hd[j], blk.hd[j + 1]], [hv, hv]);
+                    j += 2;
+                }
+                if j < blk.n {
+                    gvs[j] = atan2_deg_lanes([blk.hd[j]], [hv])[0];
                 }
             }
+            #[allow(clippy::needless_range_loop)] // j indexes several block arrays
+            for j in 0..blk.n {
+                let (dx, hd, phi) = (blk.dx[j], blk.hd[j], blk.phi[j]);
+                let hd2 = dx * dx + dy * dy;
+                if hd2 > reach2 {
+                    continue;
+                }
+                let (i, iv) = if vertical {
+                    self.intensity_pair_angles(dx, dy, phi, (-h, blk.gamma[j]), (-hv, gvs[j]))
+                } else {
+                    (self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]), 0.0)
+                };
+                // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
+                if i > 0.0 {
+                    let d2 = hd2 + h * h;
+                    let d = d2.sqrt();
+                    let inv_d3 = 1.0 / (d2 * d);
+                    eh += i * h * inv_d3;
+                    ehs += i * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
+                }
+                if vertical && iv > 0.0 {
+                    let d2 = hd2 + hv * hv;
+                    let inv_d3 = 1.0 / (d2 * d2.sqrt());
+                    let bx = -dx; // plan vector point → foot, x component
+                    let bl = hd;
+                    scp += iv * (bl + bx) * inv_d3;
+                    scn += iv * (bl - bx) * inv_d3;
+                    if bx > 0.0 {
+                        evp += iv * bx * inv_d3;
+                    } else {
+                        evn += iv * (-bx) * inv_d3;
+                    }
+                }
+            }
+            k += blk.n as i64;
         }
         Some([eh, ehs, scp, scn, evp, evn])
     }

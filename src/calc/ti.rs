@@ -139,42 +139,67 @@ pub(crate) fn row_veiling_sum(
     let dy = row.y - eye.y;
     let mut sum = 0.0;
     let mut counted = 0;
-    for k in k0..=k1 {
-        let lx = row.x(k);
-        let ahead = sigma * (lx - eye.x);
-        if ahead <= 0.0 {
-            continue;
+    // In blocks: first the luminaires ahead and not screened with their geometry, then the
+    // three arc tangents of two luminaires per call (six lanes), then the sums in k order.
+    const B: usize = 16;
+    let mut k = k0;
+    while k <= k1 {
+        let kn = ((k1 - k + 1) as usize).min(B);
+        let (mut m, mut dxs, mut dots, mut d2s, mut crs, mut hds) =
+            (0, [0.0; B], [0.0; B], [0.0; B], [0.0; B], [0.0; B]);
+        for kj in k..k + kn as i64 {
+            let lx = row.x(kj);
+            let ahead = sigma * (lx - eye.x);
+            if ahead <= 0.0 {
+                continue;
+            }
+            let dx = lx - eye.x;
+            let hidden = match rules.screening {
+                Screening::TransversePlane => dz > tan_screen * ahead,
+                Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
+            };
+            if hidden {
+                screened(kj, lx);
+                continue;
+            }
+            let w = [dx, dy, dz];
+            let cx = w[1] * s[2] - w[2] * s[1];
+            let cy = w[2] * s[0] - w[0] * s[2];
+            let cz = w[0] * s[1] - w[1] * s[0];
+            dxs[m] = dx;
+            d2s[m] = dx * dx + dy * dy + dz * dz;
+            dots[m] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
+            crs[m] = (cx * cx + cy * cy + cz * cz).sqrt();
+            hds[m] = (dx * dx + dy * dy).sqrt();
+            m += 1;
         }
-        let dx = lx - eye.x;
-        let hidden = match rules.screening {
-            Screening::TransversePlane => dz > tan_screen * ahead,
-            Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
-        };
-        if hidden {
-            screened(k, lx);
-            continue;
+        // θ to the line of sight, and the luminaire's plan azimuth and γ towards the eye
+        let (mut th, mut ph, mut ga) = ([0.0; B], [0.0; B], [0.0; B]);
+        let mut j = 0;
+        while j + 2 <= m {
+            let [t0, p0, g0, t1, p1, g1] = atan2_deg_lanes(
+                [crs[j], -dy, hds[j], crs[j + 1], -dy, hds[j + 1]],
+                [dots[j], -dxs[j], dz, dots[j + 1], -dxs[j + 1], dz],
+            );
+            (th[j], ph[j], ga[j], th[j + 1], ph[j + 1], ga[j + 1]) = (t0, p0, g0, t1, p1, g1);
+            j += 2;
         }
-        let w = [dx, dy, dz];
-        let d2 = dx * dx + dy * dy + dz * dz;
-        let d = d2.sqrt();
-        let dot = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
-        let cx = w[1] * s[2] - w[2] * s[1];
-        let cy = w[2] * s[0] - w[0] * s[2];
-        let cz = w[0] * s[1] - w[1] * s[0];
-        // θ to the line of sight, and the luminaire's plan azimuth and γ towards the eye, in
-        // lanes (the fourth unused)
-        let hd = (dx * dx + dy * dy).sqrt();
-        let [theta, phi, gamma, _] = atan2_deg_lanes(
-            [(cx * cx + cy * cy + cz * cz).sqrt(), -dy, hd, 1.0],
-            [dot, -dx, dz, 1.0],
-        );
-        if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
-            continue;
+        if j < m {
+            [th[j], ph[j], ga[j]] = atan2_deg_lanes([crs[j], -dy, hds[j]], [dots[j], -dxs[j], dz]);
         }
-        let i = row.intensity_angles([-dx, -dy, -dz], phi, gamma);
-        // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division
-        sum += i * dot / (d2 * d * (theta * theta));
-        counted += 1;
+        for j in 0..m {
+            let theta = th[j];
+            if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
+                continue;
+            }
+            let dx = dxs[j];
+            let i = row.intensity_angles([-dx, -dy, -dz], ph[j], ga[j]);
+            let d2 = d2s[j];
+            // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division
+            sum += i * dots[j] / (d2 * d2.sqrt() * (theta * theta));
+            counted += 1;
+        }
+        k += kn as i64;
     }
     (sum, counted)
 }

@@ -24,7 +24,7 @@ impl From<&Grid> for GridDto {
         GridDto {
             x: g.x.clone(),
             y: g.y.clone(),
-            values: g.values.clone(),
+            values: g.rows().map(<[f64]>::to_vec).collect(),
         }
     }
 }

@@ -669,3 +669,52 @@ fn real_luminaires_evaluate_with_their_street_side() {
         );
     }
 }
+
+/// The inner EIR strips of a two-lane road (width = lane width, 3 points across) share their
+/// points with the luminance grid, so the evaluator takes their E_h from the luminance pass.
+/// Ē_inside must still be exactly the mean of `Calculator::eh` over the strip's points, bit for
+/// bit: with the default windows (taken from the luminance pass) and with a luminance window
+/// shorter than the illuminance window (computed again), and for a staggered pair of rows.
+#[test]
+fn eir_inner_strips_equal_the_direct_illuminance() {
+    for towards in [5.0, 3.0] {
+        for staggered in [false, true] {
+            let rules = Rules {
+                window_towards_h: towards,
+                ..Rules::default()
+            };
+            let mut rows = vec![roadlux::scheme::RowSpec::new(cosine(), -0.5, 30.0, 10.0)];
+            if staggered {
+                let mut r = roadlux::scheme::RowSpec::new(cosine(), 7.5, 30.0, 9.0);
+                r.x_offset_m = 15.0;
+                r.maintenance_factor = 0.8;
+                rows.push(r);
+            }
+            let s = road(7.0, 2, table("R3"), rows, rules);
+            let ev = evaluate(&s, &Control::none()).unwrap();
+            let c = Calculator::new(&s);
+            let cw = &s.strips[ev.carriageways[0].strip];
+            let w = 3.5;
+            let n = illuminance_n_across(w, &s.rules);
+            assert_eq!(
+                n, s.rules.points_per_lane,
+                "the case must share the lane points"
+            );
+            let mean = |y0: f64| {
+                let (mut sum, mut count) = (0.0, 0);
+                for i in 0..s.field.n {
+                    for y in centred_points(y0, w, n) {
+                        sum += c.eh(s.field.x(i), y)[1];
+                        count += 1;
+                    }
+                }
+                sum / count as f64
+            };
+            let eir = &ev.carriageways[0].eir;
+            assert_eq!(eir.low_y.e_inside.to_bits(), mean(cw.y0).to_bits());
+            assert_eq!(eir.high_y.e_inside.to_bits(), mean(cw.y1 - w).to_bits());
+            assert_eq!(eir.low_y.e_outside.to_bits(), mean(cw.y0 - w).to_bits());
+            assert!(eir.low_y.e_inside > 0.0 && eir.high_y.e_inside > 0.0);
+        }
+    }
+}

@@ -335,14 +335,25 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         let ny = ys.len();
         let no = observers.len();
         let with_alpha = matches!(surface, Surface::Table(t) if t.planes().len() > 1);
-        // per point: for each observer [initial, maintained, maintained at real α]
-        let stride = 3 * no;
+        // EIR strips whose points are lane points (the inner strips of a two-lane road whose
+        // strip width is the lane width): their E_h comes from the luminance pass
+        let eir_ys = eir_points_across(strip, rules);
+        let eir_from_lum: Vec<Option<usize>> = eir_ys
+            .iter()
+            .map(|&y| ys.iter().position(|&v| v.to_bits() == y.to_bits()))
+            .collect();
+        let with_eh = eir_from_lum.iter().any(Option::is_some);
+        // per point: for each observer [initial, maintained, maintained at real α], then the
+        // maintained E_h
+        let stride = 3 * no + 1;
         let mut flat = vec![0.0; xs.len() * ny * stride];
         let look = RLookup::new(surface, calc.lookup);
         let per_point = no as f64 * calc.luminance_window_luminaires();
-        fill(&mut flat, stride.max(1), per_point, control, |p, out| {
+        fill(&mut flat, stride, per_point, control, |p, out| {
             let (x, y) = (xs[p / ny], ys[p % ny]);
-            calc.luminance_multi(&look, x, y, &observers, with_alpha, out);
+            let (lum, eh) = out.split_at_mut(3 * no);
+            let eh = with_eh.then_some(&mut eh[0]);
+            calc.luminance_multi(&look, x, y, &observers, with_alpha, lum, eh);
         });
         if control.cancelled() {
             return Err(Cancelled);
@@ -390,7 +401,13 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             });
         }
         let worst = worst_of(&results);
-        let eir = eir_of(scheme, &calc, si, strip, &xs, control)?;
+        let lum_eh = LumEh {
+            index: &eir_from_lum,
+            ny,
+            flat: &flat,
+            stride,
+        };
+        let eir = eir_of(scheme, &calc, si, strip, &xs, &eir_ys, lum_eh, control)?;
         carriageways.push(CarriagewayResult {
             strip: si,
             id: strip.id.clone(),
@@ -543,25 +560,47 @@ pub(crate) fn worst_of(obs: &[ObserverResult]) -> Worst {
     w
 }
 
+/// Points across the four EIR strips of a carriageway (STANDARDS.md §5): outside low, inside
+/// low, inside high, outside high, each of width min(`eir_max_width`, W/2) with the
+/// illuminance-grid rule for the number of points.
+pub(crate) fn eir_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
+    let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+    let n = illuminance_n_across(w, rules);
+    [strip.y0 - w, strip.y0, strip.y1 - w, strip.y1]
+        .iter()
+        .flat_map(|&y0| centred_points(y0, w, n))
+        .collect()
+}
+
+/// Maintained E_h at the luminance points, from the luminance pass: `index[q]` = the
+/// luminance column whose y is EIR point q's y (bit for bit), if any; values at
+/// `flat[(i·ny + j)·stride + stride − 1]`.
+#[derive(Clone, Copy)]
+struct LumEh<'a> {
+    index: &'a [Option<usize>],
+    ny: usize,
+    flat: &'a [f64],
+    stride: usize,
+}
+
 /// EIR per edge (STANDARDS.md §5): Ē of the strip just outside / just inside, each of width
-/// min(`eir_max_width`, W/2), on illuminance grids (same longitudinal points).
+/// min(`eir_max_width`, W/2), on illuminance grids (same longitudinal points). E_h at points
+/// that are luminance points is taken from the luminance pass (`lum`; the same number as
+/// [`Calculator::eh`] gives, from the same intensities).
+#[allow(clippy::too_many_arguments)]
 fn eir_of(
     scheme: &Scheme,
     calc: &Calculator<'_>,
     si: usize,
     strip: &Strip,
     xs: &[f64],
+    ys: &[f64],
+    lum: LumEh<'_>,
     control: &Control<'_>,
 ) -> Result<EirResult, Cancelled> {
     let rules = &scheme.rules;
     let w = rules.eir_max_width_m.min(strip.width() / 2.0);
-    let n = illuminance_n_across(w, rules);
-    // the four strips: outside low, inside low, inside high, outside high
-    let starts = [strip.y0 - w, strip.y0, strip.y1 - w, strip.y1];
-    let ys: Vec<f64> = starts
-        .iter()
-        .flat_map(|&y0| centred_points(y0, w, n))
-        .collect();
+    let n = ys.len() / 4;
     let per_strip = xs.len() * n;
     let mut vals = vec![0.0; 4 * per_strip];
     fill(
@@ -571,7 +610,11 @@ fn eir_of(
         control,
         |p, out| {
             let (s, q) = (p / per_strip, p % per_strip);
-            out[0] = calc.eh(xs[q / n], ys[s * n + q % n])[1];
+            let (i, a) = (q / n, s * n + q % n);
+            out[0] = match lum.index[a] {
+                Some(j) => lum.flat[(i * lum.ny + j) * lum.stride + lum.stride - 1],
+                None => calc.eh(xs[i], ys[a])[1],
+            };
         },
     );
     if control.cancelled() {

@@ -194,9 +194,14 @@ impl<'a> RowCalc<'a> {
     /// azimuth observer → point). `sum[o][0]` gets Σ I·r(α = 1°), `sum[o][1]` (only when
     /// `REAL_ALPHA`) Σ I·r at the observer's real α `alpha[o]`. The one kernel of the
     /// evaluator and the optimiser's scorer, so both give the same numbers bit for bit.
+    ///
+    /// With `EH`, `eh` also gets this row's [`RowCalc::eh_sum`] at the same point from the same
+    /// intensities (luminaires within horizontal distance √`reach2`): the same operations in
+    /// the same order, so the same number, when `k_lo..=k_hi` covers the illuminance window
+    /// (the caller checks). EIR strips whose points are the lane points use it.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(crate) fn luminance_sums<const REAL_ALPHA: bool>(
+    pub(crate) fn luminance_sums<const REAL_ALPHA: bool, const EH: bool>(
         &self,
         look: &RLookup<'_>,
         x: f64,
@@ -206,6 +211,7 @@ impl<'a> RowCalc<'a> {
         phi_a: &[f64],
         alpha: &[f64],
         sum: &mut [[f64; 2]],
+        (reach2, eh): (f64, &mut f64),
     ) {
         let h = self.h;
         let inv_h = 1.0 / h;
@@ -217,12 +223,18 @@ impl<'a> RowCalc<'a> {
                 let (dx, hd, phi) = (blk.dx[j], blk.hd[j], blk.phi[j]);
                 let kj = k + j as i64;
                 let tan_eps = hd * inv_h;
-                if look.beyond(tan_eps) {
+                let hd2 = dx * dx + dy * dy;
+                let in_reach = EH && hd2 <= reach2;
+                let beyond = look.beyond(tan_eps);
+                if beyond && !in_reach {
                     continue;
                 }
                 let tc = look.tan_cell(tan_eps);
                 let mut i = f64::NAN;
                 for o in 0..no {
+                    if beyond {
+                        break;
+                    }
                     if kj < span[o].0 || kj > span[o].1 {
                         continue;
                     }
@@ -246,6 +258,13 @@ impl<'a> RowCalc<'a> {
                     if REAL_ALPHA {
                         sum[o][1] += i * ra;
                     }
+                }
+                if in_reach {
+                    if i.is_nan() {
+                        i = self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]);
+                    }
+                    let d2 = hd2 + h * h;
+                    *eh += i * h * (1.0 / (d2 * d2.sqrt()));
                 }
             }
             k += blk.n as i64;
@@ -581,7 +600,15 @@ impl<'a> Calculator<'a> {
     pub fn luminance(&self, surface: &Surface, x: f64, y: f64, obs: &Observer) -> [f64; 2] {
         let look = RLookup::new(surface, self.lookup);
         let mut out = [0.0; 3];
-        self.luminance_multi(&look, x, y, std::slice::from_ref(obs), false, &mut out);
+        self.luminance_multi(
+            &look,
+            x,
+            y,
+            std::slice::from_ref(obs),
+            false,
+            &mut out,
+            None,
+        );
         [out[0], out[1]]
     }
 
@@ -635,6 +662,10 @@ impl<'a> Calculator<'a> {
     /// slots per observer: [initial, maintained, maintained at the real α] — the last only when
     /// `real_alpha` (else left untouched). Each observer's sum runs over its own window in the
     /// same order as a single-observer evaluation, so the values are the same bit for bit.
+    /// With `eh_out`, it also gets the maintained E_h at the point, the same number as
+    /// [`Calculator::eh`]`(x, y)[1]`, from the luminance pass's intensities where the
+    /// luminance window covers the illuminance window (the default rules), else computed.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn luminance_multi(
         &self,
         look: &RLookup<'_>,
@@ -643,6 +674,7 @@ impl<'a> Calculator<'a> {
         observers: &[Observer],
         real_alpha: bool,
         out: &mut [f64],
+        mut eh_out: Option<&mut f64>,
     ) {
         const CHUNK: usize = 16;
         let rules = &self.scheme.rules;
@@ -660,19 +692,47 @@ impl<'a> Calculator<'a> {
                     alpha[o] = atan2_deg(ob.z, (a[0] * a[0] + a[1] * a[1]).sqrt());
                 }
             }
+            // E_h only with the first chunk of observers
+            let mut eh_acc = if ci == 0 { eh_out.take() } else { None };
             for row in &self.rows {
                 let h = row.h;
                 let dy = y - row.y;
+                let reach = rules.illum_window_h * h;
+                let want_eh = eh_acc.is_some() && dy.abs() <= reach;
                 let Some(ks) = row.luminance_spans(rules, x, dy, obs, &mut span) else {
+                    if want_eh
+                        && let (Some(acc), Some(e)) = (eh_acc.as_mut(), row.eh_sum(rules, x, y))
+                    {
+                        **acc += e * row.f_maint;
+                    }
                     continue;
                 };
                 let inv_h2 = 1.0 / (h * h);
                 let mut sum = [[0.0f64; 2]; CHUNK];
                 let (sp, pa, al, sm) = (&span[..no], &phi_a[..no], &alpha[..no], &mut sum[..no]);
-                if real_alpha {
-                    row.luminance_sums::<true>(look, x, dy, ks, sp, pa, al, sm);
-                } else {
-                    row.luminance_sums::<false>(look, x, dy, ks, sp, pa, al, sm);
+                let (e_lo, e_hi) = row.span(x - reach, x + reach);
+                let covered = e_lo >= ks.0 && e_hi <= ks.1;
+                let mut eh = 0.0;
+                let e = (reach * reach, &mut eh);
+                match (real_alpha, want_eh && covered) {
+                    (true, true) => {
+                        row.luminance_sums::<true, true>(look, x, dy, ks, sp, pa, al, sm, e)
+                    }
+                    (true, false) => {
+                        row.luminance_sums::<true, false>(look, x, dy, ks, sp, pa, al, sm, e)
+                    }
+                    (false, true) => {
+                        row.luminance_sums::<false, true>(look, x, dy, ks, sp, pa, al, sm, e)
+                    }
+                    (false, false) => {
+                        row.luminance_sums::<false, false>(look, x, dy, ks, sp, pa, al, sm, e)
+                    }
+                }
+                if want_eh && let Some(acc) = eh_acc.as_mut() {
+                    if !covered {
+                        eh = row.eh_sum(rules, x, y).unwrap_or(0.0);
+                    }
+                    **acc += eh * row.f_maint;
                 }
                 for o in 0..no {
                     acc[o][0] += sum[o][0] * inv_h2 * row.f_init;

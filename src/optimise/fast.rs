@@ -145,7 +145,18 @@ impl<'a> Raw<'a> {
                     };
                     let inv_h2 = 1.0 / (h * h);
                     sums.fill([0.0; 2]);
-                    row.luminance_sums::<false>(&look, x, dy, ks, &span, &phi_a, &[], &mut sums);
+                    let none = (0.0, &mut 0.0);
+                    row.luminance_sums::<false, false>(
+                        &look,
+                        x,
+                        dy,
+                        ks,
+                        &span,
+                        &phi_a,
+                        &[],
+                        &mut sums,
+                        none,
+                    );
                     for o in 0..no {
                         lum[(p * no + o) * nr + ri] = sums[o][0] * inv_h2;
                     }

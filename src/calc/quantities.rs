@@ -476,6 +476,7 @@ struct Block {
 }
 
 impl Block {
+    /// Typical windows hold 3–9 luminaires; longer ones take several blocks.
     const MAX: usize = 16;
 
     /// Luminaires k, k + 1, … (at most up to `k_end`) of `row` from point (x, row y + dy);

@@ -553,8 +553,8 @@ impl Scheme {
 /// Index range k0..=k1 of the luminaires of `r` with x in [lo, hi] (index arithmetic, no scan).
 pub fn k_span(r: &RowSpec, lo: f64, hi: f64) -> (i64, i64) {
     let s = r.spacing_m;
-    let mut k0 = ((lo - r.x_offset_m) / s).ceil();
-    let mut k1 = ((hi - r.x_offset_m) / s).floor();
+    let mut k0 = ceil_fast((lo - r.x_offset_m) / s);
+    let mut k1 = floor_fast((hi - r.x_offset_m) / s);
     if let Some((a, b)) = r.k_range {
         k0 = k0.max(a as f64);
         k1 = k1.min(b as f64);
@@ -563,6 +563,27 @@ pub fn k_span(r: &RowSpec, lo: f64, hi: f64) -> (i64, i64) {
     let k0 = k0.clamp(-1e15, 1e15) as i64;
     let k1 = k1.clamp(-1e15, 1e15) as i64;
     (k0, k1)
+}
+
+/// `v.floor()` without the libm call (baseline x86-64 has no rounding instruction and this
+/// runs for every calculation point): exact for |v| < 2⁵², the library otherwise.
+#[inline(always)]
+fn floor_fast(v: f64) -> f64 {
+    if !(v.abs() < 4.0e15) {
+        return v.floor();
+    }
+    let t = v as i64 as f64;
+    if t > v { t - 1.0 } else { t }
+}
+
+/// `v.ceil()` without the libm call, as [`floor_fast`].
+#[inline(always)]
+fn ceil_fast(v: f64) -> f64 {
+    if !(v.abs() < 4.0e15) {
+        return v.ceil();
+    }
+    let t = v as i64 as f64;
+    if t < v { t + 1.0 } else { t }
 }
 
 fn check_row(
@@ -798,6 +819,49 @@ fn expand(
                 v.push(right(c2.y1 - a.overhang_m, 0.0));
             }
             v
+        }
+    }
+}
+
+#[cfg(test)]
+mod rounding_tests {
+    use super::{ceil_fast, floor_fast};
+
+    #[test]
+    fn fast_floor_and_ceil_equal_the_library() {
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.0,
+            -1.0,
+            2.999999999999999,
+            -2.000000000000001,
+            1e15,
+            -1e15,
+            4.5e15,
+            -7e18,
+            1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            1e-320,
+        ];
+        let mut seed = 7u64;
+        for _ in 0..100_000 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            vals.push(((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e3);
+        }
+        for v in vals {
+            let (f, c) = (floor_fast(v), ceil_fast(v));
+            assert!(
+                f == v.floor() || (f.is_nan() && v.is_nan()),
+                "floor {v}: {f}"
+            );
+            assert!(c == v.ceil() || (c.is_nan() && v.is_nan()), "ceil {v}: {c}");
         }
     }
 }

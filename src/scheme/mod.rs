@@ -569,7 +569,7 @@ pub fn k_span(r: &RowSpec, lo: f64, hi: f64) -> (i64, i64) {
 /// runs for every calculation point): exact for |v| < 2⁵², the library otherwise.
 #[inline(always)]
 fn floor_fast(v: f64) -> f64 {
-    if !(v.abs() < 4.0e15) {
+    if v.is_nan() || v.abs() >= 4.0e15 {
         return v.floor();
     }
     let t = v as i64 as f64;
@@ -579,7 +579,7 @@ fn floor_fast(v: f64) -> f64 {
 /// `v.ceil()` without the libm call, as [`floor_fast`].
 #[inline(always)]
 fn ceil_fast(v: f64) -> f64 {
-    if !(v.abs() < 4.0e15) {
+    if v.is_nan() || v.abs() >= 4.0e15 {
         return v.ceil();
     }
     let t = v as i64 as f64;

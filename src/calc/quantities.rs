@@ -271,6 +271,60 @@ impl<'a> RowCalc<'a> {
         }
     }
 
+    /// One row's part of [`Calculator::luminance_multi`] at road point `(x, y)`: the observers'
+    /// windows into `span` and their Σ I·r into `sum` ([`RowCalc::luminance_sums`]; returns
+    /// false, `sum` untouched, when the lateral window excludes the row); with `want_eh` also
+    /// this row's [`RowCalc::eh_sum`] at the point (None when out of reach), from the
+    /// luminance pass's intensities when its window covers the illuminance window, else
+    /// computed — the same number either way. `angles` = (φ_a per observer, real α per
+    /// observer, whether to sum at the real α).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(crate) fn luminance_row(
+        &self,
+        look: &RLookup<'_>,
+        rules: &crate::scheme::Rules,
+        (x, y): (f64, f64),
+        obs: &[Observer],
+        span: &mut [(i64, i64)],
+        (phi_a, alpha, real_alpha): (&[f64], &[f64], bool),
+        sum: &mut [[f64; 2]],
+        want_eh: bool,
+    ) -> (bool, Option<f64>) {
+        let h = self.h;
+        let dy = y - self.y;
+        let reach = rules.illum_window_h * h;
+        let want_eh = want_eh && dy.abs() <= reach;
+        let Some(ks) = self.luminance_spans(rules, x, dy, obs, span) else {
+            return (false, want_eh.then(|| self.eh_sum(rules, x, y)).flatten());
+        };
+        let no = obs.len();
+        let (e_lo, e_hi) = self.span(x - reach, x + reach);
+        let covered = e_lo >= ks.0 && e_hi <= ks.1;
+        let mut eh = 0.0;
+        let e = (reach * reach, &mut eh);
+        let (sp, pa) = (&span[..no], &phi_a[..no]);
+        let al: &[f64] = if real_alpha { &alpha[..no] } else { &[] };
+        match (real_alpha, want_eh && covered) {
+            (true, true) => self.luminance_sums::<true, true>(look, x, dy, ks, sp, pa, al, sum, e),
+            (true, false) => {
+                self.luminance_sums::<true, false>(look, x, dy, ks, sp, pa, al, sum, e)
+            }
+            (false, true) => {
+                self.luminance_sums::<false, true>(look, x, dy, ks, sp, pa, al, sum, e)
+            }
+            (false, false) => {
+                self.luminance_sums::<false, false>(look, x, dy, ks, sp, pa, al, sum, e)
+            }
+        }
+        let eh = match (want_eh, covered) {
+            (false, _) => None,
+            (true, true) => Some(eh),
+            (true, false) => self.eh_sum(rules, x, y),
+        };
+        (true, eh)
+    }
+
     /// Σ_k I·H/d³ of this row at road point (x, y) over the luminaires within the illuminance
     /// window `illum_window_h`·H horizontal distance (STANDARDS.md §2, §4.4), before the row
     /// factor; None when the whole row is out of reach.
@@ -696,45 +750,24 @@ impl<'a> Calculator<'a> {
             // E_h only with the first chunk of observers
             let mut eh_acc = if ci == 0 { eh_out.take() } else { None };
             for row in &self.rows {
-                let h = row.h;
-                let dy = y - row.y;
-                let reach = rules.illum_window_h * h;
-                let want_eh = eh_acc.is_some() && dy.abs() <= reach;
-                let Some(ks) = row.luminance_spans(rules, x, dy, obs, &mut span) else {
-                    if want_eh
-                        && let (Some(acc), Some(e)) = (eh_acc.as_mut(), row.eh_sum(rules, x, y))
-                    {
-                        **acc += e * row.f_maint;
-                    }
-                    continue;
-                };
-                let inv_h2 = 1.0 / (h * h);
                 let mut sum = [[0.0f64; 2]; CHUNK];
-                let (sp, pa, al, sm) = (&span[..no], &phi_a[..no], &alpha[..no], &mut sum[..no]);
-                let (e_lo, e_hi) = row.span(x - reach, x + reach);
-                let covered = e_lo >= ks.0 && e_hi <= ks.1;
-                let mut eh = 0.0;
-                let e = (reach * reach, &mut eh);
-                match (real_alpha, want_eh && covered) {
-                    (true, true) => {
-                        row.luminance_sums::<true, true>(look, x, dy, ks, sp, pa, al, sm, e)
-                    }
-                    (true, false) => {
-                        row.luminance_sums::<true, false>(look, x, dy, ks, sp, pa, al, sm, e)
-                    }
-                    (false, true) => {
-                        row.luminance_sums::<false, true>(look, x, dy, ks, sp, pa, al, sm, e)
-                    }
-                    (false, false) => {
-                        row.luminance_sums::<false, false>(look, x, dy, ks, sp, pa, al, sm, e)
-                    }
+                let (lum, eh) = row.luminance_row(
+                    look,
+                    rules,
+                    (x, y),
+                    obs,
+                    &mut span,
+                    (&phi_a, &alpha, real_alpha),
+                    &mut sum[..no],
+                    eh_acc.is_some(),
+                );
+                if let (Some(acc), Some(e)) = (eh_acc.as_mut(), eh) {
+                    **acc += e * row.f_maint;
                 }
-                if want_eh && let Some(acc) = eh_acc.as_mut() {
-                    if !covered {
-                        eh = row.eh_sum(rules, x, y).unwrap_or(0.0);
-                    }
-                    **acc += eh * row.f_maint;
+                if !lum {
+                    continue;
                 }
+                let inv_h2 = 1.0 / (row.h * row.h);
                 for o in 0..no {
                     acc[o][0] += sum[o][0] * inv_h2 * row.f_init;
                     acc[o][1] += sum[o][0] * inv_h2 * row.f_maint;

@@ -24,6 +24,7 @@
 //! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
 //! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
+use crate::calc::evaluate::eir_points_across;
 use crate::calc::evaluate::worst_of;
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
@@ -80,6 +81,12 @@ struct CwRaw {
     ny: usize,
     /// `[(p·no + o)·nr + r]` = Σ_k I·r · (1/H²) of row r.
     lum: Vec<f64>,
+    /// Per EIR point across (the carriageway's four strips, `eir_points_across`): the lane
+    /// column with the same y, whose E_h raw sums are in `eh` (see `calc::evaluate`).
+    eir_from_lum: Vec<Option<usize>>,
+    /// `[p·nr + r]` = Σ_k I·H/d³ of row r at lane point p (empty when no EIR point is a lane
+    /// point).
+    eh: Vec<f64>,
 }
 
 /// The rest of a carriageway: TI and EIR raw sums.
@@ -129,6 +136,12 @@ impl<'a> Raw<'a> {
             let ys = luminance_points_across(strip, rules);
             let (ny, no) = (ys.len(), observers.len());
             let mut lum = vec![0.0; xs.len() * ny * no * nr];
+            let eir_from_lum: Vec<Option<usize>> = eir_points_across(strip, rules)
+                .iter()
+                .map(|&y| ys.iter().position(|&v| v.to_bits() == y.to_bits()))
+                .collect();
+            let with_eh = eir_from_lum.iter().any(Option::is_some);
+            let mut eh = vec![0.0; if with_eh { xs.len() * ny * nr } else { 0 }];
             let mut sums = vec![[0.0f64; 2]; no];
             let mut span = vec![(0i64, -1i64); no];
             let mut phi_a = vec![0.0f64; no];
@@ -138,25 +151,24 @@ impl<'a> Raw<'a> {
                     phi_a[o] = atan2_deg(y - ob.y, x - ob.x);
                 }
                 for (ri, row) in calc.rows.iter().enumerate() {
-                    let h = row.h;
-                    let dy = y - row.y;
-                    let Some(ks) = row.luminance_spans(rules, x, dy, &observers, &mut span) else {
-                        continue;
-                    };
-                    let inv_h2 = 1.0 / (h * h);
                     sums.fill([0.0; 2]);
-                    let none = (0.0, &mut 0.0);
-                    row.luminance_sums::<false, false>(
+                    let (computed, e) = row.luminance_row(
                         &look,
-                        x,
-                        dy,
-                        ks,
-                        &span,
-                        &phi_a,
-                        &[],
+                        rules,
+                        (x, y),
+                        &observers,
+                        &mut span,
+                        (&phi_a, &[], false),
                         &mut sums,
-                        none,
+                        with_eh,
                     );
+                    if with_eh {
+                        eh[p * nr + ri] = e.unwrap_or(0.0);
+                    }
+                    if !computed {
+                        continue;
+                    }
+                    let inv_h2 = 1.0 / (row.h * row.h);
                     for o in 0..no {
                         lum[(p * no + o) * nr + ri] = sums[o][0] * inv_h2;
                     }
@@ -167,6 +179,8 @@ impl<'a> Raw<'a> {
                 observers,
                 ny,
                 lum,
+                eir_from_lum,
+                eh,
             });
         }
         Raw {
@@ -217,13 +231,19 @@ impl<'a> Raw<'a> {
             };
             let w = rules.eir_max_width_m.min(strip.width() / 2.0);
             let n = illuminance_n_across(w, rules);
-            let eir_at = |y0: f64| -> Vec<f64> {
-                let ys = centred_points(y0, w, n);
+            let eir_ys = eir_points_across(strip, rules);
+            // strip s (0 low out, 1 low in, 2 high in, 3 high out), as `calc::evaluate` forms
+            // it: points x-major, E_h from the luminance pass where the point is a lane point
+            let eir_at = |s: usize| -> Vec<f64> {
                 let mut v = Vec::with_capacity(self.xs.len() * n * nr);
-                for &x in &self.xs {
-                    for &y in &ys {
-                        for row in &self.calc.rows {
-                            v.push(row.eh_sum(rules, x, y).unwrap_or(0.0));
+                for (i, &x) in self.xs.iter().enumerate() {
+                    let across = cw.eir_from_lum[s * n..(s + 1) * n].iter();
+                    for (&y, lane) in eir_ys[s * n..(s + 1) * n].iter().zip(across) {
+                        for (ri, row) in self.calc.rows.iter().enumerate() {
+                            v.push(match lane {
+                                Some(j) => cw.eh[(i * cw.ny + j) * nr + ri],
+                                None => row.eh_sum(rules, x, y).unwrap_or(0.0),
+                            });
                         }
                     }
                 }
@@ -232,12 +252,7 @@ impl<'a> Raw<'a> {
             cws.push(CwRest {
                 ti,
                 npos,
-                eir: [
-                    eir_at(strip.y0 - w),
-                    eir_at(strip.y0),
-                    eir_at(strip.y1 - w),
-                    eir_at(strip.y1),
-                ],
+                eir: [eir_at(0), eir_at(1), eir_at(2), eir_at(3)],
                 eir_w: w,
             });
         }

@@ -83,16 +83,19 @@ fn bench(c: &mut Criterion) {
     let cs = contribution_count(&standard);
     let cl = contribution_count(&long);
     eprintln!(
-        "standard: {} contributions (L {}, E {}, EIR {}, TI {}); long road: {} (L {}, E {}, EIR {}, TI {})",
+        "standard: {} contributions (L {}, E {}, EIR {} of which {} shared with L, TI {}); \
+         long road: {} (L {}, E {}, EIR {} of which {} shared, TI {})",
         cs.total(),
         cs.luminance,
         cs.illuminance,
         cs.eir,
+        cs.eir_shared,
         cs.ti,
         cl.total(),
         cl.luminance,
         cl.illuminance,
         cl.eir,
+        cl.eir_shared,
         cl.ti
     );
     let one = rayon::ThreadPoolBuilder::new()
@@ -109,8 +112,10 @@ fn bench(c: &mut Criterion) {
     };
     if let (Some(a), Some(b)) = (best(&standard, 500), best(&long, 1)) {
         eprintln!(
-            "on-CPU, 1 thread: standard {a:.1} µs/evaluation = {:.1} ns/contribution; long road {:.1} ms = {:.1} ns/contribution",
+            "on-CPU, 1 thread: standard {a:.1} µs/evaluation = {:.1} ns/contribution \
+             ({:.1} ns per one computed); long road {:.1} ms = {:.1} ns/contribution",
             a * 1000.0 / cs.total() as f64,
+            a * 1000.0 / (cs.total() - cs.eir_shared) as f64,
             b / 1000.0,
             b * 1000.0 / cl.total() as f64
         );

@@ -264,9 +264,10 @@ pub fn luminance_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
     v
 }
 
-/// Below this many luminaire·point contributions (≈ 100 ns each) a loop runs sequentially:
+/// Below this many luminaire·point contributions (≈ 50–100 ns each) a loop runs sequentially:
 /// waking the pool's threads and joining them costs more than the work saved (measured on the
-/// standard benchmark case, whose loops are all smaller: 1 thread ≈ 200 µs, 2 threads ≈ 240 µs).
+/// standard benchmark case, whose loops are all smaller: with the pool, 2 threads were slower
+/// than 1).
 const PARALLEL_MIN_CONTRIBUTIONS: f64 = 4096.0;
 
 /// Fill `out` in chunks of `stride` (one chunk per calculation point) with `f(point, chunk)`:
@@ -665,6 +666,9 @@ pub struct Contributions {
     pub illuminance: usize,
     /// EIR strips (E_h only).
     pub eir: usize,
+    /// Of `eir`: those at lane points, whose intensities the luminance pass has already looked
+    /// up (E_h taken from it with the default windows, not computed again).
+    pub eir_shared: usize,
     /// TI: positions × luminaires ahead within the distance limit.
     pub ti: usize,
 }
@@ -741,12 +745,14 @@ pub fn contribution_count(scheme: &Scheme) -> Contributions {
                 }
             }
         }
-        let w = rules.eir_max_width_m.min(strip.width() / 2.0);
-        let n = illuminance_n_across(w, rules);
-        for y0 in [strip.y0 - w, strip.y0, strip.y1 - w, strip.y1] {
+        let lane_ys = luminance_points_across(strip, rules);
+        for y in eir_points_across(strip, rules) {
+            let shared = lane_ys.iter().any(|v| v.to_bits() == y.to_bits());
             for &x in &xs {
-                for y in centred_points(y0, w, n) {
-                    c.eir += radial(x, y);
+                let n = radial(x, y);
+                c.eir += n;
+                if shared {
+                    c.eir_shared += n;
                 }
             }
         }

@@ -41,6 +41,8 @@ fn bench(c: &mut Criterion) {
                 Needs {
                     vertical: false,
                     ti: true,
+                    // the footways: no class, not lit areas of D_P
+                    skip_strips: 0b101,
                 },
             )
         })

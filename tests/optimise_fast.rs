@@ -81,3 +81,43 @@ fn raw_sums_finished_with_other_flux_factors_equal_full_evaluation() {
         same(&full, &raw.finish(&factors_of(&sf)));
     }
 }
+
+/// Strips without a class that are not lit areas of D_P are skipped by the scorer: the plan
+/// marks the two footways of the standard case (not with `EnergyAreas::All`), and with them
+/// skipped everything compliance and energy read — the carriageway, its EIR, luminance, TI —
+/// is still the full evaluation's, bit for bit, while the footways come out NaN.
+#[test]
+fn unclassed_strips_are_skipped_and_nothing_read_changes() {
+    use roadlux::optimise::{EnergyAreas, Request, Spacing, Values, plan};
+    let mut req = Request {
+        base: support::standard("M4"),
+        spacing: Spacing::Values(Values::List(vec![30.0])),
+        ..Request::default()
+    };
+    let needs = plan(&req).unwrap().needs();
+    assert_eq!(needs.skip_strips, 0b101, "footways 0 and 2 have no class");
+    req.energy.areas = EnergyAreas::All;
+    assert_eq!(plan(&req).unwrap().needs().skip_strips, 0);
+
+    let sc = scheme(support::standard("M4"));
+    let full = calc::evaluate(&sc, &Control::none()).unwrap();
+    let fast = evaluate_metrics(&sc, needs);
+    let (a, b) = (&full.carriageways[0], &fast.carriageways[0]);
+    assert_eq!(a.worst, b.worst);
+    assert_eq!(a.eir, b.eir);
+    // the carriageway's own illuminance (D_P reads its Ē); E_sc/E_v are not needed by M4
+    for (m, n) in [
+        (&full.strips[1].metrics, &fast.strips[1].metrics),
+        (
+            &full.strips[1].metrics_initial,
+            &fast.strips[1].metrics_initial,
+        ),
+    ] {
+        assert_eq!((m.eav, m.emin, m.emax, m.uo), (n.eav, n.emin, n.emax, n.uo));
+        assert_eq!((m.ehs_av, m.ehs_min), (n.ehs_av, n.ehs_min));
+        assert!(n.esc_min.is_nan() && !needs.vertical);
+    }
+    for i in [0, 2] {
+        assert!(fast.strips[i].metrics.eav.is_nan() && !full.strips[i].metrics.eav.is_nan());
+    }
+}

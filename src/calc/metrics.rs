@@ -133,6 +133,27 @@ fn mean_min(v: impl Iterator<Item = f64>) -> (f64, f64) {
 }
 
 impl IlluminanceMetrics {
+    /// Every figure NaN: a strip whose illuminance was not computed (the optimiser's scorer
+    /// skips strips nothing reads).
+    pub fn nan() -> Self {
+        let n = f64::NAN;
+        Self {
+            eav: n,
+            emin: n,
+            emax: n,
+            uo: n,
+            ehs_av: n,
+            ehs_min: n,
+            ehs_uo: n,
+            esc_min_facing_pos_x: n,
+            esc_min_facing_neg_x: n,
+            esc_min: n,
+            ev_min_facing_pos_x: n,
+            ev_min_facing_neg_x: n,
+            ev_min: n,
+        }
+    }
+
     /// Figures straight from the point values (grid order), state `s` (0 initial,
     /// 1 maintained) — the same numbers as [`IlluminanceGrids::metrics`] on the grids.
     pub fn of_points(pts: &[crate::calc::PointIlluminance], s: usize) -> Self {

@@ -45,6 +45,16 @@ use crate::scheme::{Direction, Scheme, State, centred_points, illuminance_n_acro
 pub struct Needs {
     pub vertical: bool,
     pub ti: bool,
+    /// Strips (bit i = strip i, the first 64) whose illuminance grid nothing reads: no class
+    /// and not a lit area of the energy indicators. Their metrics come out NaN.
+    pub skip_strips: u64,
+}
+
+impl Needs {
+    /// True when strip `i`'s illuminance is not needed.
+    pub fn skips_strip(&self, i: usize) -> bool {
+        i < 64 && self.skip_strips & (1 << i) != 0
+    }
 }
 
 impl Default for Needs {
@@ -52,6 +62,7 @@ impl Default for Needs {
         Self {
             vertical: true,
             ti: true,
+            skip_strips: 0,
         }
     }
 }
@@ -259,7 +270,11 @@ impl<'a> Raw<'a> {
         let strips = scheme
             .strips
             .iter()
-            .map(|strip| {
+            .enumerate()
+            .map(|(si, strip)| {
+                if self.needs.skips_strip(si) {
+                    return Vec::new();
+                }
                 let ys = centred_points(
                     strip.y0,
                     strip.width(),
@@ -380,8 +395,11 @@ impl<'a> Raw<'a> {
         let mut strips = Vec::new();
         if let Some(rest) = &self.rest {
             for (si, strip) in scheme.strips.iter().enumerate() {
-                let (metrics, metrics_initial) =
-                    strip_finish(&rest.strips[si], nr, factors, self.needs.vertical);
+                let (metrics, metrics_initial) = if self.needs.skips_strip(si) {
+                    (IlluminanceMetrics::nan(), IlluminanceMetrics::nan())
+                } else {
+                    strip_finish(&rest.strips[si], nr, factors, self.needs.vertical)
+                };
                 strips.push(StripIlluminance {
                     strip: si,
                     id: strip.id.clone(),

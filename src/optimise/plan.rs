@@ -355,6 +355,7 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
     let mut needs = Needs {
         vertical: false,
         ti: false,
+        skip_strips: 0,
     };
     if ps.is_empty() {
         // the first combination must be a valid scheme with resolvable classes
@@ -404,6 +405,15 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
                     "no strip has a lighting class: nothing to check the layouts against",
                 ),
                 Ok(classes) => {
+                    // strips without a class are read by nothing unless every strip is a
+                    // lit area of the energy indicators
+                    if req.energy.areas != super::EnergyAreas::All {
+                        for si in 0..scheme.strips.len().min(64) {
+                            if !classes.iter().any(|rc| rc.strip == si) {
+                                needs.skip_strips |= 1 << si;
+                            }
+                        }
+                    }
                     for rc in &classes {
                         for cr in &rc.class.criteria {
                             match cr.metric {
@@ -434,6 +444,11 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
 }
 
 impl Plan {
+    /// What the grid-free scorer computes for this plan's layouts (from the classes).
+    pub fn needs(&self) -> Needs {
+        self.needs
+    }
+
     /// Decode combination `index` (mixed radix, fastest first: flux factor, spacing,
     /// arrangement, photometry, tilt, row y, overhang, height).
     pub fn combination(&self, index: u64) -> Combination {

@@ -6,6 +6,7 @@
 //! minima) run sequentially afterwards. Results are therefore bit-identical whatever the
 //! thread count.
 
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
@@ -303,11 +304,11 @@ fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
     }
 }
 
-fn to_grid(x: &[f64], y: &[f64], flat: &[f64], stride: usize, offset: usize) -> Grid {
+fn to_grid(x: &Arc<[f64]>, y: &Arc<[f64]>, flat: &[f64], stride: usize, offset: usize) -> Grid {
     let ny = y.len();
     Grid {
-        x: x.to_vec(),
-        y: y.to_vec(),
+        x: x.clone(),
+        y: y.clone(),
         values: (0..x.len() * ny)
             .map(|p| flat[p * stride + offset])
             .collect(),
@@ -321,6 +322,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
     let rules = &scheme.rules;
     let field = scheme.field;
     let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+    let xs_shared: Arc<[f64]> = xs.as_slice().into();
     let ref_row = &scheme.rows[rules.reference_row];
     let ti_step = rules.ti.step_m.unwrap_or(field.d);
     let ti_positions = rules.ti.positions.unwrap_or(field.n);
@@ -360,10 +362,12 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             return Err(Cancelled);
         }
         let mut results = Vec::with_capacity(no);
+        let ys_shared: Arc<[f64]> = ys.as_slice().into();
         for (o, obs) in observers.iter().enumerate() {
-            let grid = to_grid(&xs, &ys, &flat, stride, 3 * o + 1);
-            let grid_initial = to_grid(&xs, &ys, &flat, stride, 3 * o);
-            let grid_real_alpha = with_alpha.then(|| to_grid(&xs, &ys, &flat, stride, 3 * o + 2));
+            let grid = to_grid(&xs_shared, &ys_shared, &flat, stride, 3 * o + 1);
+            let grid_initial = to_grid(&xs_shared, &ys_shared, &flat, stride, 3 * o);
+            let grid_real_alpha =
+                with_alpha.then(|| to_grid(&xs_shared, &ys_shared, &flat, stride, 3 * o + 2));
             let ul_col = obs
                 .lane
                 .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
@@ -441,9 +445,10 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         if control.cancelled() {
             return Err(Cancelled);
         }
+        let ys_shared: Arc<[f64]> = ys.as_slice().into();
         let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
-            x: xs.clone(),
-            y: ys.clone(),
+            x: xs_shared.clone(),
+            y: ys_shared.clone(),
             values: pts.iter().map(f).collect(),
         };
         let grids = IlluminanceGrids {

@@ -4,10 +4,11 @@
 /// A grid of values: the value at (x[i], y[j]) is `values[i·ny + j]` ([`Grid::at`]), x-major.
 /// One flat vector, not one per x: an evaluation builds some 25 grids, and a vector per grid
 /// row was a tenth of the standard case's time in the allocator.
+/// The coordinate vectors are shared between the grids of one area (`Arc`), not copied.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Grid {
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
+    pub x: std::sync::Arc<[f64]>,
+    pub y: std::sync::Arc<[f64]>,
     pub values: Vec<f64>,
 }
 

@@ -22,8 +22,8 @@ pub struct GridDto {
 impl From<&Grid> for GridDto {
     fn from(g: &Grid) -> Self {
         GridDto {
-            x: g.x.clone(),
-            y: g.y.clone(),
+            x: g.x.to_vec(),
+            y: g.y.to_vec(),
             values: g.rows().map(<[f64]>::to_vec).collect(),
         }
     }

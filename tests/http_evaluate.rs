@@ -28,6 +28,7 @@ fn check_grid(g: &serde_json::Value) {
 #[tokio::test]
 async fn examples_evaluate_and_meet_their_classes() {
     let s = Server::start();
+    let mut ti_checked = 0;
     for name in EXAMPLES {
         let r = s
             .post_json("/v1/evaluate", &example(name))
@@ -59,6 +60,37 @@ async fn examples_evaluate_and_meet_their_classes() {
                     // Observers stand 60 m before the field, eyes 1.5 m high (EN 13201-3).
                     assert_eq!(o["position"][2], 1.5);
                     check_grid(&o["grid"]);
+                    // The moving TI observer: one entry per position (N of the grid by
+                    // default), eyes at 1.5 m in the observer's lane, the worst of them is
+                    // the observer's fTI, and luminaires close ahead are screened.
+                    let n = l["observers"][0]["grid"]["x"].as_array().unwrap().len();
+                    if o["ti"].is_null() {
+                        assert!(o["ti_positions"].is_null(), "{name}: positions without TI");
+                        continue;
+                    }
+                    ti_checked += 1;
+                    let ps = o["ti_positions"].as_array().expect("ti_positions");
+                    assert_eq!(ps.len(), n, "{name}: TI positions");
+                    let worst = ps
+                        .iter()
+                        .filter_map(|p| p["ti"].as_f64())
+                        .fold(0.0, f64::max);
+                    assert_eq!(
+                        Some(worst),
+                        o["ti"].as_f64(),
+                        "{name}: fTI = worst position"
+                    );
+                    for p in ps {
+                        assert_eq!(
+                            (&p["eye"][1], &p["eye"][2]),
+                            (&o["position"][1], &o["position"][2])
+                        );
+                        assert!(p["counted"].as_u64().unwrap() > 0);
+                    }
+                    assert!(
+                        ps.iter()
+                            .any(|p| !p["screened"].as_array().unwrap().is_empty())
+                    );
                 }
             }
             if a["class"].is_string() {
@@ -78,6 +110,7 @@ async fn examples_evaluate_and_meet_their_classes() {
         assert!(v["conventions"]["rules"]["window_beyond"].is_number());
         assert!(v["conventions"]["field"]["n"].as_u64().unwrap() >= 10);
     }
+    assert!(ti_checked >= 4, "the M-class examples report TI positions");
 }
 
 #[tokio::test]

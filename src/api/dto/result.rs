@@ -53,9 +53,40 @@ pub struct ObserverResultDto {
     pub lv: Option<f64>,
     /// Average luminance with MF = 1 (initial), cd/m².
     pub lav_initial: f64,
+    /// Every position of the moving TI observer in this observer's lane (EN 13201-3; first
+    /// position 2.75·(H − 1.5) m before the field, steps of D), with L_v, fTI and the
+    /// luminaires the screen hid; absent when TI is not calculated.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ti_positions: Option<Vec<TiPositionDto>>,
     /// Luminance grid, cd/m² (maintained; omitted with `include_grids: false`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridDto>,
+}
+
+/// One position of the moving TI observer (STANDARDS.md §4.6).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct TiPositionDto {
+    /// Eye position [x, y, z], m.
+    pub eye: [f64; 3],
+    /// Veiling luminance L_v at this position, cd/m² (TI state: initial by default).
+    pub lv: f64,
+    /// fTI at this position, %; null when undefined (L̄ = 0 with L_v > 0).
+    pub ti: Option<f64>,
+    /// Luminaires counted: ahead, within the distance limit, not screened, θ in range.
+    pub counted: usize,
+    /// Luminaires ahead within the distance limit hidden by the screening angle.
+    pub screened: Vec<ScreenedLuminaireDto>,
+}
+
+/// A luminaire hidden from the TI observer by the screen.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ScreenedLuminaireDto {
+    /// Index of the row in `rows` (after expanding arrangements) and of the luminaire within it.
+    pub row: usize,
+    pub k: i64,
+    /// Light-centre position along and across the road, m.
+    pub x: f64,
+    pub y: f64,
 }
 
 /// EIR at one edge of a carriageway.
@@ -312,6 +343,27 @@ pub fn from_evaluation(
                 ti: o.ti.as_ref().and_then(|t| t.ti),
                 lv: o.ti.as_ref().map(|t| t.lv),
                 lav_initial: o.metrics_initial.lav,
+                ti_positions: o.ti.as_ref().map(|t| {
+                    t.positions
+                        .iter()
+                        .map(|p| TiPositionDto {
+                            eye: [p.x, p.y, p.z],
+                            lv: p.lv,
+                            ti: p.ti,
+                            counted: p.counted,
+                            screened: p
+                                .screened
+                                .iter()
+                                .map(|l| ScreenedLuminaireDto {
+                                    row: l.row,
+                                    k: l.k,
+                                    x: l.x,
+                                    y: l.y,
+                                })
+                                .collect(),
+                        })
+                        .collect()
+                }),
                 grid: include_grids.then(|| GridDto::from(&o.grid)),
             })
             .collect();

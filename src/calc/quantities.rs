@@ -196,9 +196,9 @@ impl<'a> RowCalc<'a> {
     /// evaluator and the optimiser's scorer, so both give the same numbers bit for bit.
     ///
     /// With `EH`, `eh` also gets this row's [`RowCalc::eh_sum`] at the same point from the same
-    /// intensities (luminaires within horizontal distance √`reach2`): the same operations in
-    /// the same order, so the same number, when `k_lo..=k_hi` covers the illuminance window
-    /// (the caller checks). EIR strips whose points are the lane points use it.
+    /// intensities (luminaires k in `eh_sum`'s span `(e_lo, e_hi)` within horizontal distance
+    /// √`reach2`): the same luminaires, operations and order, so the same number, when
+    /// `k_lo..=k_hi` covers that span (the caller checks). EIR strips whose points are the lane points use it.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(crate) fn luminance_sums<const REAL_ALPHA: bool, const EH: bool>(
@@ -211,7 +211,7 @@ impl<'a> RowCalc<'a> {
         phi_a: &[f64],
         alpha: &[f64],
         sum: &mut [[f64; 2]],
-        (reach2, eh): (f64, &mut f64),
+        (reach2, (e_lo, e_hi), eh): (f64, (i64, i64), &mut f64),
     ) {
         let h = self.h;
         let inv_h = 1.0 / h;
@@ -224,7 +224,8 @@ impl<'a> RowCalc<'a> {
                 let kj = k + j as i64;
                 let tan_eps = hd * inv_h;
                 let hd2 = dx * dx + dy * dy;
-                let in_reach = EH && hd2 <= reach2;
+                // exactly the luminaires `eh_sum` sums: its span, then the radial reach
+                let in_reach = EH && kj >= e_lo && kj <= e_hi && hd2 <= reach2;
                 let beyond = look.beyond(tan_eps);
                 if beyond && !in_reach {
                     continue;
@@ -302,7 +303,7 @@ impl<'a> RowCalc<'a> {
         let (e_lo, e_hi) = self.span(x - reach, x + reach);
         let covered = e_lo >= ks.0 && e_hi <= ks.1;
         let mut eh = 0.0;
-        let e = (reach * reach, &mut eh);
+        let e = (reach * reach, (e_lo, e_hi), &mut eh);
         let (sp, pa) = (&span[..no], &phi_a[..no]);
         let al: &[f64] = if real_alpha { &alpha[..no] } else { &[] };
         match (real_alpha, want_eh && covered) {

@@ -340,11 +340,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
         let with_alpha = matches!(surface, Surface::Table(t) if t.planes().len() > 1);
         // EIR strips whose points are lane points (the inner strips of a two-lane road whose
         // strip width is the lane width): their E_h comes from the luminance pass
-        let eir_ys = eir_points_across(strip, rules);
-        let eir_from_lum: Vec<Option<usize>> = eir_ys
-            .iter()
-            .map(|&y| ys.iter().position(|&v| v.to_bits() == y.to_bits()))
-            .collect();
+        let (eir_ys, eir_from_lum) = eir_points_and_lane_columns(strip, rules, &ys);
         let with_eh = eir_from_lum.iter().any(Option::is_some);
         // per point: for each observer [initial, maintained, maintained at real α], then the
         // maintained E_h
@@ -578,6 +574,22 @@ pub(crate) fn eir_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
         .collect()
 }
 
+/// The EIR points across ([`eir_points_across`]) and, for each, the luminance column
+/// (index into `lane_ys`) with the same y bit for bit, if any: those points' E_h can come from
+/// the luminance pass.
+pub(crate) fn eir_points_and_lane_columns(
+    strip: &Strip,
+    rules: &Rules,
+    lane_ys: &[f64],
+) -> (Vec<f64>, Vec<Option<usize>>) {
+    let ys = eir_points_across(strip, rules);
+    let lanes = ys
+        .iter()
+        .map(|&y| lane_ys.iter().position(|&v| v.to_bits() == y.to_bits()))
+        .collect();
+    (ys, lanes)
+}
+
 /// Maintained E_h at the luminance points, from the luminance pass: `index[q]` = the
 /// luminance column whose y is EIR point q's y (bit for bit), if any; values at
 /// `flat[(i·ny + j)·stride + stride − 1]`.
@@ -751,8 +763,9 @@ pub fn contribution_count(scheme: &Scheme) -> Contributions {
             }
         }
         let lane_ys = luminance_points_across(strip, rules);
-        for y in eir_points_across(strip, rules) {
-            let shared = lane_ys.iter().any(|v| v.to_bits() == y.to_bits());
+        let (eir_ys, lanes) = eir_points_and_lane_columns(strip, rules, &lane_ys);
+        for (&y, lane) in eir_ys.iter().zip(&lanes) {
+            let shared = lane.is_some();
             for &x in &xs {
                 let n = radial(x, y);
                 c.eir += n;

@@ -24,7 +24,7 @@
 //! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
 //! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
-use crate::calc::evaluate::eir_points_across;
+use crate::calc::evaluate::eir_points_and_lane_columns;
 use crate::calc::evaluate::worst_of;
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
@@ -92,8 +92,9 @@ struct CwRaw {
     ny: usize,
     /// `[(p·no + o)·nr + r]` = Σ_k I·r · (1/H²) of row r.
     lum: Vec<f64>,
-    /// Per EIR point across (the carriageway's four strips, `eir_points_across`): the lane
-    /// column with the same y, whose E_h raw sums are in `eh` (see `calc::evaluate`).
+    /// The EIR points across (the carriageway's four strips) and for each the lane column
+    /// with the same y, whose E_h raw sums are in `eh` (`eir_points_and_lane_columns`).
+    eir_ys: Vec<f64>,
     eir_from_lum: Vec<Option<usize>>,
     /// `[p·nr + r]` = Σ_k I·H/d³ of row r at lane point p (empty when no EIR point is a lane
     /// point).
@@ -147,10 +148,7 @@ impl<'a> Raw<'a> {
             let ys = luminance_points_across(strip, rules);
             let (ny, no) = (ys.len(), observers.len());
             let mut lum = vec![0.0; xs.len() * ny * no * nr];
-            let eir_from_lum: Vec<Option<usize>> = eir_points_across(strip, rules)
-                .iter()
-                .map(|&y| ys.iter().position(|&v| v.to_bits() == y.to_bits()))
-                .collect();
+            let (eir_ys, eir_from_lum) = eir_points_and_lane_columns(strip, rules, &ys);
             let with_eh = eir_from_lum.iter().any(Option::is_some);
             let mut eh = vec![0.0; if with_eh { xs.len() * ny * nr } else { 0 }];
             let mut sums = vec![[0.0f64; 2]; no];
@@ -190,6 +188,7 @@ impl<'a> Raw<'a> {
                 observers,
                 ny,
                 lum,
+                eir_ys,
                 eir_from_lum,
                 eh,
             });
@@ -241,8 +240,8 @@ impl<'a> Raw<'a> {
                 Vec::new()
             };
             let w = rules.eir_max_width_m.min(strip.width() / 2.0);
-            let n = illuminance_n_across(w, rules);
-            let eir_ys = eir_points_across(strip, rules);
+            let eir_ys = &cw.eir_ys;
+            let n = eir_ys.len() / 4;
             // strip s (0 low out, 1 low in, 2 high in, 3 high out), as `calc::evaluate` forms
             // it: points x-major, E_h from the luminance pass where the point is a lane point
             let eir_at = |s: usize| -> Vec<f64> {

@@ -5,6 +5,7 @@
 //! See ARCHITECTURE.md for the code map and invariants.
 
 pub mod api;
+mod axis;
 pub mod calc;
 pub mod compliance;
 pub mod config;

@@ -1,6 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
+use crate::axis::{Bucket, uniform_step};
 use crate::calc::frame::{Attitude, atan2_deg, atan2_deg_lanes};
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
@@ -33,33 +34,12 @@ pub(crate) struct ITable<'a> {
     c_inv_step: Option<f64>,
     g_inv_step: Option<f64>,
     /// 1/(a[i+1] − a[i]) per cell: the fraction in a cell by one multiplication.
-    c_inv_gap: Vec<f64>,
-    g_inv_gap: Vec<f64>,
+    c_inv_gap: &'a [f64],
+    g_inv_gap: &'a [f64],
     /// Number of γ angles, first and last γ (hoisted out of [`ITable::at`]).
     ng: usize,
     g0: f64,
     gl: f64,
-}
-
-/// Equidistant step of an axis, as the photometry model decides it.
-fn uniform_step(v: &[f64]) -> Option<f64> {
-    if v.len() < 2 {
-        return None;
-    }
-    let step = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
-    if step <= 0.0 {
-        return None;
-    }
-    let ok = v
-        .iter()
-        .enumerate()
-        .all(|(i, &x)| (x - (v[0] + step * i as f64)).abs() <= 1e-9 * step.max(1.0));
-    ok.then_some(step)
-}
-
-/// 1/(a[i+1] − a[i]) for every cell of an ascending axis (one entry fewer than the axis).
-pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
-    axis.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect()
 }
 
 /// Cell i with axis[i] ≤ x < axis[i+1] (clamped to the last cell) and the fraction in it,
@@ -99,8 +79,8 @@ impl<'a> ITable<'a> {
             } else {
                 None
             },
-            c_inv_gap: inverse_gaps(c),
-            g_inv_gap: inverse_gaps(g),
+            c_inv_gap: t.c_inv_gaps(),
+            g_inv_gap: t.gamma_inv_gaps(),
             ng: g.len(),
             g0: g[0],
             gl: g[g.len() - 1],
@@ -110,7 +90,7 @@ impl<'a> ITable<'a> {
     /// C cell and fraction for C in [0°, 360°).
     #[inline(always)]
     pub fn c_cell(&self, c: f64) -> (usize, f64) {
-        locate_axis(self.c, &self.c_inv_gap, self.c_inv_step, c)
+        locate_axis(self.c, self.c_inv_gap, self.c_inv_step, c)
     }
 
     /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
@@ -126,7 +106,7 @@ impl<'a> ITable<'a> {
         }
         let (ig, tg) = locate_axis(
             self.g,
-            &self.g_inv_gap,
+            self.g_inv_gap,
             self.g_inv_step,
             gamma.clamp(g0, gl),
         );
@@ -215,10 +195,13 @@ impl<'a> RowCalc<'a> {
     ) {
         let h = self.h;
         let inv_h = 1.0 / h;
-        let no = span.len();
         let mut k = k_lo;
         while k <= k_hi {
             let blk = Block::new(self, x, dy, k, k_hi, h);
+            // first the luminaires (tan ε cell, intensity, E_h), then each observer's Σ I·r
+            // over its own luminaires: every sum still runs with k ascending
+            let mut tcs = [TanCell::Zero; Block::MAX];
+            let mut ii = [0.0f64; Block::MAX];
             for j in 0..blk.n {
                 let (dx, hd, phi) = (blk.dx[j], blk.hd[j], blk.phi[j]);
                 let kj = k + j as i64;
@@ -230,42 +213,34 @@ impl<'a> RowCalc<'a> {
                 if beyond && !in_reach {
                     continue;
                 }
-                let tc = look.tan_cell(tan_eps);
-                let mut i = f64::NAN;
-                for o in 0..no {
-                    if beyond {
-                        break;
-                    }
-                    if kj < span[o].0 || kj > span[o].1 {
-                        continue;
-                    }
-                    let beta = beta_from_azimuths(phi, phi_a[o]);
-                    let r = look.r_in(&tc, beta);
-                    let ra = if REAL_ALPHA {
-                        look.surface
-                            .r_alpha_with(beta, tan_eps, alpha[o], &look.opts)
-                    } else {
-                        0.0
-                    };
-                    if r == 0.0 && ra == 0.0 {
-                        continue;
-                    }
-                    if i.is_nan() {
-                        i = self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]);
-                    }
-                    if r != 0.0 {
-                        sum[o][0] += i * r;
-                    }
-                    if REAL_ALPHA {
-                        sum[o][1] += i * ra;
-                    }
+                let i = self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]);
+                ii[j] = i;
+                if !beyond {
+                    tcs[j] = look.tan_cell(tan_eps);
                 }
                 if in_reach {
-                    if i.is_nan() {
-                        i = self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]);
-                    }
                     let d2 = hd2 + h * h;
                     *eh += i * h * (1.0 / (d2 * d2.sqrt()));
+                }
+            }
+            for (o, (&(s_lo, s_hi), sum)) in span.iter().zip(sum.iter_mut()).enumerate() {
+                let j0 = (s_lo - k).max(0) as usize;
+                let j1 = ((s_hi - k + 1).max(0) as usize).min(blk.n);
+                for j in j0..j1 {
+                    let tc = &tcs[j];
+                    if matches!(tc, TanCell::Zero) {
+                        continue;
+                    }
+                    let beta = beta_from_azimuths(blk.phi[j], phi_a[o]);
+                    let r = look.r_in(tc, beta);
+                    let i = ii[j];
+                    if r != 0.0 {
+                        sum[0] += i * r;
+                    }
+                    if REAL_ALPHA {
+                        let tan_eps = blk.hd[j] * inv_h;
+                        sum[1] += i * look.surface.r_alpha_with(beta, tan_eps, alpha[o], &look.opts);
+                    }
                 }
             }
             k += blk.n as i64;
@@ -885,67 +860,8 @@ struct FastTable<'s> {
     tan: &'s [f64],
     beta: &'s [f64],
     r: &'s [f64],
-    tan_idx: Bucket,
-    beta_idx: Bucket,
-}
-
-/// Interval index of an ascending axis by buckets of the smallest node gap: bucket m holds the
-/// largest i with axis[i] ≤ start of the bucket; at most one step forward finds the cell.
-struct Bucket {
-    first: f64,
-    inv_w: f64,
-    start: Vec<u16>,
-    /// 1/(axis[i+1] − axis[i]): fractions by multiplication (see `locate_axis`).
-    inv_gap: Vec<f64>,
-}
-
-impl Bucket {
-    fn new(axis: &[f64]) -> Option<Self> {
-        let n = axis.len();
-        if !(2..=u16::MAX as usize).contains(&n) {
-            return None;
-        }
-        let gap = axis
-            .windows(2)
-            .map(|w| w[1] - w[0])
-            .fold(f64::INFINITY, f64::min);
-        let span = axis[n - 1] - axis[0];
-        if gap.is_nan() || gap <= 0.0 || span / gap > 100_000.0 {
-            return None;
-        }
-        let m = (span / gap).ceil() as usize + 1;
-        let start = (0..=m)
-            .map(|b| {
-                let x = axis[0] + b as f64 * gap;
-                (axis
-                    .partition_point(|&a| a <= x)
-                    .saturating_sub(1)
-                    .min(n - 2)) as u16
-            })
-            .collect();
-        Some(Self {
-            first: axis[0],
-            inv_w: 1.0 / gap,
-            start,
-            inv_gap: inverse_gaps(axis),
-        })
-    }
-
-    /// Same result as `partition_point(|a| a <= x) − 1` clamped to [0, n − 2], for x in range.
-    #[inline]
-    fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
-        let n = axis.len();
-        let b = (((x - self.first) * self.inv_w) as usize).min(self.start.len() - 1);
-        let mut i = self.start[b] as usize;
-        // rounding of the bucket number can land one bucket off at a node
-        while i > 0 && axis[i] > x {
-            i -= 1;
-        }
-        while i + 2 < n && axis[i + 1] <= x {
-            i += 1;
-        }
-        (i, ((x - axis[i]) * self.inv_gap[i]).clamp(0.0, 1.0))
-    }
+    tan_idx: &'s Bucket,
+    beta_idx: &'s Bucket,
 }
 
 impl<'s> RLookup<'s> {
@@ -955,8 +871,7 @@ impl<'s> RLookup<'s> {
         if let Surface::Table(t) = surface {
             tan_max = t.tan_max() + 1e-12;
             if opts == LookupOptions::default()
-                && let (Some(tan_idx), Some(beta_idx)) =
-                    (Bucket::new(t.tan_eps()), Bucket::new(t.beta()))
+                && let Some((tan_idx, beta_idx)) = t.axis_index()
             {
                 fast = Some(FastTable {
                     tan: t.tan_eps(),
@@ -990,7 +905,7 @@ impl<'s> RLookup<'s> {
     /// The tan ε part of [`RLookup::r`], found once and shared by every β at this tan ε
     /// (several observers looking at one point past one luminaire): same cell, same
     /// fraction, so `r_in(&tan_cell(t), β)` is `r(β, t)` bit for bit.
-    #[inline]
+    #[inline(always)]
     pub fn tan_cell(&self, tan_eps: f64) -> TanCell {
         let Some(f) = &self.fast else {
             return TanCell::Slow(tan_eps);
@@ -1004,7 +919,7 @@ impl<'s> RLookup<'s> {
     }
 
     /// r(β, tan ε) with the tan ε cell from [`RLookup::tan_cell`].
-    #[inline]
+    #[inline(always)]
     pub fn r_in(&self, tc: &TanCell, beta: f64) -> f64 {
         let (it, ft) = match *tc {
             TanCell::Slow(tan_eps) => return self.surface.r_with(beta, tan_eps, &self.opts),

@@ -13,6 +13,8 @@
 //! and across γ gaps; zero outside the measured γ range (below the first or above the last
 //! measured γ) — STANDARDS.md §3.2/§3.3.
 
+use crate::axis::{inverse_gaps, uniform_step};
+
 /// A full C/γ intensity table, cd.
 ///
 /// Invariants (enforced by [`IntensityTable::new`]):
@@ -29,6 +31,10 @@ pub struct IntensityTable {
     c_step: Option<f64>,
     /// Some(step) when the γ angles are equidistant and start at 0.
     gamma_step: Option<f64>,
+    /// 1/(a[i+1] − a[i]) per cell of each axis, for the calculation's look-ups (built once
+    /// here, not per evaluation).
+    c_inv_gap: Vec<f64>,
+    gamma_inv_gap: Vec<f64>,
 }
 
 /// Why a table could not be built.
@@ -42,20 +48,6 @@ impl std::fmt::Display for TableError {
 }
 impl std::error::Error for TableError {}
 
-fn uniform_step(v: &[f64]) -> Option<f64> {
-    if v.len() < 2 {
-        return None;
-    }
-    let step = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
-    if step <= 0.0 {
-        return None;
-    }
-    let ok = v
-        .iter()
-        .enumerate()
-        .all(|(i, &x)| (x - (v[0] + step * i as f64)).abs() <= 1e-9 * step.max(1.0));
-    ok.then_some(step)
-}
 
 impl IntensityTable {
     /// Build a table from C angles already unfolded to the full circle.
@@ -121,6 +113,8 @@ impl IntensityTable {
             None
         };
         Ok(Self {
+            c_inv_gap: inverse_gaps(&c),
+            gamma_inv_gap: inverse_gaps(&gamma),
             c,
             gamma,
             cd,
@@ -154,6 +148,14 @@ impl IntensityTable {
     /// γ angles, degrees.
     pub fn gamma_angles(&self) -> &[f64] {
         &self.gamma
+    }
+    /// 1/(C[i+1] − C[i]) per C cell.
+    pub(crate) fn c_inv_gaps(&self) -> &[f64] {
+        &self.c_inv_gap
+    }
+    /// 1/(γ[i+1] − γ[i]) per γ cell.
+    pub(crate) fn gamma_inv_gaps(&self) -> &[f64] {
+        &self.gamma_inv_gap
     }
     /// All intensities, cd, C-major.
     pub fn values(&self) -> &[f64] {

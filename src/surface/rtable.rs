@@ -8,6 +8,7 @@
 //! Every look-up here is allocation-free and O(log n) in the axis lengths (binary search), so the
 //! evaluator can call it per grid point × luminaire × observer.
 
+use crate::axis::Bucket;
 use std::sync::Arc;
 
 /// The standard CIE tan ε axis: 0, 0.25 … 2 (step 0.25), 2.5 … 12 (step 0.5) — 29 rows
@@ -126,6 +127,9 @@ pub struct RTable {
     /// Per plane: the values with "not defined" cells replaced by the row's last defined value.
     clamped: Vec<Vec<f64>>,
     reference: usize,
+    /// Bucket indices of the tan ε and β axes for the calculation's look-ups (built once here;
+    /// `None` for axes too irregular to bucket).
+    axis_index: Option<(Bucket, Bucket)>,
 }
 
 /// Why a table could not be built.
@@ -217,7 +221,9 @@ impl RTable {
             .unwrap_or(0);
         let nb = beta.len();
         let clamped = planes.iter().map(|p| clamp_undefined(&p.r, nb)).collect();
+        let axis_index = Bucket::new(&tan_eps).zip(Bucket::new(&beta));
         Ok(Self {
+            axis_index,
             name: name.into(),
             q0_nominal: None,
             condition: Condition::Dry,
@@ -310,6 +316,10 @@ impl RTable {
     /// The plane used for EN 13201 figures (α nearest to 1°).
     pub fn reference_plane(&self) -> &AlphaPlane {
         &self.planes[self.reference]
+    }
+    /// Bucket indices of the (tan ε, β) axes, if they could be built.
+    pub(crate) fn axis_index(&self) -> Option<&(Bucket, Bucket)> {
+        self.axis_index.as_ref()
     }
     /// Index of [`Self::reference_plane`] in [`Self::planes`].
     pub fn reference_index(&self) -> usize {

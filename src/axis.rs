@@ -1,0 +1,141 @@
+//! Look-ups on an ascending axis (the C and γ angles of an intensity table, the tan ε and β
+//! of an r-table): which cell a value lies in and its fraction there. The tables build these
+//! indices once, when they are made, so a calculation that uses a table many times (the
+//! optimiser scores thousands of layouts with the same photometry and surface) does not
+//! rebuild them.
+
+/// Equidistant step of an axis (nodes within 1e-9·step of a0 + i·step), if it is one.
+pub(crate) fn uniform_step(v: &[f64]) -> Option<f64> {
+    if v.len() < 2 {
+        return None;
+    }
+    let step = (v[v.len() - 1] - v[0]) / (v.len() - 1) as f64;
+    if step <= 0.0 {
+        return None;
+    }
+    let ok = v
+        .iter()
+        .enumerate()
+        .all(|(i, &x)| (x - (v[0] + step * i as f64)).abs() <= 1e-9 * step.max(1.0));
+    ok.then_some(step)
+}
+
+/// 1/(a[i+1] − a[i]) for every cell of an ascending axis (one entry fewer than the axis).
+pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
+    axis.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect()
+}
+
+/// Interval index of an ascending axis by buckets of half the smallest node gap: bucket m
+/// holds the cell of its start, and a point of the bucket is at most one node away from it
+/// (a bucket, rounding included, is shorter than any gap), so one compare each way finds
+/// the cell without a loop or a data-dependent branch.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Bucket {
+    first: f64,
+    inv_w: f64,
+    start: Vec<u16>,
+    /// 1/(axis[i+1] − axis[i]): fractions by multiplication (see `locate_axis`).
+    inv_gap: Vec<f64>,
+}
+
+impl Bucket {
+    pub(crate) fn new(axis: &[f64]) -> Option<Self> {
+        let n = axis.len();
+        if !(2..=u16::MAX as usize).contains(&n) {
+            return None;
+        }
+        let gap = axis
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .fold(f64::INFINITY, f64::min);
+        let span = axis[n - 1] - axis[0];
+        if gap.is_nan() || gap <= 0.0 || span / gap > 50_000.0 {
+            return None;
+        }
+        let w = gap / 2.0;
+        let m = (span / w).ceil() as usize + 1;
+        let start = (0..=m)
+            .map(|b| Self::cell(axis, axis[0] + b as f64 * w) as u16)
+            .collect();
+        Some(Self {
+            first: axis[0],
+            inv_w: 1.0 / w,
+            start,
+            inv_gap: inverse_gaps(axis),
+        })
+    }
+
+    /// The cell by binary search: largest i with axis[i] ≤ x, clamped to [0, n − 2].
+    pub(crate) fn cell(axis: &[f64], x: f64) -> usize {
+        axis.partition_point(|&a| a <= x)
+            .saturating_sub(1)
+            .min(axis.len() - 2)
+    }
+
+    /// Same cell as [`Bucket::cell`] for x in [axis[0], axis[n − 1]], and its fraction.
+    /// x lies within a bucket width (plus rounding) of its bucket's start, and no two nodes
+    /// are that close, so the cell is the start's cell, one below (x rounded into the bucket
+    /// from below a node) or one above (a node between the start and x).
+    #[inline(always)]
+    pub(crate) fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
+        let n = axis.len();
+        let b = (((x - self.first) * self.inv_w) as usize).min(self.start.len() - 1);
+        let s = self.start[b] as usize;
+        let i = s - (s > 0 && axis[s] > x) as usize;
+        let i = i + (i + 2 < n && axis[i + 1] <= x) as usize;
+        (i, ((x - axis[i]) * self.inv_gap[i]).clamp(0.0, 1.0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::{Surface, builtin_names};
+
+    /// The bucket cell is the binary-search cell on every axis of the built-in tables and the
+    /// fixture photometry, at nodes, one ulp either side of them, between them and at random.
+    #[test]
+    fn bucket_cell_equals_binary_search() {
+        let mut axes: Vec<Vec<f64>> = Vec::new();
+        for name in builtin_names() {
+            if let Surface::Table(t) = Surface::builtin(name).unwrap() {
+                assert!(t.axis_index().is_some(), "{name}: the standard grid is bucketed");
+                axes.push(t.tan_eps().to_vec());
+                axes.push(t.beta().to_vec());
+            }
+        }
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            let Ok(text) = std::fs::read_to_string(&p) else {
+                continue;
+            };
+            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
+                let t = &parsed.photometry.table;
+                axes.extend([t.c_angles().to_vec(), t.gamma_angles().to_vec()]);
+            }
+        }
+        axes.push(vec![0.0, 0.1, 0.3, 0.30000000000000004 + 0.1, 7.0]);
+        axes.push((0..=360).map(|i| i as f64 * 0.1).collect());
+        let mut seed = 99u64;
+        for axis in axes {
+            let Some(bk) = Bucket::new(&axis) else {
+                continue;
+            };
+            let (lo, hi) = (axis[0], axis[axis.len() - 1]);
+            let mut xs = vec![lo, hi];
+            for &a in &axis {
+                xs.extend([a, a.next_down(), a.next_up()]);
+            }
+            for _ in 0..20_000 {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                xs.push(lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64));
+            }
+            for x in xs.into_iter().filter(|x| (lo..=hi).contains(x)) {
+                assert_eq!(bk.locate(&axis, x).0, Bucket::cell(&axis, x), "x {x} on {axis:?}");
+            }
+        }
+    }
+}

@@ -157,11 +157,12 @@ fn err(errors: &mut Vec<SchemeError>, path: String, message: impl Into<String>) 
     });
 }
 
-fn finite(errors: &mut Vec<SchemeError>, path: &str, v: f64) -> bool {
+/// False (and an error at `path`, formed only then) when `v` is not finite.
+fn finite(errors: &mut Vec<SchemeError>, path: impl FnOnce() -> String, v: f64) -> bool {
     if !v.is_finite() {
         err(
             errors,
-            path.to_string(),
+            path(),
             format!("must be a finite number, got {v}"),
         );
         false
@@ -209,7 +210,7 @@ impl Scheme {
                     format!("duplicate strip id \"{}\"", s.id),
                 );
             }
-            let w_ok = finite(&mut errors, &format!("{p}.width"), s.width_m);
+            let w_ok = finite(&mut errors, || format!("{p}.width"), s.width_m);
             if w_ok && s.width_m <= 0.0 {
                 err(
                     &mut errors,
@@ -594,16 +595,16 @@ fn check_row(
     warnings: &mut Vec<String>,
 ) -> Option<Row> {
     let before = errors.len();
-    let y_ok = finite(errors, &format!("{p}.y"), r.y_m);
-    finite(errors, &format!("{p}.x_offset"), r.x_offset_m);
-    if finite(errors, &format!("{p}.spacing"), r.spacing_m) && r.spacing_m <= 0.0 {
+    let y_ok = finite(errors, || format!("{p}.y"), r.y_m);
+    finite(errors, || format!("{p}.x_offset"), r.x_offset_m);
+    if finite(errors, || format!("{p}.spacing"), r.spacing_m) && r.spacing_m <= 0.0 {
         err(
             errors,
             format!("{p}.spacing"),
             format!("must be > 0 m, got {}", r.spacing_m),
         );
     }
-    let h_ok = finite(errors, &format!("{p}.height"), r.height_m);
+    let h_ok = finite(errors, || format!("{p}.height"), r.height_m);
     if h_ok && r.height_m <= 1.5 {
         err(
             errors,
@@ -611,7 +612,7 @@ fn check_row(
             format!("must be above the 1.5 m eye height, got {} m", r.height_m),
         );
     }
-    if finite(errors, &format!("{p}.tilt"), r.tilt_deg) && r.tilt_deg.abs() >= 90.0 {
+    if finite(errors, || format!("{p}.tilt"), r.tilt_deg) && r.tilt_deg.abs() >= 90.0 {
         err(
             errors,
             format!("{p}.tilt"),

@@ -99,7 +99,10 @@ mod tests {
         let mut axes: Vec<Vec<f64>> = Vec::new();
         for name in builtin_names() {
             if let Surface::Table(t) = Surface::builtin(name).unwrap() {
-                assert!(t.axis_index().is_some(), "{name}: the standard grid is bucketed");
+                assert!(
+                    t.axis_index().is_some(),
+                    "{name}: the standard grid is bucketed"
+                );
                 axes.push(t.tan_eps().to_vec());
                 axes.push(t.beta().to_vec());
             }
@@ -134,7 +137,11 @@ mod tests {
                 xs.push(lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64));
             }
             for x in xs.into_iter().filter(|x| (lo..=hi).contains(x)) {
-                assert_eq!(bk.locate(&axis, x).0, Bucket::cell(&axis, x), "x {x} on {axis:?}");
+                assert_eq!(
+                    bk.locate(&axis, x).0,
+                    Bucket::cell(&axis, x),
+                    "x {x} on {axis:?}"
+                );
             }
         }
     }

@@ -104,12 +104,7 @@ impl<'a> ITable<'a> {
         if ng == 1 {
             return lerp(self.cd[ic], self.cd[ic + 1], tc);
         }
-        let (ig, tg) = locate_axis(
-            self.g,
-            self.g_inv_gap,
-            self.g_inv_step,
-            gamma.clamp(g0, gl),
-        );
+        let (ig, tg) = locate_axis(self.g, self.g_inv_gap, self.g_inv_step, gamma.clamp(g0, gl));
         let b0 = ic * ng + ig;
         let b1 = b0 + ng;
         lerp(
@@ -239,7 +234,9 @@ impl<'a> RowCalc<'a> {
                     }
                     if REAL_ALPHA {
                         let tan_eps = blk.hd[j] * inv_h;
-                        sum[1] += i * look.surface.r_alpha_with(beta, tan_eps, alpha[o], &look.opts);
+                        sum[1] += i * look
+                            .surface
+                            .r_alpha_with(beta, tan_eps, alpha[o], &look.opts);
                     }
                 }
             }

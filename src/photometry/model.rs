@@ -48,7 +48,6 @@ impl std::fmt::Display for TableError {
 }
 impl std::error::Error for TableError {}
 
-
 impl IntensityTable {
     /// Build a table from C angles already unfolded to the full circle.
     ///

@@ -160,11 +160,7 @@ fn err(errors: &mut Vec<SchemeError>, path: String, message: impl Into<String>) 
 /// False (and an error at `path`, formed only then) when `v` is not finite.
 fn finite(errors: &mut Vec<SchemeError>, path: impl FnOnce() -> String, v: f64) -> bool {
     if !v.is_finite() {
-        err(
-            errors,
-            path(),
-            format!("must be a finite number, got {v}"),
-        );
+        err(errors, path(), format!("must be a finite number, got {v}"));
         false
     } else {
         true

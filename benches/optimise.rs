@@ -2,7 +2,7 @@
 //! footways, S 30 m, H 10 m, AEC Italo 1 IES, R3, class M4): one layout = build and validate
 //! the scheme, grid-free evaluation, compliance checks with margins, EN 13201-5 energy.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use roadlux::calc;
@@ -55,20 +55,30 @@ fn bench(c: &mut Criterion) {
     });
     g.finish();
 
-    // plain figures as well: layouts per second over a longer run (all cores)
+    // plain figures as well: layouts per second over a longer run (all cores), by the wall
+    // clock and by the on-CPU time of all threads of the process
     let run = |label: &str, req: &Request| {
         let p = plan(req).unwrap();
+        let cpu0 = process_cpu_ns();
         let t = Instant::now();
         let out = roadlux::optimise::run(&p, &Control::none()).unwrap();
         let dt = t.elapsed();
+        let cpu = process_cpu_ns().zip(cpu0).map(|(b, a)| (b - a) as f64 * 1e-9);
+        let threads = rayon::current_num_threads();
+        let n = out.layouts_evaluated as f64;
         println!(
-            "standard case, {label}: {} layouts in {:.3} s = {:.0} layouts/s on {} threads \
-             ({} re-verified in full)",
+            "standard case, {label}: {} layouts in {:.3} s = {:.0} layouts/s on {threads} threads \
+             ({} re-verified in full){}",
             out.layouts_evaluated,
             dt.as_secs_f64(),
-            out.layouts_evaluated as f64 / dt.as_secs_f64(),
-            rayon::current_num_threads(),
+            n / dt.as_secs_f64(),
             out.layouts_verified,
+            cpu.map(|c| format!(
+                "; on-CPU {:.0} layouts per CPU-second = {:.0}/s on {threads} unpreempted threads",
+                n / c,
+                n / c * threads as f64
+            ))
+            .unwrap_or_default(),
         );
     };
     // every layout its own geometry (20 000 spacings)
@@ -78,7 +88,18 @@ fn bench(c: &mut Criterion) {
     let mut req = request(4_000);
     req.vary.flux_factor = Values::List(vec![0.6, 0.7, 0.8, 0.9, 1.0]);
     run("4 000 spacings × 5 flux factors", &req);
-    let _ = Duration::from_secs(0);
+}
+
+/// On-CPU time of every thread of this process, ns (Linux /proc/self/task/*/schedstat, first
+/// field): unaffected by other tenants taking the vCPUs away, unlike the wall clock. Rayon's
+/// workers live as long as the process, so a difference of two readings is the run's CPU time.
+fn process_cpu_ns() -> Option<u64> {
+    let mut sum = 0;
+    for e in std::fs::read_dir("/proc/self/task").ok()? {
+        let text = std::fs::read_to_string(e.ok()?.path().join("schedstat")).ok()?;
+        sum += text.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(sum)
 }
 
 criterion_group!(benches, bench);

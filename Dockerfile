@@ -8,7 +8,12 @@
 
 FROM rust:1-bookworm AS build
 WORKDIR /src
-RUN rustup target add x86_64-unknown-linux-musl
+# musl-gcc builds the C source of the binary's allocator (mimalloc) for the musl target
+# hadolint ignore=DL3008
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends musl-tools \
+    && rm -rf /var/lib/apt/lists/* \
+    && rustup target add x86_64-unknown-linux-musl
 COPY . .
 RUN cargo build --release --locked --target x86_64-unknown-linux-musl --bin roadlux \
     && install -D -m 0755 target/x86_64-unknown-linux-musl/release/roadlux /out/roadlux

@@ -9,6 +9,12 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 use roadlux::config::{DEFAULT_ADDR, ServeConfig};
 
+/// mimalloc instead of the C library's allocator: the static musl build (the Docker image)
+/// with musl's malloc ran an optimisation 3.7× slower than the glibc build, its threads
+/// waiting on the allocator; with mimalloc both builds run at the same speed.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "roadlux",

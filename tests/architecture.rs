@@ -13,6 +13,8 @@ const ENGINE: [&str; 7] = [
     "optimise",
     "radiance",
 ];
+/// Engine modules that are one file at the top of `src`.
+const ENGINE_FILES: [&str; 1] = ["axis.rs"];
 const FORBIDDEN: [&str; 6] = ["axum", "tokio", "serde", "serde_json", "utoipa", "tower"];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
@@ -44,6 +46,14 @@ fn engine_has_no_http_json_or_openapi_dependency() {
             "engine module {d} moved: update this test and ARCHITECTURE.md"
         );
         rust_files(&dir, &mut files);
+    }
+    for f in ENGINE_FILES {
+        let p = src.join(f);
+        assert!(
+            p.is_file(),
+            "engine module {f} moved: update this test and ARCHITECTURE.md"
+        );
+        files.push(p);
     }
     assert!(files.len() > 20, "found only {} engine files", files.len());
     for f in &files {

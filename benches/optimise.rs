@@ -14,6 +14,11 @@ use roadlux::surface::Surface;
 #[path = "../tests/optimise/support.rs"]
 mod support;
 
+/// The allocator of the `roadlux` binary (src/main.rs), so the figures are those of the CLI
+/// and the service.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn request(n: usize) -> Request {
     // n fixed spacings around 30 m: every combination is one layout of the standard case
     let spacings: Vec<f64> = (0..n).map(|i| 28.0 + 4.0 * i as f64 / n as f64).collect();

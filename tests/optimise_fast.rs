@@ -52,6 +52,36 @@ fn fast_metrics_equal_full_evaluation_standard_case() {
     }
 }
 
+/// The scorer's AVX2 build of the kernels gives the baseline build's numbers bit for bit (the
+/// same IEEE operations in the same order), on layouts that exercise every kernel: one row,
+/// two rows, tilt, every quantity needed.
+#[test]
+fn avx2_kernels_equal_baseline_kernels() {
+    use roadlux::calc::Isa;
+    use roadlux::optimise::fast::evaluate_metrics_on;
+    if !Isa::has_avx2() {
+        eprintln!("this CPU has no AVX2: only the baseline kernels run here");
+        return;
+    }
+    for (s, h, tilt, kind) in [
+        (30.0, 10.0, 0.0, ArrangementKind::SingleLeft),
+        (42.5, 12.0, 5.0, ArrangementKind::Opposite),
+        (33.0, 9.0, 0.0, ArrangementKind::Staggered),
+    ] {
+        let mut spec = support::standard("M3");
+        let a = &mut spec.arrangements[0];
+        a.kind = kind;
+        a.row.spacing_m = s;
+        a.row.height_m = h;
+        a.row.tilt_deg = tilt;
+        let sc = scheme(spec);
+        let base = evaluate_metrics_on(Isa::Baseline, &sc, Needs::default());
+        let avx2 = evaluate_metrics_on(Isa::Avx2, &sc, Needs::default());
+        same(&base, &avx2);
+        same(&calc::evaluate(&sc, &Control::none()).unwrap(), &avx2);
+    }
+}
+
 #[test]
 fn fast_metrics_equal_full_evaluation_two_way_observers_from_traffic_side() {
     let mut spec = support::standard("M3");

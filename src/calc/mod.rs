@@ -6,6 +6,7 @@
 
 pub mod evaluate;
 pub mod frame;
+pub mod isa;
 pub mod metrics;
 pub mod quantities;
 pub mod ti;
@@ -16,6 +17,7 @@ pub use evaluate::{
     luminance_points_across, observers_of,
 };
 pub use frame::{Attitude, CONVENTIONS, beta_deg};
+pub use isa::Isa;
 pub use metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics};
 pub use quantities::{Calculator, Observer, PointIlluminance, illuminance_at, luminance_at};
 pub use ti::{LuminaireRef, TiPath, TiPosition, TiResult, age_factor, f_ti, moving_observer_ti};

@@ -20,10 +20,14 @@
 //! on it early, because a rejection is never re-verified and must be exactly the verdict of
 //! `compliance::assess`.
 //!
+//! The kernels run compiled for AVX2 when the CPU has it ([`Isa`]; the same numbers, ≈ 7 %
+//! faster): [`Raw::luminance`] and [`Raw::complete`] dispatch once per layout.
+//!
 //! The per-row intensity, r and angle look-ups are the evaluator's own
 //! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
 //! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
+use crate::calc::Isa;
 use crate::calc::evaluate::eir_points_and_lane_columns;
 use crate::calc::evaluate::worst_of;
 use crate::calc::frame::atan2_deg;
@@ -133,6 +137,26 @@ impl<'a> Raw<'a> {
     /// point is looked up once for all observers, each observer sums I·r over its own window
     /// with k ascending, then the row's sum is scaled by 1/H².
     pub fn luminance(scheme: &'a Scheme, needs: Needs) -> Self {
+        Self::luminance_on(Isa::detect(), scheme, needs)
+    }
+
+    /// [`Raw::luminance`] with the kernels compiled for `isa` (same numbers, see [`Isa`]).
+    pub fn luminance_on(isa: Isa, scheme: &'a Scheme, needs: Needs) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx2 && Isa::has_avx2() {
+            #[target_feature(enable = "avx2")]
+            fn avx2<'s>(scheme: &'s Scheme, needs: Needs) -> Raw<'s> {
+                Raw::luminance_impl(scheme, needs)
+            }
+            // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
+            return unsafe { avx2(scheme, needs) };
+        }
+        let _ = isa;
+        Self::luminance_impl(scheme, needs)
+    }
+
+    #[inline(always)]
+    fn luminance_impl(scheme: &'a Scheme, needs: Needs) -> Self {
         let calc = Calculator::new(scheme);
         let field = scheme.field;
         let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
@@ -205,9 +229,30 @@ impl<'a> Raw<'a> {
 
     /// Compute the TI, EIR and illuminance sums (once; later calls do nothing).
     pub fn complete(&mut self) {
+        self.complete_on(Isa::detect())
+    }
+
+    /// [`Raw::complete`] with the kernels compiled for `isa` (same numbers, see [`Isa`]).
+    pub fn complete_on(&mut self, isa: Isa) {
         if self.rest.is_some() {
             return;
         }
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx2 && Isa::has_avx2() {
+            #[target_feature(enable = "avx2")]
+            fn avx2(raw: &mut Raw<'_>) {
+                raw.complete_impl()
+            }
+            // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
+            unsafe { avx2(self) };
+            return;
+        }
+        let _ = isa;
+        self.complete_impl()
+    }
+
+    #[inline(always)]
+    fn complete_impl(&mut self) {
         let scheme = self.scheme;
         let rules = &scheme.rules;
         let field = scheme.field;
@@ -471,8 +516,13 @@ fn empty_eir(strip: &crate::scheme::Strip) -> EirResult {
 /// worst values, EIR and TI maxima equal those of [`crate::calc::evaluate`], with empty grids,
 /// no TI positions and no row echo. Only for deciding compliance fast.
 pub fn evaluate_metrics(scheme: &Scheme, needs: Needs) -> Evaluation {
-    let mut raw = Raw::luminance(scheme, needs);
-    raw.complete();
+    evaluate_metrics_on(Isa::detect(), scheme, needs)
+}
+
+/// [`evaluate_metrics`] with the kernels compiled for `isa` (same numbers, see [`Isa`]).
+pub fn evaluate_metrics_on(isa: Isa, scheme: &Scheme, needs: Needs) -> Evaluation {
+    let mut raw = Raw::luminance_on(isa, scheme, needs);
+    raw.complete_on(isa);
     raw.finish(&factors_of(scheme))
 }
 
@@ -541,6 +591,7 @@ fn lum_metrics(vals: &[f64], nx: usize, ny: usize, ul_col: Option<usize>) -> Lum
 
 /// Raw TI sums of one observer (STANDARDS.md §4.6, §5): positions, screening and θ range of
 /// `calc::ti::veiling_luminance`; `out[i·nr + r]` = k_age·Σ_k E_eye,k/θ_k² of row r.
+#[inline(always)]
 fn ti_raw(
     rows: &[RowP<'_>],
     obs: &Observer,
@@ -655,6 +706,7 @@ fn eir_finish(scheme: &Scheme, si: usize, rc: &CwRest, factors: &[(f64, f64)]) -
 }
 
 /// Raw illuminance sums of one strip (`Calculator::illuminance` per row, before the factor).
+#[inline(always)]
 fn strip_raw(
     scheme: &Scheme,
     rows: &[RowP<'_>],

@@ -68,7 +68,9 @@ fn bench(c: &mut Criterion) {
         let t = Instant::now();
         let out = roadlux::optimise::run(&p, &Control::none()).unwrap();
         let dt = t.elapsed();
-        let cpu = process_cpu_ns().zip(cpu0).map(|(b, a)| (b - a) as f64 * 1e-9);
+        let cpu = process_cpu_ns()
+            .zip(cpu0)
+            .map(|(b, a)| (b - a) as f64 * 1e-9);
         let threads = rayon::current_num_threads();
         let n = out.layouts_evaluated as f64;
         println!(

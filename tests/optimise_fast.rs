@@ -31,21 +31,31 @@ fn same(full: &Evaluation, fast: &Evaluation) {
     }
 }
 
-#[test]
-fn fast_metrics_equal_full_evaluation_standard_case() {
-    for (s, h, tilt, kind) in [
+/// The standard case as one row on either kerb, opposite and staggered, with other spacings,
+/// heights and tilts: every kernel (one row, two rows, tilt) and every quantity runs.
+fn standard_variants() -> Vec<Scheme> {
+    [
         (30.0, 10.0, 0.0, ArrangementKind::SingleLeft),
         (37.0, 8.0, 10.0, ArrangementKind::SingleRight),
         (42.5, 12.0, 5.0, ArrangementKind::Opposite),
         (33.0, 10.0, 0.0, ArrangementKind::Staggered),
-    ] {
+    ]
+    .into_iter()
+    .map(|(s, h, tilt, kind)| {
         let mut spec = support::standard("M3");
         let a = &mut spec.arrangements[0];
         a.kind = kind;
         a.row.spacing_m = s;
         a.row.height_m = h;
         a.row.tilt_deg = tilt;
-        let sc = scheme(spec);
+        scheme(spec)
+    })
+    .collect()
+}
+
+#[test]
+fn fast_metrics_equal_full_evaluation_standard_case() {
+    for sc in standard_variants() {
         let full = calc::evaluate(&sc, &Control::none()).unwrap();
         let fast = evaluate_metrics(&sc, Needs::default());
         same(&full, &fast);
@@ -53,8 +63,7 @@ fn fast_metrics_equal_full_evaluation_standard_case() {
 }
 
 /// The scorer's AVX2 build of the kernels gives the baseline build's numbers bit for bit (the
-/// same IEEE operations in the same order), on layouts that exercise every kernel: one row,
-/// two rows, tilt, every quantity needed.
+/// same IEEE operations in the same order).
 #[test]
 fn avx2_kernels_equal_baseline_kernels() {
     use roadlux::calc::Isa;
@@ -63,22 +72,10 @@ fn avx2_kernels_equal_baseline_kernels() {
         eprintln!("this CPU has no AVX2: only the baseline kernels run here");
         return;
     }
-    for (s, h, tilt, kind) in [
-        (30.0, 10.0, 0.0, ArrangementKind::SingleLeft),
-        (42.5, 12.0, 5.0, ArrangementKind::Opposite),
-        (33.0, 9.0, 0.0, ArrangementKind::Staggered),
-    ] {
-        let mut spec = support::standard("M3");
-        let a = &mut spec.arrangements[0];
-        a.kind = kind;
-        a.row.spacing_m = s;
-        a.row.height_m = h;
-        a.row.tilt_deg = tilt;
-        let sc = scheme(spec);
+    for sc in standard_variants() {
         let base = evaluate_metrics_on(Isa::Baseline, &sc, Needs::default());
         let avx2 = evaluate_metrics_on(Isa::Avx2, &sc, Needs::default());
         same(&base, &avx2);
-        same(&calc::evaluate(&sc, &Control::none()).unwrap(), &avx2);
     }
 }
 

@@ -263,7 +263,7 @@ fn expected_points(s: &Scheme) -> usize {
         total += n * scheme::illuminance_n_across(strip.width(), &s.rules);
         if strip.kind == StripKind::Carriageway {
             total += n * calc::luminance_points_across(strip, &s.rules).len();
-            let eir_w = s.rules.eir_max_width_m.min(strip.width() / 2.0);
+            let eir_w = s.rules.eir_width_m(strip.width());
             total += 4 * n * scheme::illuminance_n_across(eir_w, &s.rules);
         }
     }

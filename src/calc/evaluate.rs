@@ -566,7 +566,7 @@ pub(crate) fn worst_of(obs: &[ObserverResult]) -> Worst {
 /// low, inside high, outside high, each of width min(`eir_max_width`, W/2) with the
 /// illuminance-grid rule for the number of points.
 pub(crate) fn eir_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
-    let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+    let w = rules.eir_width_m(strip.width());
     let n = illuminance_n_across(w, rules);
     [strip.y0 - w, strip.y0, strip.y1 - w, strip.y1]
         .iter()
@@ -617,7 +617,7 @@ fn eir_of(
     control: &Control<'_>,
 ) -> Result<EirResult, Cancelled> {
     let rules = &scheme.rules;
-    let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+    let w = rules.eir_width_m(strip.width());
     let n = ys.len() / 4;
     let per_strip = xs.len() * n;
     let mut vals = vec![0.0; 4 * per_strip];

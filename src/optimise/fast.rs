@@ -284,7 +284,7 @@ impl<'a> Raw<'a> {
             } else {
                 Vec::new()
             };
-            let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+            let w = rules.eir_width_m(strip.width());
             let eir_ys = &cw.eir_ys;
             let n = eir_ys.len() / 4;
             // strip s (0 low out, 1 low in, 2 high in, 3 high out), as `calc::evaluate` forms

@@ -323,7 +323,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         }
     }
     for (_, strip) in scheme.carriageways() {
-        let w = rules.eir_max_width_m.min(strip.width() / 2.0);
+        let w = rules.eir_width_m(strip.width());
         let n = illuminance_n_across(w, rules);
         for (tag, y0) in [
             ("lo_out", strip.y0 - w),

@@ -476,7 +476,7 @@ impl Scheme {
                 if s.kind == StripKind::Carriageway {
                     let lum = field.n.saturating_mul(s.lanes * rules.points_per_lane);
                     points = points.saturating_add(lum.saturating_mul(n_obs_of(s).max(1)));
-                    let eir_w = rules.eir_max_width_m.min(s.width() / 2.0);
+                    let eir_w = rules.eir_width_m(s.width());
                     points = points.saturating_add(
                         4usize
                             .saturating_mul(field.n)

@@ -138,6 +138,14 @@ pub struct Rules {
     pub undefined_cells: UndefinedCells,
 }
 
+impl Rules {
+    /// Width of each of the four EIR strips of a carriageway `carriageway_width_m` wide:
+    /// min(`eir_max_width_m`, W/2), m (STANDARDS.md §5).
+    pub fn eir_width_m(&self, carriageway_width_m: f64) -> f64 {
+        self.eir_max_width_m.min(carriageway_width_m / 2.0)
+    }
+}
+
 impl Default for Rules {
     fn default() -> Self {
         Self {

@@ -345,10 +345,8 @@ fn half_plane() -> Arc<Photometry> {
 fn t4_12_facing() {
     for (side, lit, dark) in [(Side::PosY, 5.0, -5.0), (Side::NegY, -5.0, 5.0)] {
         let mut r = support::single(half_plane(), 0.0, 0.0, 10.0);
-        r.orientation = Orientation::Facing {
-            side,
-            street_side_c: Some(90.0),
-        };
+        r.orientation = Orientation::Facing { side };
+        r.street_side_c_deg = Some(90.0);
         let s = road(12.0, 2, table("R3"), vec![r], Rules::default());
         assert!(
             illuminance_at(&s, 0.0, lit, State::Maintained) > 0.0,
@@ -648,7 +646,7 @@ fn real_luminaires_evaluate_with_their_street_side() {
         let mut row = roadlux::scheme::RowSpec::new(p, 0.0, 30.0, 10.0);
         row.maintenance_factor = 0.8;
         let s = road_with_footways(table("R3"), vec![row], Rules::default());
-        assert_eq!(s.rows[0].street_side_c_deg, Some(c_street), "{name}");
+        assert_eq!(s.rows[0].street_side_c_deg, c_street, "{name}");
         let ev = evaluate(&s, &Control::none()).unwrap();
         let w = ev.carriageways[0].worst;
         assert!(
@@ -657,10 +655,8 @@ fn real_luminaires_evaluate_with_their_street_side() {
         );
         // turned the wrong way round (street side towards the footway), the road gets less light
         let mut away = s.rows[0].spec.clone();
-        away.orientation = Orientation::Facing {
-            side: Side::NegY,
-            street_side_c: Some(c_street),
-        };
+        away.orientation = Orientation::Facing { side: Side::NegY };
+        away.street_side_c_deg = Some(c_street);
         let s2 = road_with_footways(table("R3"), vec![away], Rules::default());
         let ev2 = evaluate(&s2, &Control::none()).unwrap();
         assert!(

@@ -34,10 +34,8 @@ fn row(y: f64, s: f64, h: f64, tilt: f64, side: Side, ff: f64) -> RowSpec {
     r.tilt_deg = tilt;
     r.flux_factor = ff;
     r.maintenance_factor = 0.8;
-    r.orientation = Orientation::Facing {
-        side,
-        street_side_c: Some(90.0),
-    };
+    r.orientation = Orientation::Facing { side };
+    r.street_side_c_deg = Some(90.0);
     r
 }
 

@@ -222,13 +222,11 @@ fn two_way_observers_from_traffic_side_and_custom_observers() {
 #[test]
 fn orientation_default_and_explicit_rotation_agree() {
     let mut r = RowSpec::new(cosine(), 7.0, 30.0, 10.0);
-    r.orientation = Orientation::Facing {
-        side: Side::NegY,
-        street_side_c: None,
-    };
+    r.orientation = Orientation::Facing { side: Side::NegY };
+    r.street_side_c_deg = None;
     let s = road(7.0, 2, table("R3"), vec![r.clone()], Rules::default());
     assert_eq!(s.rows[0].rotation_deg, 180.0);
-    assert_eq!(s.rows[0].street_side_c_deg, Some(90.0));
+    assert_eq!(s.rows[0].street_side_c_deg, 90.0);
     r.orientation = Orientation::Rotation(180.0);
     let s2 = road(7.0, 2, table("R3"), vec![r], Rules::default());
     let (a, b) = (

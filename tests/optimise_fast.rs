@@ -32,22 +32,53 @@ fn same(full: &Evaluation, fast: &Evaluation) {
 }
 
 /// The standard case as one row on either kerb, opposite and staggered, with other spacings,
-/// heights and tilts: every kernel (one row, two rows, tilt) and every quantity runs.
+/// heights and tilts: every kernel (one row, two rows, tilt) and every quantity runs. The last
+/// variants use a US roadway IES file whose street side is at C0 (tilt about the C90–C270
+/// axis, rows at ψ = 90° and 270°, a roll), so the general frame of docs/FRAME.md runs too.
 fn standard_variants() -> Vec<Scheme> {
+    const C0_STREET: &str = "outdoor_roadway_os8988_60w_4000k.ies";
     [
-        (30.0, 10.0, 0.0, ArrangementKind::SingleLeft),
-        (37.0, 8.0, 10.0, ArrangementKind::SingleRight),
-        (42.5, 12.0, 5.0, ArrangementKind::Opposite),
-        (33.0, 10.0, 0.0, ArrangementKind::Staggered),
+        (30.0, 10.0, 0.0, 0.0, ArrangementKind::SingleLeft, None),
+        (37.0, 8.0, 10.0, 0.0, ArrangementKind::SingleRight, None),
+        (42.5, 12.0, 5.0, 0.0, ArrangementKind::Opposite, None),
+        (33.0, 10.0, 0.0, 0.0, ArrangementKind::Staggered, None),
+        (
+            36.0,
+            8.0,
+            15.0,
+            0.0,
+            ArrangementKind::Opposite,
+            Some(C0_STREET),
+        ),
+        (
+            31.0,
+            9.0,
+            -5.0,
+            2.0,
+            ArrangementKind::Staggered,
+            Some(C0_STREET),
+        ),
+        (
+            34.0,
+            10.0,
+            0.0,
+            0.0,
+            ArrangementKind::SingleRight,
+            Some(C0_STREET),
+        ),
     ]
     .into_iter()
-    .map(|(s, h, tilt, kind)| {
+    .map(|(s, h, tilt, roll, kind, file)| {
         let mut spec = support::standard("M3");
         let a = &mut spec.arrangements[0];
         a.kind = kind;
         a.row.spacing_m = s;
         a.row.height_m = h;
         a.row.tilt_deg = tilt;
+        a.row.roll_deg = roll;
+        if let Some(f) = file {
+            a.row.photometry = support::photometry(f);
+        }
         scheme(spec)
     })
     .collect()

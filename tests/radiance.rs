@@ -209,7 +209,9 @@ fn at_origin(h: f64) -> PlacedLuminaire {
     PlacedLuminaire {
         position: [0.0, 0.0, h],
         rotation_deg: 0.0,
+        street_side_c_deg: 90.0,
         tilt_deg: 0.0,
+        roll_deg: 0.0,
         multiplier: 1.0,
     }
 }
@@ -569,7 +571,9 @@ fn rtrace_rotated_tilted_asymmetric_luminaire() {
     let placed = PlacedLuminaire {
         position: [2.0, 1.0, h],
         rotation_deg: psi,
+        street_side_c_deg: 90.0,
         tilt_deg: delta,
+        roll_deg: 0.0,
         multiplier: 0.8,
     };
     let pts = vec![
@@ -628,7 +632,9 @@ fn rtrace_windows_select_luminaires_like_the_engine() {
         placed: PlacedLuminaire {
             position: [x, 0.0, h],
             rotation_deg: 0.0,
+            street_side_c_deg: 90.0,
             tilt_deg: 0.0,
+            roll_deg: 0.0,
             multiplier: 1.0,
         },
         height_m: h,
@@ -717,7 +723,21 @@ use roadlux::scheme::{
 use roadlux::surface::Surface;
 
 fn photometry(file: &str) -> Arc<Photometry> {
-    let parsed = roadlux::photometry::parse(&fixture(file), &ParseOptions::default())
+    // the Radiance fixtures, then the photometry fixtures
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/radiance")
+            .join(file),
+    )
+    .or_else(|_| {
+        std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures/photometry")
+                .join(file),
+        )
+    })
+    .unwrap();
+    let parsed = roadlux::photometry::parse(&text, &ParseOptions::default())
         .unwrap_or_else(|e| panic!("{file}: {:?}", e.report.errors));
     Arc::new(parsed.photometry)
 }
@@ -930,6 +950,51 @@ fn check_scheme(
         100.0 * worst_metric
     );
     (eval, res)
+}
+
+/// Scheme 3 (docs/FRAME.md): a US roadway IES file whose street side is detected at C0
+/// (os8988, 60 W LED), staggered so that one row faces +y (ψ = 90°) and the other −y
+/// (ψ = 270°), tilted 15° and rolled 3°: the tilt must raise each row's street side, in the
+/// engine and in `luminaire.cal` alike.
+fn scheme_c0_street_staggered_tilted_rolled() -> Scheme {
+    let mut row = RowSpec::new(
+        photometry("outdoor_roadway_os8988_60w_4000k.ies"),
+        0.0,
+        32.0,
+        8.0,
+    );
+    row.tilt_deg = 15.0;
+    row.roll_deg = 3.0;
+    row.maintenance_factor = 0.8;
+    let mut rules = roadlux::scheme::Rules::default();
+    rules.ti.enabled = false;
+    let spec = SchemeSpec {
+        profile: vec![
+            StripSpec::other("footway_low", StripKind::Footway, 2.0),
+            StripSpec::carriageway_with("road", 7.0, 2, "R3", table_surface("R3")),
+            StripSpec::other("footway_high", StripKind::Footway, 2.0),
+        ],
+        rows: vec![],
+        arrangements: vec![arrangement(ArrangementKind::Staggered, row, 1.0)],
+        rules,
+    };
+    Scheme::new(spec).unwrap_or_else(|e| panic!("{e:?}"))
+}
+
+#[test]
+#[ignore = "needs Radiance (rtrace); run by .ci/radiance.sh"]
+fn engine_matches_radiance_c0_street_tilted_rolled() {
+    let scheme = scheme_c0_street_staggered_tilted_rolled();
+    assert_eq!(
+        scheme
+            .rows
+            .iter()
+            .map(|r| (r.street_side_c_deg, r.rotation_deg))
+            .collect::<Vec<_>>(),
+        vec![(0.0, 90.0), (0.0, 270.0)]
+    );
+    let (eval, _) = check_scheme("c0street", &scheme);
+    assert!(eval.carriageways[0].observers[0].metrics.lav > 0.1);
 }
 
 #[test]
@@ -1283,7 +1348,7 @@ fn export_places_points_observers_and_luminaires_as_the_engine() {
     let a1 = 0.8 / (179.0 * std::f64::consts::PI * 1e-4);
     let first: f64 = all
         .lines()
-        .find(|l| l.starts_with("17 "))
+        .find(|l| l.starts_with("19 "))
         .unwrap()
         .split_whitespace()
         .nth(1)

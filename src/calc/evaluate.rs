@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
-use crate::calc::frame::CONVENTIONS;
+use crate::calc::frame::{Aim, CONVENTIONS};
 use crate::calc::metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::quantities::{Calculator, Observer, PointIlluminance, RLookup};
 use crate::calc::ti::{TiPath, TiResult, moving_observer_ti};
@@ -78,9 +78,19 @@ pub struct RowUsed {
     pub x_offset_m: f64,
     pub spacing_m: f64,
     pub height_m: f64,
+    /// Rotation ψ: azimuth of the file's C0 from +x, degrees (STANDARDS.md §1.2 step 1).
     pub rotation_deg: f64,
-    pub street_side_c_deg: Option<f64>,
+    /// C of the street side in the file's frame, degrees.
+    pub street_side_c_deg: f64,
+    /// Tilt applied (tilt in application − tilt during measurement), degrees; positive raises
+    /// the street side.
     pub tilt_delta_deg: f64,
+    /// Roll about the street-side axis, degrees.
+    pub roll_deg: f64,
+    /// Azimuth of the tilt axis (C = c_street − 90°) from +x, degrees, seen from above.
+    pub tilt_axis_azimuth_deg: f64,
+    /// Azimuth the street side points to from +x, degrees, seen from above.
+    pub street_side_azimuth_deg: f64,
     pub flux_factor: f64,
     pub maintenance_factor: f64,
     pub power_w: f64,
@@ -479,6 +489,9 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             rotation_deg: r.rotation_deg,
             street_side_c_deg: r.street_side_c_deg,
             tilt_delta_deg: r.tilt_delta_deg,
+            roll_deg: r.roll_deg,
+            tilt_axis_azimuth_deg: Aim::of_row(r).tilt_axis_azimuth_deg(),
+            street_side_azimuth_deg: Aim::of_row(r).street_side_azimuth_deg(),
             flux_factor: r.spec.flux_factor,
             maintenance_factor: r.spec.maintenance_factor,
             power_w: r.spec.power_w,

@@ -1,28 +1,61 @@
-//! Conventions of the whole engine, stated once (issue 4 §1; STANDARDS.md §1):
+//! Conventions of the whole engine, stated once (STANDARDS.md §1; the recipe in words and
+//! pictures: docs/FRAME.md):
 //!
 //! * World frame: x along the road in the observers' viewing direction, y across the road,
 //!   z up, road surface z = 0, y = 0 at the first strip's outer edge. Lengths in m.
-//! * Photometric frame (type C): C = 0° along +x and C = 90° towards +y for an unrotated,
-//!   untilted luminaire; C counter-clockwise seen from above; γ from nadir (0° straight down).
-//! * `rotation` ψ turns the luminaire counter-clockwise seen from above: the C0 direction points
-//!   at azimuth ψ from +x. A row "facing" +y/−y gets ψ = 90° − C_street / 270° − C_street.
-//! * Tilt δ (= tilt in application − tilt during measurement) turns the luminaire about its
-//!   C0–C180 axis; positive δ raises the C90 side (the beam moves across the road towards C90).
-//! * Angle recipe (STANDARDS.md §1.2): e_C0 = (cos ψ, sin ψ, 0),
-//!   e_C90 = (−sin ψ cos δ, cos ψ cos δ, sin δ), n = (−sin ψ sin δ, cos ψ sin δ, −cos δ);
-//!   for v = P − L: γ = ∠(v, n), C = atan2(v·e_C90, v·e_C0) mod 360°.
+//! * Photometric frame (type C): C counter-clockwise seen from above in the file's own frame,
+//!   γ from nadir (0° straight down). `c_street` is the C of the luminaire's street side
+//!   (90° for EULUMDAT, detected for IES, or given).
+//! * The attitude is three rotations applied in this order to the luminaire's own, already
+//!   turned frame (STANDARDS.md §1.2; AGi32 / IES LM-72 order orient → tilt → roll):
+//!   1. rotation ψ about the vertical: the file's C0 direction points at azimuth ψ from +x;
+//!      the street side then points at azimuth ψ + c_street. A row "facing" +y/−y gets
+//!      ψ = 90° − c_street / 270° − c_street.
+//!   2. tilt δ (= tilt in application − tilt during measurement) right-handed about the
+//!      horizontal axis at C = c_street − 90° (perpendicular to the street side): positive δ
+//!      raises the street side, so the beam moves across the road.
+//!   3. roll ρ right-handed about the (tilted) street-side axis: positive ρ raises the
+//!      C = c_street + 90° side.
+//! * Angle recipe: with ψ' = ψ + c_street − 90° (the azimuth of the street-aligned C0,
+//!   for which the street side is C90) and θ = c_street − 90°, the street-aligned frame is
+//!   R' = R_z(ψ')·R_x(δ)·R_y(ρ) and the file's frame R = R'·R_z(−θ). Its C0, C90 and nadir
+//!   axes in the world are e_C0 = R·x̂, e_C90 = R·ŷ, n = −R·ẑ; for v = P − L:
+//!   γ = ∠(v, n), C = atan2(v·e_C90, v·e_C0) mod 360°. For c_street = 90° and ρ = 0 this is
+//!   STANDARDS.md §1.2's e_C0 = (cos ψ, sin ψ, 0), e_C90 = (−sin ψ cos δ, cos ψ cos δ, sin δ),
+//!   n = (−sin ψ sin δ, cos ψ sin δ, −cos δ), bit for bit (but for the sign of a zero).
 //! * Road-surface angles (STANDARDS.md §1.3): tan ε = horizontal distance luminaire foot →
 //!   point / H; β = plan angle between observer → point and point → luminaire foot
 //!   (β = 0 when the luminaire is straight beyond the point), folded into [0°, 180°].
 
 /// The conventions as one text, carried in every result.
 pub const CONVENTIONS: &str = "x along the road in the observers' viewing direction, y across, z up, \
-road z = 0, y = 0 at the first strip's outer edge; photometric C = 0° along +x, C = 90° towards +y, \
-counter-clockwise seen from above, γ from nadir; rotation ψ turns the luminaire counter-clockwise \
-seen from above (C0 at azimuth ψ); positive tilt raises the C90 side; tilt used = tilt in \
-application − tilt during measurement; tan ε = horizontal distance / H; β = plan angle between \
-observer→point and point→luminaire foot (0° = luminaire beyond the point), folded to 0…180°; \
-r-table at α = 1° unless stated 'informative real α'";
+road z = 0, y = 0 at the first strip's outer edge; photometric C counter-clockwise seen from above in \
+the file's own frame, γ from nadir; street_side_c = C of the luminaire's street side (90° for \
+EULUMDAT, detected for IES, or given); rotation ψ turns the luminaire counter-clockwise seen from \
+above (the file's C0 at azimuth ψ, the street side at ψ + street_side_c); positive tilt raises the \
+street side (tilt about the horizontal axis at C = street_side_c − 90°, so the beam moves across the \
+road); roll turns about the street-side axis, positive roll raises the C = street_side_c + 90° side; \
+order rotation → tilt → roll; tilt used = tilt in application − tilt during measurement; \
+tan ε = horizontal distance / H; β = plan angle between observer→point and point→luminaire foot \
+(0° = luminaire beyond the point), folded to 0…180°; r-table at α = 1° unless stated 'informative \
+real α'";
+
+/// sin and cos of an angle in degrees, exact at multiples of 90° (where `to_radians` would
+/// leave 6e-17 for cos 90°), so a luminaire turned by a quarter turn keeps exact axes.
+pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
+    let r = deg.rem_euclid(360.0);
+    if r == 0.0 {
+        (0.0, 1.0)
+    } else if r == 90.0 {
+        (1.0, 0.0)
+    } else if r == 180.0 {
+        (0.0, -1.0)
+    } else if r == 270.0 {
+        (-1.0, 0.0)
+    } else {
+        deg.to_radians().sin_cos()
+    }
+}
 
 /// atan(k/8), k = 0…8 (correctly rounded).
 const ATAN_EIGHTHS: [f64; 9] = [
@@ -115,26 +148,109 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     r
 }
 
-/// The attitude of one luminaire row as three unit vectors (STANDARDS.md §1.2).
+/// The attitude of one luminaire row as three unit vectors in the world frame: the file's
+/// C0 and C90 axes and the nadir (STANDARDS.md §1.2; recipe in the module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Attitude {
-    /// C0 direction (horizontal).
+    /// C0 direction of the file's frame.
     pub e0: [f64; 3],
-    /// C90 direction.
+    /// C90 direction of the file's frame.
     pub e90: [f64; 3],
     /// Downward axis (nadir).
     pub n: [f64; 3],
 }
 
-impl Attitude {
-    /// Attitude for rotation ψ and tilt δ, both in degrees.
-    pub fn new(rotation_deg: f64, tilt_deg: f64) -> Self {
-        let (sp, cp) = rotation_deg.to_radians().sin_cos();
-        let (sd, cd) = tilt_deg.to_radians().sin_cos();
+/// Orientation of one luminaire in degrees: rotation ψ (azimuth of the file's C0 from +x),
+/// the street side's C in the file's frame, tilt δ about the axis at C = c_street − 90°
+/// (positive raises the street side) and roll ρ about the street-side axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Aim {
+    pub rotation_deg: f64,
+    pub street_side_c_deg: f64,
+    pub tilt_deg: f64,
+    pub roll_deg: f64,
+}
+
+impl Aim {
+    /// The aim of a validated row: its rotation, street side, tilt applied and roll.
+    pub fn of_row(r: &crate::scheme::Row) -> Self {
         Self {
-            e0: [cp, sp, 0.0],
-            e90: [-sp * cd, cp * cd, sd],
-            n: [-sp * sd, cp * sd, -cd],
+            rotation_deg: r.rotation_deg,
+            street_side_c_deg: r.street_side_c_deg,
+            tilt_deg: r.tilt_delta_deg,
+            roll_deg: r.roll_deg,
+        }
+    }
+    /// Azimuth ψ' = ψ + c_street − 90° (degrees, in [0°, 360°)) of the street-aligned C0: the
+    /// frame in which the street side is C90 and the tilt turns about C0–C180.
+    pub fn street_aligned_rotation_deg(&self) -> f64 {
+        (self.rotation_deg + (self.street_side_c_deg - 90.0)).rem_euclid(360.0)
+    }
+    /// Azimuth (degrees from +x, in [0°, 360°)) of the tilt axis, seen from above: the
+    /// horizontal direction at C = c_street − 90°. Right-handed tilt about it raises the
+    /// street side.
+    pub fn tilt_axis_azimuth_deg(&self) -> f64 {
+        self.street_aligned_rotation_deg()
+    }
+    /// Azimuth (degrees from +x, in [0°, 360°)) the street side points to before the tilt.
+    pub fn street_side_azimuth_deg(&self) -> f64 {
+        (self.rotation_deg + self.street_side_c_deg).rem_euclid(360.0)
+    }
+}
+
+impl Attitude {
+    /// Attitude for rotation ψ and tilt δ (degrees) of a luminaire whose street side is C90
+    /// and that is not rolled: the recipe of STANDARDS.md §1.2 as printed there.
+    pub fn new(rotation_deg: f64, tilt_deg: f64) -> Self {
+        Self::aimed(Aim {
+            rotation_deg,
+            street_side_c_deg: 90.0,
+            tilt_deg,
+            roll_deg: 0.0,
+        })
+    }
+
+    /// Attitude of an [`Aim`]: R = R_z(ψ')·R_x(δ)·R_y(ρ)·R_z(−θ) with ψ' = ψ + c_street − 90°
+    /// and θ = c_street − 90° (module doc). Quarter turns are exact ([`sin_cos_deg`]).
+    pub fn aimed(a: Aim) -> Self {
+        // c_street − 90° first: exactly 0 for c_street = 90°, so ψ' = ψ bit for bit
+        let (sp, cp) = sin_cos_deg(a.rotation_deg + (a.street_side_c_deg - 90.0));
+        let (sd, cd) = sin_cos_deg(a.tilt_deg);
+        let (sr, cr) = sin_cos_deg(a.roll_deg);
+        let (st, ct) = sin_cos_deg(a.street_side_c_deg - 90.0);
+        // street-aligned axes R'·x̂, R'·ŷ, −R'·ẑ (R' = R_z(ψ')·R_x(δ)·R_y(ρ)); "+ 0.0" keeps a
+        // zero component +0 so that an unrolled luminaire has the printed recipe's vectors
+        let a0 = [
+            cr * cp - sr * sd * sp,
+            cr * sp + sr * sd * cp,
+            -(sr * cd) + 0.0,
+        ];
+        let a90 = [-sp * cd, cp * cd, sd];
+        let n = [
+            -(sr * cp) + -(cr * sd * sp),
+            -(sr * sp) + cr * sd * cp,
+            -(cr * cd),
+        ];
+        // the file's axes: C0 at C' = −θ, C90 at C' = 90° − θ of the street-aligned frame
+        let mix = |u: f64, v: f64| -> [f64; 3] {
+            [
+                u * a0[0] + v * a90[0],
+                u * a0[1] + v * a90[1],
+                u * a0[2] + v * a90[2],
+            ]
+        };
+        if st == 0.0 && ct == 1.0 {
+            // street side at C90: the file's frame is the street-aligned one
+            return Self {
+                e0: a0,
+                e90: a90,
+                n,
+            };
+        }
+        Self {
+            e0: mix(ct, -st),
+            e90: mix(st, ct),
+            n,
         }
     }
 
@@ -193,12 +309,150 @@ mod tests {
         assert!((c - 90.0).abs() < 1e-9);
     }
 
+    fn aim(rotation_deg: f64, street_side_c_deg: f64, tilt_deg: f64, roll_deg: f64) -> Attitude {
+        Attitude::aimed(Aim {
+            rotation_deg,
+            street_side_c_deg,
+            tilt_deg,
+            roll_deg,
+        })
+    }
+
+    fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+        a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    }
+
     #[test]
     fn positive_tilt_raises_c90_side() {
         // a point across the road at +y is closer to the tilted nadir → smaller γ
         let a = Attitude::new(0.0, 15.0);
         let (_, g) = a.c_gamma([0.0, 10.0 * 15f64.to_radians().tan(), -10.0]);
         assert!(g.abs() < 1e-9);
+    }
+
+    /// Whatever C the street side has, a luminaire facing +y (ψ = 90° − c_street) tilted by δ
+    /// points its nadir across the road at +y: the street side is raised (STANDARDS.md §1.2
+    /// step 2). The old recipe (tilt about C0–C180 for every file) fails this for c_street
+    /// 0°, 180° and 270°.
+    #[test]
+    fn positive_tilt_raises_the_street_side_for_every_c_street() {
+        for c_street in [0.0f64, 90.0, 180.0, 270.0, 37.5, 312.0] {
+            for tilt in [5.0, 15.0, -5.0] {
+                let psi = (90.0 - c_street).rem_euclid(360.0);
+                let a = aim(psi, c_street, tilt, 0.0);
+                let t: f64 = f64::to_radians(tilt).tan();
+                let (_, g) = a.c_gamma([0.0, 10.0 * t, -10.0]);
+                assert!(g.abs() < 1e-9, "c_street {c_street}, tilt {tilt}: γ {g}");
+                // the street side is still seen at C = c_street, straight across the road
+                let (c, _) = a.c_gamma([0.0, 10.0, -10.0 * t]);
+                assert!(
+                    ((c - c_street + 540.0) % 360.0 - 180.0).abs() < 1e-9,
+                    "c_street {c_street}, tilt {tilt}: C {c}"
+                );
+            }
+        }
+    }
+
+    /// Positive roll turns about the street-side axis and raises the C = c_street + 90° side:
+    /// the nadir swings towards that side.
+    #[test]
+    fn positive_roll_raises_the_side_at_c_street_plus_90() {
+        for c_street in [0.0f64, 90.0, 270.0] {
+            let psi = (90.0 - c_street).rem_euclid(360.0);
+            let a = aim(psi, c_street, 0.0, 10.0);
+            // c_street + 90° points along −x for a luminaire facing +y
+            let t: f64 = 10f64.to_radians().tan();
+            let (_, g) = a.c_gamma([-10.0 * t, 0.0, -10.0]);
+            assert!(g.abs() < 1e-9, "c_street {c_street}: γ {g}");
+        }
+    }
+
+    /// For c_street = 90° and no roll the general recipe is STANDARDS.md §1.2's printed one,
+    /// bit for bit up to the sign of a zero component (so schemes with EULUMDAT files keep
+    /// their numbers).
+    #[test]
+    fn street_side_at_c90_is_the_printed_recipe_bit_for_bit() {
+        for psi in [0.0, 12.5, 33.0, 141.0, 200.25, 359.0] {
+            for delta in [0.0, 5.0, -7.5, 15.0, 40.0] {
+                let (sp, cp) = f64::to_radians(psi).sin_cos();
+                let (sd, cd) = f64::to_radians(delta).sin_cos();
+                let old = Attitude {
+                    e0: [cp, sp, 0.0],
+                    e90: [-sp * cd, cp * cd, sd],
+                    n: [-sp * sd, cp * sd, -cd],
+                };
+                let new = aim(psi, 90.0, delta, 0.0);
+                for (x, y) in [(old.e0, new.e0), (old.e90, new.e90), (old.n, new.n)] {
+                    for k in 0..3 {
+                        // bit for bit, but for the sign of a zero component
+                        let same = x[k].to_bits() == y[k].to_bits() || (x[k] == 0.0 && y[k] == 0.0);
+                        assert!(same, "ψ {psi} δ {delta}: {x:?} vs {y:?}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// Re-indexing a file by +Δ (C → C + Δ) moves its street side to c_street + Δ and its C0
+    /// to azimuth ψ − Δ: the same luminaire, so every direction keeps its γ and gets C + Δ.
+    #[test]
+    fn re_indexing_the_file_moves_c_only() {
+        let dirs = [
+            [3.0, 4.0, -10.0],
+            [-20.0, 1.5, -8.0],
+            [0.5, -7.0, -2.0],
+            [12.0, 9.0, 3.0],
+        ];
+        for (c_street, psi) in [(90.0, 0.0), (0.0, 90.0), (270.0, 180.0), (33.0, 21.0)] {
+            for (tilt, roll) in [(0.0, 0.0), (15.0, 0.0), (-5.0, 3.0), (5.0, -8.0)] {
+                let a = aim(psi, c_street, tilt, roll);
+                for delta in [90.0, 180.0, 270.0, 15.0] {
+                    let b = aim(psi - delta, c_street + delta, tilt, roll);
+                    for v in dirs {
+                        let ((c1, g1), (c2, g2)) = (a.c_gamma(v), b.c_gamma(v));
+                        assert!((g1 - g2).abs() < 1e-11, "γ {g1} vs {g2}");
+                        let dc = (c2 - c1 - delta).rem_euclid(360.0);
+                        assert!(dc.min(360.0 - dc) < 1e-10, "C {c1} + {delta} vs {c2}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn attitude_axes_are_orthonormal() {
+        for (psi, cs, d, r) in [
+            (10.0, 0.0, 15.0, 5.0),
+            (200.0, 270.0, -20.0, 30.0),
+            (77.0, 13.0, 45.0, -60.0),
+        ] {
+            let a = aim(psi, cs, d, r);
+            for (u, v, want) in [
+                (a.e0, a.e0, 1.0),
+                (a.e90, a.e90, 1.0),
+                (a.n, a.n, 1.0),
+                (a.e0, a.e90, 0.0),
+                (a.e0, a.n, 0.0),
+                (a.e90, a.n, 0.0),
+            ] {
+                assert!((dot(u, v) - want).abs() < 1e-14);
+            }
+            // right-handed in the sense of the untilted frame: e0 × e90 = −n (up)
+            let x = [
+                a.e0[1] * a.e90[2] - a.e0[2] * a.e90[1],
+                a.e0[2] * a.e90[0] - a.e0[0] * a.e90[2],
+                a.e0[0] * a.e90[1] - a.e0[1] * a.e90[0],
+            ];
+            assert!((dot(x, a.n) + 1.0).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn quarter_turns_are_exact() {
+        assert_eq!(sin_cos_deg(90.0), (1.0, 0.0));
+        assert_eq!(sin_cos_deg(-90.0), (-1.0, 0.0));
+        assert_eq!(sin_cos_deg(540.0), (0.0, -1.0));
+        assert_eq!(sin_cos_deg(30.0), 30f64.to_radians().sin_cos());
     }
 
     #[test]

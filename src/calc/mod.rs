@@ -16,7 +16,7 @@ pub use evaluate::{
     ObserverResult, RowUsed, RulesUsed, StripIlluminance, Worst, contribution_count, evaluate,
     luminance_points_across, observers_of,
 };
-pub use frame::{Attitude, CONVENTIONS, beta_deg};
+pub use frame::{Aim, Attitude, CONVENTIONS, beta_deg};
 pub use isa::Isa;
 pub use metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics};
 pub use quantities::{Calculator, Observer, PointIlluminance, illuminance_at, luminance_at};

@@ -2,7 +2,7 @@
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
 use crate::axis::{Bucket, uniform_step};
-use crate::calc::frame::{Attitude, atan2_deg, atan2_deg_lanes};
+use crate::calc::frame::{Aim, Attitude, atan2_deg, atan2_deg_lanes};
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
@@ -121,7 +121,8 @@ pub(crate) struct RowCalc<'a> {
     pub phot: &'a Photometry,
     pub itab: ITable<'a>,
     pub att: Attitude,
-    /// Rotation ψ in degrees, and whether the row is untilted (then C = azimuth − ψ and
+    /// Rotation ψ in degrees, in (−180°, 180°] so that azimuth − ψ lies in (−360°, 360°) and one
+    /// turn brings it into [0°, 360°); and whether the row is untilted and unrolled (then C = azimuth − ψ and
     /// γ = atan2(horizontal, vertical), two arc tangents that the plan azimuth can share).
     pub psi: f64,
     pub untilted: bool,
@@ -489,6 +490,13 @@ impl<'a> RowCalc<'a> {
     }
 }
 
+/// An angle in degrees brought into (−180°, 180°] (exact: ψ − 360° for ψ in (180°, 540°]
+/// has no rounding, Sterbenz).
+fn half_turn_range(deg: f64) -> f64 {
+    let r = deg.rem_euclid(360.0);
+    if r > 180.0 { r - 360.0 } else { r }
+}
+
 /// Up to [`Block::MAX`] consecutive luminaires of a row seen from one point: dx, horizontal
 /// distance and the two arc tangents every kernel needs (plan azimuth φ = atan2(dy, dx) and
 /// γ = atan2(hd, H) towards the road point), the arc tangents computed two luminaires at a
@@ -570,9 +578,9 @@ impl<'a> Calculator<'a> {
             .map(|r| RowCalc {
                 phot: &r.spec.photometry,
                 itab: ITable::new(&r.spec.photometry.table),
-                att: Attitude::new(r.rotation_deg, r.tilt_delta_deg),
-                psi: r.rotation_deg.rem_euclid(360.0),
-                untilted: r.tilt_delta_deg == 0.0,
+                att: Attitude::aimed(Aim::of_row(r)),
+                psi: half_turn_range(r.rotation_deg),
+                untilted: r.tilt_delta_deg == 0.0 && r.roll_deg == 0.0,
                 spec: &r.spec,
                 y: r.spec.y_m,
                 h: r.spec.height_m,

@@ -5,8 +5,7 @@ use std::collections::HashMap;
 
 use crate::compliance::{self, Metric, Problem, resolve_classes};
 use crate::scheme::{
-    self, ArrangementKind, Orientation, RowSpec, Scheme, SchemeSpec, SurfaceRef,
-    default_street_side_c,
+    self, ArrangementKind, RowSpec, Scheme, SchemeSpec, SurfaceRef, default_street_side_c,
 };
 use crate::surface::Surface;
 
@@ -184,19 +183,10 @@ fn rows_mut(spec: &mut SchemeSpec) -> impl Iterator<Item = &mut RowSpec> {
         .chain(spec.arrangements.iter_mut().map(|a| &mut a.row))
 }
 
-/// Make the street side of every "facing" row explicit: `Scheme::new` would detect it from
-/// the IES throw direction for every layout (4 000 look-ups); the value is the same.
+/// Make the street side of every row explicit: `Scheme::new` would detect it from the IES
+/// throw direction for every layout (4 000 look-ups); the value is the same.
 fn fix_street_side(row: &mut RowSpec, c: f64) {
-    if let Orientation::Facing {
-        side,
-        street_side_c: None,
-    } = row.orientation
-    {
-        row.orientation = Orientation::Facing {
-            side,
-            street_side_c: Some(c),
-        };
-    }
+    row.street_side_c_deg.get_or_insert(c);
 }
 
 /// Validate `request`, expand its variables, count the combinations and check the limits.
@@ -507,15 +497,7 @@ impl Plan {
             .rows
             .iter()
             .chain(req.base.arrangements.iter().map(|a| &a.row))
-            .map(|r| {
-                matches!(
-                    r.orientation,
-                    Orientation::Facing {
-                        street_side_c: Some(_),
-                        ..
-                    }
-                )
-            })
+            .map(|r| r.street_side_c_deg.is_some())
             .collect();
         for (ri, row) in rows_mut(&mut spec).enumerate() {
             if let Some(h) = c.height_m {
@@ -537,13 +519,8 @@ impl Plan {
                     row.power_w = p;
                 }
                 // the candidate's own street side, unless the user fixed one for this row
-                if let Orientation::Facing { side, .. } = row.orientation
-                    && !user_fixed.get(ri).copied().unwrap_or(false)
-                {
-                    row.orientation = Orientation::Facing {
-                        side,
-                        street_side_c: Some(self.street_side[*i]),
-                    };
+                if !user_fixed.get(ri).copied().unwrap_or(false) {
+                    row.street_side_c_deg = Some(self.street_side[*i]);
                 }
             }
         }

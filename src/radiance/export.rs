@@ -190,7 +190,9 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
                 placed: PlacedLuminaire {
                     position: [x, spec.y_m, h],
                     rotation_deg: row.rotation_deg,
+                    street_side_c_deg: row.street_side_c_deg,
                     tilt_deg: row.tilt_delta_deg,
+                    roll_deg: row.roll_deg,
                     multiplier,
                 },
                 height_m: h,

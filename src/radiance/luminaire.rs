@@ -64,10 +64,16 @@ pub fn intensity_data_file(t: &IntensityTable) -> String {
 pub struct PlacedLuminaire {
     /// Light centre (x, y, z), m.
     pub position: [f64; 3],
-    /// Orientation ψ: angle of the C0 direction from +x, degrees (STANDARDS.md §1.2 step 1).
+    /// Orientation ψ: angle of the file's C0 direction from +x, degrees (STANDARDS.md §1.2
+    /// step 1).
     pub rotation_deg: f64,
-    /// Tilt δ about the C0–C180 axis, degrees, positive raises the C90 end (§1.2 step 2).
+    /// C of the street side in the file's frame, degrees: the tilt and roll axes follow it.
+    pub street_side_c_deg: f64,
+    /// Tilt δ about the horizontal axis at C = c_street − 90°, degrees, positive raises the
+    /// street side (§1.2 step 2).
     pub tilt_deg: f64,
+    /// Roll ρ about the street-side axis, degrees (§1.2 step 3).
+    pub roll_deg: f64,
     /// Multiplier on the table's candela values (flux factor × MF), dimensionless.
     pub multiplier: f64,
 }
@@ -151,20 +157,28 @@ pub fn luminaire_primitives(
     w.insert(2, l.position[1]);
     w.resize(11, 0.0);
     w.push(l.position[2]);
+    // the street-aligned frame of calc::frame: ψ' = ψ + (c_street − 90°), θ = c_street − 90°
+    let theta = l.street_side_c_deg - 90.0;
+    let psi_street = (l.rotation_deg + theta).rem_euclid(360.0);
+    w.push(l.roll_deg);
+    w.push(theta);
     let reals: Vec<String> = w.iter().map(|v| num(*v)).collect();
     format!(
-        "# luminaire {id}: centre ({x}, {y}, {z}) m, rotation {psi} deg, tilt {del} deg, \
-         multiplier {mult}\n\
+        "# luminaire {id}: centre ({x}, {y}, {z}) m, rotation {psi} deg, street side C {cs} deg, \
+         tilt {del} deg, roll {rho} deg, multiplier {mult}\n\
          void brightdata {id}_dist\n{n_str} l_corr {data_file} {cal} {idx}\n0\n\
-         17 {a1} {psi} {del} {g0} {g1} {reals}\n\n\
+         19 {a1} {psi_street} {del} {g0} {g1} {reals}\n\n\
          {id}_dist light {id}_light\n0\n0\n3 1 1 1\n\n\
          {id}_light sphere {id}\n0\n0\n4 {x} {y} {z} {r}\n\n",
         x = num(l.position[0]),
         y = num(l.position[1]),
         z = num(l.position[2]),
         psi = num(l.rotation_deg),
+        psi_street = num(psi_street),
         del = num(l.tilt_deg),
         mult = num(l.multiplier),
+        cs = num(l.street_side_c_deg),
+        rho = num(l.roll_deg),
         cal = LUMINAIRE_CAL,
         a1 = num(a1),
         g0 = num(gamma_range.0),
@@ -181,11 +195,15 @@ pub fn luminaire_cal() -> String {
       void brightdata lum_dist
       5 l_corr table.dat luminaire.cal l_c l_g
       0
-      17 A1 PSI DELTA GMIN GMAX WMODE XL YL W1 .. W8 ZL
+      19 A1 PSI DELTA GMIN GMAX WMODE XL YL W1 .. W8 ZL RHO THETA
   A1    = multiplier / (179 * PI * R^2): candela -> radiance of a light sphere of radius R
           (projected area PI R^2 in every direction; 179 lm/W = Radiance white efficacy)
-  PSI   = rotation: angle of the C0 direction from +x, degrees  (STANDARDS.md 1.2 step 1)
-  DELTA = tilt about the C0-C180 axis, degrees, positive raises the C90 end (step 2)
+  PSI   = azimuth from +x of the street-aligned C0, degrees: rotation + (street side C - 90),
+          the frame in which the street side is C90  (STANDARDS.md 1.2 step 1)
+  DELTA = tilt about that frame's C0-C180 axis, degrees, positive raises the street side
+          (step 2)
+  RHO   = roll about the street-side axis after the tilt, degrees, right-handed (step 3)
+  THETA = street side C - 90: the file's C = the street-aligned C + THETA
   GMIN, GMAX = measured gamma range; the intensity is 0 outside it (STANDARDS.md 3.3)
   WMODE = which points this luminaire lights (STANDARDS.md 4.4), tested at the lit point
           (the origin of the shadow ray, P - D*Ts); XL, YL = luminaire foot, m:
@@ -199,20 +217,25 @@ pub fn luminaire_cal() -> String {
               ZL - z_eye > W5 * (sigma (XL - x_eye)), or W5 * horizontal distance if W6 = 1.
           ZL = light-centre height, m.
 
-  Frame (STANDARDS.md 1.2):  e_C0  = (cos psi, sin psi, 0)
-                             e_C90 = (-sin psi cos delta, cos psi cos delta, sin delta)
-                             n     = (-sin psi sin delta, cos psi sin delta, -cos delta)
-  The ray arrives from the lit point, so the emitted direction is v = -(Dx, Dy, Dz);
-  gamma = acos(v.n), C = atan2(v.e_C90, v.e_C0) mod 360, both in DEGREES (Acos/Atan2
-  return radians).
+  Frame (STANDARDS.md 1.2, docs/FRAME.md), street-aligned, R' = Rz(psi) Rx(delta) Ry(rho):
+     e_C0  = (cr cp - sr sd sp, cr sp + sr sd cp, -sr cd)
+     e_C90 = (-sp cd, cp cd, sd)
+     n     = (-sr cp - cr sd sp, -sr sp + cr sd cp, -cr cd)
+  (cp = cos psi, sd = sin delta, sr = sin rho, ...). The ray arrives from the lit point, so
+  the emitted direction is v = -(Dx, Dy, Dz); gamma = acos(v.n),
+  C = atan2(v.e_C90, v.e_C0) + THETA mod 360, both in DEGREES (Acos/Atan2 return radians).
 }
 l_psi = A2*DEGREE;
 l_del = A3*DEGREE;
-l_v0 = -(Dx*cos(l_psi) + Dy*sin(l_psi));
-l_v90 = -(-Dx*sin(l_psi)*cos(l_del) + Dy*cos(l_psi)*cos(l_del) + Dz*sin(l_del));
-l_vn = -(-Dx*sin(l_psi)*sin(l_del) + Dy*cos(l_psi)*sin(l_del) - Dz*cos(l_del));
+l_rho = arg(18)*DEGREE;
+l_cpsi = cos(l_psi); l_spsi = sin(l_psi);
+l_cdel = cos(l_del); l_sdel = sin(l_del);
+l_crho = cos(l_rho); l_srho = sin(l_rho);
+l_v0 = -(Dx*(l_crho*l_cpsi - l_srho*l_sdel*l_spsi) + Dy*(l_crho*l_spsi + l_srho*l_sdel*l_cpsi) - Dz*l_srho*l_cdel);
+l_v90 = -(-Dx*l_spsi*l_cdel + Dy*l_cpsi*l_cdel + Dz*l_sdel);
+l_vn = -(Dx*(-l_srho*l_cpsi - l_crho*l_sdel*l_spsi) + Dy*(-l_srho*l_spsi + l_crho*l_sdel*l_cpsi) - Dz*l_crho*l_cdel);
 l_gamma = Acos(l_vn)/DEGREE;
-l_c = mod(Atan2(l_v90, l_v0)/DEGREE, 360);
+l_c = mod(Atan2(l_v90, l_v0)/DEGREE + arg(19), 360);
 l_g = bound(A4, l_gamma, A5);
 l_dx = arg(7) - (Px - Dx*Ts);
 l_dy = arg(8) - (Py - Dy*Ts);

@@ -301,7 +301,9 @@ mod tests {
         let l = PlacedLuminaire {
             position: [1.0, 2.0, 8.0],
             rotation_deg: 90.0,
+            street_side_c_deg: 0.0,
             tilt_deg: 5.0,
+            roll_deg: 2.0,
             multiplier: 0.8,
         };
         for w in [

@@ -69,10 +69,13 @@ pub struct Row {
     pub spec: RowSpec,
     /// Rotation ψ used, degrees (C0 direction from +x, counter-clockwise from above).
     pub rotation_deg: f64,
-    /// Street-side C used when the orientation was given by facing side.
-    pub street_side_c_deg: Option<f64>,
-    /// Tilt applied to the I-table: tilt in application − tilt during measurement, degrees.
+    /// Street-side C used (given, or the format's default), degrees in the file's frame.
+    pub street_side_c_deg: f64,
+    /// Tilt applied to the I-table: tilt in application − tilt during measurement, degrees,
+    /// about the axis at C = c_street − 90° (positive raises the street side).
     pub tilt_delta_deg: f64,
+    /// Roll about the street-side axis, degrees.
+    pub roll_deg: f64,
     /// Where the row came from ("rows[0]" or "arrangements[1]").
     pub origin: String,
 }
@@ -315,6 +318,7 @@ impl Scheme {
                 }
             }
         }
+        warnings.extend(rows.iter().filter_map(|r| street_side_away(r, &strips)));
         if spec.rows.is_empty() && spec.arrangements.is_empty() {
             err(
                 &mut errors,
@@ -608,23 +612,6 @@ fn check_row(
             format!("must be above the 1.5 m eye height, got {} m", r.height_m),
         );
     }
-    if finite(errors, || format!("{p}.tilt"), r.tilt_deg) && r.tilt_deg.abs() >= 90.0 {
-        err(
-            errors,
-            format!("{p}.tilt"),
-            format!("must lie within ±90°, got {}", r.tilt_deg),
-        );
-    }
-    let tm = r
-        .tilt_during_measurement_deg
-        .unwrap_or(r.photometry.meta.tilt_during_measurement_deg);
-    if !tm.is_finite() || tm.abs() >= 90.0 {
-        err(
-            errors,
-            format!("{p}.tilt_during_measurement"),
-            format!("must lie within ±90°, got {tm}"),
-        );
-    }
     if !(r.flux_factor.is_finite() && r.flux_factor >= 0.0) {
         err(
             errors,
@@ -672,7 +659,119 @@ fn check_row(
             );
         }
     }
-    let (rotation_deg, street_side_c_deg) = match r.orientation {
+    let tilt_delta_deg = check_attitude(r, p, errors);
+    let (rotation_deg, street_side_c_deg) = resolve_orientation(r, p, errors, warnings);
+    if errors.len() > before {
+        return None;
+    }
+    Some(Row {
+        spec: r.clone(),
+        rotation_deg,
+        street_side_c_deg,
+        tilt_delta_deg,
+        roll_deg: r.roll_deg,
+        origin: p.to_string(),
+    })
+}
+
+/// A warning for a row with an explicit rotation whose street side (azimuth ψ + c_street,
+/// STANDARDS.md §1.2) points along the road (within 30° of it) or away from every carriageway:
+/// the rotation and the photometry's street side then disagree, and a positive tilt raises
+/// the luminaire away from the road it is meant to light.
+fn street_side_away(row: &Row, strips: &[Strip]) -> Option<String> {
+    if !matches!(row.spec.orientation, Orientation::Rotation(_)) {
+        return None;
+    }
+    let az = row.rotation_deg + row.street_side_c_deg;
+    let across = az.to_radians().sin();
+    let y = row.spec.y_m;
+    let what = if across.abs() < 0.5 {
+        "along the road"
+    } else {
+        let lit_on_street_side = strips
+            .iter()
+            .filter(|s| s.kind == StripKind::Carriageway)
+            .any(|s| {
+                let ahead = if across > 0.0 {
+                    s.y1 - s.y0.max(y)
+                } else {
+                    s.y1.min(y) - s.y0
+                };
+                ahead > 0.25 * s.width()
+            });
+        if lit_on_street_side {
+            return None;
+        }
+        "away from every carriageway"
+    };
+    Some(format!(
+        "{}: with rotation {}° the street side (C = {}°) points {what} (azimuth {}°); \
+         check rotation and street_side_c, or use facing",
+        row.origin,
+        row.rotation_deg,
+        row.street_side_c_deg,
+        az.rem_euclid(360.0)
+    ))
+}
+
+/// Tilt, tilt during measurement and roll (STANDARDS.md §1.2 steps 2–3): each finite and
+/// within ±90°. Returns the tilt applied to the I-table, δ = tilt − tilt during measurement.
+fn check_attitude(r: &RowSpec, p: &str, errors: &mut Vec<SchemeError>) -> f64 {
+    if finite(errors, || format!("{p}.tilt"), r.tilt_deg) && r.tilt_deg.abs() >= 90.0 {
+        err(
+            errors,
+            format!("{p}.tilt"),
+            format!("must lie within ±90°, got {}", r.tilt_deg),
+        );
+    }
+    let tm = r
+        .tilt_during_measurement_deg
+        .unwrap_or(r.photometry.meta.tilt_during_measurement_deg);
+    if !tm.is_finite() || tm.abs() >= 90.0 {
+        err(
+            errors,
+            format!("{p}.tilt_during_measurement"),
+            format!("must lie within ±90°, got {tm}"),
+        );
+    }
+    if finite(errors, || format!("{p}.roll"), r.roll_deg) && r.roll_deg.abs() >= 90.0 {
+        err(
+            errors,
+            format!("{p}.roll"),
+            format!("must lie within ±90°, got {}", r.roll_deg),
+        );
+    }
+    r.tilt_deg - tm
+}
+
+/// The street side's C (given, or the format's default with its ambiguity warning) and the
+/// rotation ψ used: given, or the one that turns the street side towards the facing side
+/// (STANDARDS.md §1.2 step 1).
+fn resolve_orientation(
+    r: &RowSpec,
+    p: &str,
+    errors: &mut Vec<SchemeError>,
+    warnings: &mut Vec<String>,
+) -> (f64, f64) {
+    let c_street = match r.street_side_c_deg {
+        Some(c) if c.is_finite() => c.rem_euclid(360.0),
+        Some(c) => {
+            err(
+                errors,
+                format!("{p}.street_side_c"),
+                format!("must be finite, got {c}"),
+            );
+            90.0
+        }
+        None => {
+            let (c, w) = default_street_side_c(&r.photometry);
+            if let Some(w) = w {
+                warnings.push(format!("{p}: {w}"));
+            }
+            c
+        }
+    };
+    let psi = match r.orientation {
         Orientation::Rotation(psi) => {
             if !psi.is_finite() {
                 err(
@@ -681,43 +780,11 @@ fn check_row(
                     "must be finite",
                 );
             }
-            (psi.rem_euclid(360.0), None)
+            psi.rem_euclid(360.0)
         }
-        Orientation::Facing {
-            side,
-            street_side_c,
-        } => {
-            let c = match street_side_c {
-                Some(c) if c.is_finite() => c,
-                Some(c) => {
-                    err(
-                        errors,
-                        format!("{p}.orientation.street_side_c"),
-                        format!("must be finite, got {c}"),
-                    );
-                    90.0
-                }
-                None => {
-                    let (c, w) = default_street_side_c(&r.photometry);
-                    if let Some(w) = w {
-                        warnings.push(format!("{p}: {w}"));
-                    }
-                    c
-                }
-            };
-            (rotation_for(side, c), Some(c))
-        }
+        Orientation::Facing { side } => rotation_for(side, c_street),
     };
-    if errors.len() > before {
-        return None;
-    }
-    Some(Row {
-        spec: r.clone(),
-        rotation_deg,
-        street_side_c_deg,
-        tilt_delta_deg: r.tilt_deg - tm,
-        origin: p.to_string(),
-    })
+    (psi, c_street)
 }
 
 fn expand(
@@ -748,10 +815,7 @@ fn expand(
     };
     let facing = |side: Side, r: &RowSpec| -> Orientation {
         match r.orientation {
-            Orientation::Facing { street_side_c, .. } => Orientation::Facing {
-                side,
-                street_side_c,
-            },
+            Orientation::Facing { .. } => Orientation::Facing { side },
             Orientation::Rotation(psi) => match side {
                 Side::PosY => Orientation::Rotation(psi),
                 Side::NegY => Orientation::Rotation(psi + 180.0),

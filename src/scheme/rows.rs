@@ -19,13 +19,8 @@ pub enum Orientation {
     /// Explicit rotation ψ, degrees: the angle of the photometric C0 direction from +x,
     /// counter-clockwise seen from above.
     Rotation(f64),
-    /// The luminaire's street side faces `side`. `street_side_c` is the C angle (degrees, in the
-    /// photometry's own frame) of the street side; None = default for the file format: 90° for
-    /// EULUMDAT and analytic data, detected from the throw direction for IES (STANDARDS.md §1.2).
-    Facing {
-        side: Side,
-        street_side_c: Option<f64>,
-    },
+    /// The luminaire's street side ([`RowSpec::street_side_c_deg`]) faces `side`.
+    Facing { side: Side },
 }
 
 /// One row of identical luminaires at x = x_offset + k·spacing.
@@ -40,11 +35,20 @@ pub struct RowSpec {
     pub spacing_m: f64,
     /// Light-centre height above the road, m.
     pub height_m: f64,
-    /// Tilt in application, degrees; positive raises the C90 side (STANDARDS.md §1.2).
+    /// Tilt in application, degrees, about the horizontal axis at C = c_street − 90°;
+    /// positive raises the street side (STANDARDS.md §1.2, docs/FRAME.md).
     pub tilt_deg: f64,
     /// Tilt during measurement, degrees; None = the photometry's `meta.tilt_during_measurement_deg`.
     pub tilt_during_measurement_deg: Option<f64>,
     pub orientation: Orientation,
+    /// C angle of the street side in the photometry's own frame, degrees; None = the default
+    /// for the file format: 90° for EULUMDAT and analytic data, detected from the throw
+    /// direction for IES (STANDARDS.md §1.2). Tilt and roll turn about axes tied to it, with
+    /// `facing` and with an explicit rotation alike.
+    pub street_side_c_deg: Option<f64>,
+    /// Roll, degrees, right-handed about the street-side axis after the tilt; positive raises
+    /// the C = c_street + 90° side (docs/FRAME.md). Default 0.
+    pub roll_deg: f64,
     /// Flux factor f_Φ (dimming / lumen package), ≥ 0.
     pub flux_factor: f64,
     /// Maintenance factor MF, 0 < MF ≤ 1.
@@ -67,10 +71,9 @@ impl RowSpec {
             height_m,
             tilt_deg: 0.0,
             tilt_during_measurement_deg: None,
-            orientation: Orientation::Facing {
-                side: Side::PosY,
-                street_side_c: None,
-            },
+            orientation: Orientation::Facing { side: Side::PosY },
+            street_side_c_deg: None,
+            roll_deg: 0.0,
             flux_factor: 1.0,
             maintenance_factor: 1.0,
             power_w: 0.0,

@@ -226,12 +226,21 @@ pub struct RowUsedDto {
     pub x_offset: f64,
     pub spacing: f64,
     pub height: f64,
-    /// Rotation ψ used, degrees.
+    /// Rotation ψ used, degrees: azimuth of the photometry's C0 from +x, counter-clockwise
+    /// seen from above.
     pub rotation: f64,
-    /// Street-side C used, degrees (when the row faces a side).
-    pub street_side_c: Option<f64>,
-    /// Tilt applied to the intensity table, degrees (tilt in application − during measurement).
+    /// C of the luminaire's street side in the photometry's own frame, degrees (given, 90° for
+    /// EULUMDAT, or detected for IES). Tilt and roll turn about axes tied to it.
+    pub street_side_c: f64,
+    /// Azimuth the street side points to (rotation + street_side_c), degrees from +x.
+    pub street_side_azimuth: f64,
+    /// Tilt applied to the intensity table, degrees (tilt in application − during
+    /// measurement); positive raises the street side.
     pub tilt_applied: f64,
+    /// Azimuth of the tilt axis (the horizontal axis at C = street_side_c − 90°), degrees from +x.
+    pub tilt_axis_azimuth: f64,
+    /// Roll about the street-side axis, degrees; positive raises the C = street_side_c + 90° side.
+    pub roll: f64,
     pub flux_factor: f64,
     pub maintenance_factor: f64,
     pub power_w: f64,
@@ -422,7 +431,10 @@ pub fn from_evaluation(
                 height: r.height_m,
                 rotation: r.rotation_deg,
                 street_side_c: r.street_side_c_deg,
+                street_side_azimuth: r.street_side_azimuth_deg,
                 tilt_applied: r.tilt_delta_deg,
+                tilt_axis_azimuth: r.tilt_axis_azimuth_deg,
+                roll: r.roll_deg,
                 flux_factor: r.flux_factor,
                 maintenance_factor: r.maintenance_factor,
                 power_w: r.power_w,

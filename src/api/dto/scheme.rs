@@ -239,9 +239,15 @@ pub struct RowDto {
     pub spacing: f64,
     /// Light-centre height above the road, m (> 1.5).
     pub height: f64,
-    /// Tilt in application, degrees; positive raises the C90 side (default 0).
+    /// Tilt in application, degrees, within ±90° (default 0): the luminaire turns about the
+    /// horizontal axis perpendicular to its street side (the axis at C = street_side_c − 90°);
+    /// positive tilt raises the street side, so the beam moves across the road.
     #[serde(default)]
     pub tilt: f64,
+    /// Roll, degrees, within ±90° (default 0): after the tilt, the luminaire turns right-handed
+    /// about its street-side axis; positive roll raises the C = street_side_c + 90° side.
+    #[serde(default)]
+    pub roll: f64,
     /// Tilt during measurement, degrees (default: as stated in the photometry file).
     #[serde(default)]
     pub tilt_during_measurement: Option<f64>,
@@ -253,7 +259,8 @@ pub struct RowDto {
     #[serde(default)]
     pub facing: Option<SideDto>,
     /// C angle of the street side in the photometry's own frame, degrees (default: 90° for
-    /// EULUMDAT, detected from the throw direction for IES).
+    /// EULUMDAT, detected from the throw direction for IES). Used with `facing` and with an
+    /// explicit `rotation`: the tilt and roll axes follow it.
     #[serde(default)]
     pub street_side_c: Option<f64>,
     /// Maintenance factor MF, 0 < MF ≤ 1 (default 1).
@@ -344,9 +351,13 @@ pub struct ArrangementDto {
     pub spacing: f64,
     /// Light-centre height, m.
     pub height: f64,
-    /// Tilt in application, degrees (default 0).
+    /// Tilt in application, degrees (default 0); positive raises each row's street side
+    /// (each row tilts towards its own carriageway).
     #[serde(default)]
     pub tilt: f64,
+    /// Roll about each row's street-side axis, degrees (default 0).
+    #[serde(default)]
+    pub roll: f64,
     #[serde(default)]
     pub tilt_during_measurement: Option<f64>,
     /// Rotation ψ of the lower-y row, degrees (the other side gets ψ + 180°); when absent each
@@ -523,9 +534,10 @@ pub fn to_spec(req: &SchemeRequest, res: &dyn Resolver) -> (scheme::SchemeSpec, 
                             Some(SideDto::NegY) => Side::NegY,
                             _ => Side::PosY,
                         },
-                        street_side_c: r.street_side_c,
                     },
                 },
+                street_side_c_deg: r.street_side_c,
+                roll_deg: r.roll,
                 flux_factor: r.flux_factor,
                 maintenance_factor: r.maintenance_factor,
                 power_w: r.power_w,
@@ -548,11 +560,10 @@ pub fn to_spec(req: &SchemeRequest, res: &dyn Resolver) -> (scheme::SchemeSpec, 
             row.tilt_during_measurement_deg = a.tilt_during_measurement;
             row.orientation = match a.rotation {
                 Some(psi) => Orientation::Rotation(psi),
-                None => Orientation::Facing {
-                    side: Side::PosY,
-                    street_side_c: a.street_side_c,
-                },
+                None => Orientation::Facing { side: Side::PosY },
             };
+            row.street_side_c_deg = a.street_side_c;
+            row.roll_deg = a.roll;
             row.flux_factor = a.flux_factor;
             row.maintenance_factor = a.maintenance_factor;
             row.power_w = a.power_w;
@@ -848,7 +859,6 @@ fn rules(d: &RulesDto) -> Rules {
 pub fn json_path_of_engine(path: &str) -> String {
     let mut p = path
         .replace(".orientation.rotation", ".rotation")
-        .replace(".orientation.street_side_c", ".street_side_c")
         .replace(".k_range", ".last")
         .replace("rules.ti.theta", "rules.ti.theta_min");
     if let Some(stripped) = p.strip_suffix(".power") {

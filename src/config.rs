@@ -20,6 +20,12 @@ pub struct ServeConfig {
     #[arg(long, env = "ROADLUX_LOG_FORMAT", default_value = "text")]
     pub log_format: LogFormat,
 
+    /// Host names the service answers for, comma-separated (`*` = any); other Host headers
+    /// get 421. Default: the loopback names when listening on a loopback address, any
+    /// host otherwise.
+    #[arg(long, env = "ROADLUX_ALLOWED_HOSTS")]
+    pub allowed_hosts: Option<String>,
+
     #[command(flatten)]
     pub limits: Limits,
 }
@@ -29,8 +35,26 @@ impl Default for ServeConfig {
         ServeConfig {
             addr: DEFAULT_ADDR.parse().expect("valid default address"),
             log_format: LogFormat::Text,
+            allowed_hosts: None,
             limits: Limits::default(),
         }
+    }
+}
+
+impl ServeConfig {
+    /// The Host allow-list in effect (None = every host), see `allowed_hosts`.
+    pub fn host_allow_list(&self) -> Option<Vec<String>> {
+        let list = match &self.allowed_hosts {
+            Some(l) => l.clone(),
+            None if self.addr.ip().is_loopback() => crate::api::hygiene::LOOPBACK_HOSTS.into(),
+            None => return None,
+        };
+        let v: Vec<String> = list
+            .split(',')
+            .map(|h| h.trim().to_string())
+            .filter(|h| !h.is_empty())
+            .collect();
+        (!v.iter().any(|h| h == "*")).then_some(v)
     }
 }
 
@@ -56,9 +80,16 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_MAX_LUMINAIRES", default_value_t = 2_000)]
     pub max_luminaires: usize,
 
-    /// Most (area, observer) combinations in one evaluation.
+    /// Most (area, observer) combinations in one evaluation (strips + observers of every
+    /// carriageway).
     #[arg(long, env = "ROADLUX_MAX_COMBINATIONS", default_value_t = 256)]
     pub max_combinations: usize,
+
+    /// Most predicted luminaire·point contributions of one evaluation (grid points ×
+    /// luminaires in their window + TI positions × luminaires within the TI distance;
+    /// ≈ 50 ns each on one core).
+    #[arg(long, env = "ROADLUX_MAX_CONTRIBUTIONS", default_value_t = 200_000_000)]
+    pub max_contributions: usize,
 
     /// Most combinations one optimisation job (or all optimisation items of one batch job
     /// together) may ask for; above it POST /v1/jobs/optimise and /v1/jobs/batch answer 422.
@@ -136,6 +167,7 @@ impl Default for Limits {
             max_points: 200_000,
             max_luminaires: 2_000,
             max_combinations: 256,
+            max_contributions: 200_000_000,
             max_optimise_combinations: 1_000_000,
             max_batch_items: 1_000,
             workers: 0,
@@ -176,6 +208,16 @@ impl Limits {
         secs(self.job_ttl_s)
     }
 
+    /// The engine's share of the limits: what `Scheme::new_with` checks before any work.
+    pub fn scheme_limits(&self) -> crate::scheme::Limits {
+        crate::scheme::Limits {
+            max_points: self.max_points,
+            max_luminaires: self.max_luminaires,
+            max_combinations: self.max_combinations,
+            max_contributions: self.max_contributions,
+        }
+    }
+
     /// Rejects settings that would make the service useless or unstable, naming the flag.
     pub fn check(&self) -> Result<(), String> {
         let positive = [
@@ -183,6 +225,7 @@ impl Limits {
             ("--max-points", self.max_points),
             ("--max-luminaires", self.max_luminaires),
             ("--max-combinations", self.max_combinations),
+            ("--max-contributions", self.max_contributions),
             ("--max-batch-items", self.max_batch_items),
             (
                 "--max-concurrent-evaluations",

@@ -62,18 +62,29 @@ fn limits_refuse_before_work() {
         Limits {
             max_points: 50,
             max_luminaires: 5,
+            ..Limits::default()
         },
         &resolver,
     )
     .unwrap_err();
+    // the point budget is checked first and names the largest factor (N from the spacing)
     assert!(
         errs.iter()
-            .any(|e| e.message.contains("calculation points exceed"))
+            .any(|e| e.message.contains("calculation points") && e.message.contains("exceed")),
+        "{errs:?}"
     );
-    assert!(
-        errs.iter()
-            .any(|e| e.message.contains("luminaires in reach exceed"))
-    );
+    let errs = Scheme::new_with(
+        spec.clone(),
+        Limits {
+            max_luminaires: 5,
+            ..Limits::default()
+        },
+        &resolver,
+    )
+    .unwrap_err();
+    assert_eq!(errs.len(), 1, "{errs:?}");
+    assert_eq!(errs[0].path, "rows[0].spacing");
+    assert!(errs[0].message.contains("luminaires in reach exceed"));
     assert!(Scheme::new_with(spec, Limits::default(), &resolver).is_ok());
 }
 

@@ -47,7 +47,7 @@ pub fn prepare_optimise(
     res: &dyn Resolver,
     limits: &Limits,
 ) -> Result<Plan, ApiError> {
-    plan_request(req, res, limits.max_optimise_combinations, "").map_err(refusal_error)
+    plan_request(req, res, limits, "").map_err(refusal_error)
 }
 
 /// Runs a planned optimisation under the job's control: the cancel flag reaches the engine's
@@ -173,12 +173,7 @@ pub fn prepare_batch(
                     Err(es) => invalid_item(prefixed(es, &format!("{prefix}scheme."))),
                 },
                 (ItemKindDto::Optimise, None, Some(o)) => {
-                    match plan_request(
-                        o,
-                        res,
-                        limits.max_optimise_combinations,
-                        &format!("{prefix}optimise."),
-                    ) {
+                    match plan_request(o, res, limits, &format!("{prefix}optimise.")) {
                         Ok(p) => ItemWork::Optimise(Box::new(p)),
                         Err(r) => ItemWork::Invalid(refusal_error(r).problem),
                     }

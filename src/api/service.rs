@@ -124,10 +124,7 @@ pub fn prepare(
             format!("must be between 0 and 15 percentage points, got {ti}"),
         ));
     }
-    let engine_limits = scheme::Limits {
-        max_points: limits.max_points,
-        max_luminaires: limits.max_luminaires,
-    };
+    let engine_limits = limits.scheme_limits();
     let resolve = |name: &str| catalog.surface(name);
     match Scheme::new_with(spec, engine_limits, &resolve) {
         Err(errs) => errors.extend(
@@ -201,6 +198,11 @@ pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult,
         profile: p.energy.profile.clone(),
     };
     match compliance::energy(&energy_input) {
+        Ok(report) if !energy_finite(&report) => out.warnings.push(
+            "energy indicators not formed: the maintained illuminance is 0 (every row off, \
+             flux_factor 0), so D_P = P/(Ē·A) and D_E are not defined"
+                .into(),
+        ),
         Ok(report) => out.energy = EnergyDto::from_report(&report, p.energy.luminaires_per_pole),
         Err(e) => {
             for pr in e.problems {
@@ -212,6 +214,30 @@ pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult,
         }
     }
     Ok(out)
+}
+
+/// Whether every EN 13201-5 indicator of `r` is a finite number (D_P and D_E divide by Ē·A).
+fn energy_finite(r: &compliance::EnergyReport) -> bool {
+    let t = &r.total;
+    let totals = [
+        t.dp,
+        t.de,
+        t.w_per_km,
+        t.poles_per_km,
+        t.luminaires_per_km,
+        t.kwh_per_km_year,
+    ];
+    let each = r.arrangements.iter().flat_map(|a| {
+        [
+            a.dp,
+            a.de,
+            a.w_per_km,
+            a.system_power_w,
+            a.annual_energy_wh,
+            a.area_m2,
+        ]
+    });
+    totals.into_iter().chain(each).all(f64::is_finite)
 }
 
 /// Both steps.

@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use crate::calc::frame::CONVENTIONS;
 use crate::calc::metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::quantities::{Calculator, Observer, PointIlluminance, RLookup};
-use crate::calc::ti::{TiPath, TiResult, moving_observer_ti};
+use crate::calc::ti::{TiPath, TiResult, moving_observer_ti_with};
 use crate::scheme::{
     Direction, Rules, Scheme, State, Strip, StripKind, Traffic, TwoWayObservers, centred_points,
     illuminance_n_across,
@@ -387,7 +387,8 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
                     step: ti_step,
                     positions: ti_positions,
                 };
-                Some(moving_observer_ti(&calc, obs, path, lav, &rules.ti))
+                let ti = moving_observer_ti_with(&calc, obs, path, lav, &rules.ti, control.cancel);
+                Some(ti.ok_or(Cancelled)?)
             } else {
                 None
             };

@@ -1,5 +1,7 @@
 //! Threshold increment fTI with the moving observer (STANDARDS.md §4.6, §5).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::calc::frame::atan2_deg_lanes;
 use crate::calc::quantities::{Calculator, Observer, RowCalc};
 use crate::scheme::{Screening, State, TiRules};
@@ -226,6 +228,21 @@ pub fn moving_observer_ti(
     lav: f64,
     rules: &TiRules,
 ) -> TiResult {
+    let never = AtomicBool::new(false);
+    moving_observer_ti_with(calc, obs, path, lav, rules, &never)
+        .expect("a flag that is never set does not cancel")
+}
+
+/// [`moving_observer_ti`] that stops (None) as soon as `cancel` is set: the flag is read
+/// before every observer position.
+pub fn moving_observer_ti_with(
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    path: TiPath,
+    lav: f64,
+    rules: &TiRules,
+    cancel: &AtomicBool,
+) -> Option<TiResult> {
     let TiPath {
         field_start,
         h_ref,
@@ -237,6 +254,9 @@ pub fn moving_observer_ti(
     let mut out = Vec::with_capacity(positions);
     let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
     for i in 0..positions {
+        if cancel.load(Ordering::Relaxed) {
+            return None;
+        }
         let x = first + sigma * step * i as f64;
         let eye = Observer { x, ..*obs };
         let mut screened = Vec::new();
@@ -263,11 +283,11 @@ pub fn moving_observer_ti(
             counted,
         });
     }
-    TiResult {
+    Some(TiResult {
         ti: best,
         lv: best_lv,
         lav,
         state: rules.state,
         positions: out,
-    }
+    })
 }

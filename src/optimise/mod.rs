@@ -269,6 +269,8 @@ pub struct Limits {
     pub max_layouts: u64,
     /// Maximum number of Pareto-front options returned (the rest is cut by `rank_by`, noted).
     pub max_front: usize,
+    /// Limits every layout's scheme is validated with (points, luminaires, contributions).
+    pub scheme: crate::scheme::Limits,
 }
 
 impl Default for Limits {
@@ -277,6 +279,7 @@ impl Default for Limits {
             max_combinations: 1_000_000,
             max_layouts: 20_000_000,
             max_front: 200,
+            scheme: crate::scheme::Limits::default(),
         }
     }
 }

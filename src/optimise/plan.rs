@@ -110,6 +110,13 @@ fn expand(
     }
 }
 
+/// Most values one range may expand to (counted before anything is allocated); the
+/// combination and layout limits then bound the product of all ranges.
+pub const MAX_RANGE_VALUES: u64 = 100_000;
+
+/// Most refinement values inside one sweep interval (step / refine).
+pub const MAX_REFINE_PER_STEP: f64 = 10_000.0;
+
 /// Values min + i·step ≤ max (tolerance 1e-9·step), computed by multiplication so that no
 /// rounding accumulates.
 pub fn range_values(min: f64, max: f64, step: f64) -> Result<Vec<f64>, String> {
@@ -125,7 +132,7 @@ pub fn range_values(min: f64, max: f64, step: f64) -> Result<Vec<f64>, String> {
         return Err(format!("max {max} is below min {min}"));
     }
     let n = ((max - min) / step + 1e-9).floor();
-    if n > 10_000_000.0 {
+    if n >= MAX_RANGE_VALUES as f64 {
         return Err(format!(
             "{} values from {min} to {max} in steps of {step}: too many",
             n + 1.0
@@ -156,6 +163,19 @@ fn check_search(s: &SpacingSearch, path: &str, ps: &mut Vec<Problem>) -> usize {
             format!("{path}.refine"),
             format!("must be > 0 and below the step {} m, got {r}", s.step_m),
         );
+    } else if let Some(r) = s.refine_m
+        && s.step_m / r > MAX_REFINE_PER_STEP
+    {
+        problem(
+            ps,
+            format!("{path}.refine"),
+            format!(
+                "step / refine = {} refinement values per sweep interval; at most {} are \
+                 allowed: use a coarser refine",
+                s.step_m / r,
+                MAX_REFINE_PER_STEP
+            ),
+        );
     }
     match search_samples(s) {
         Ok(v) => v.len(),
@@ -163,6 +183,68 @@ fn check_search(s: &SpacingSearch, path: &str, ps: &mut Vec<Problem>) -> usize {
             problem(ps, path, m);
             0
         }
+    }
+}
+
+/// Validates the layouts at the extremes of the ranges against the scheme limits before the
+/// job is accepted: the largest height with the smallest spacing (most luminaires in reach)
+/// and with the largest spacing (most longitudinal points when the field is one spacing).
+fn check_extremes(p: &super::Plan, c0: &Combination, ps: &mut Vec<Problem>) {
+    let req = &p.request;
+    let height = p
+        .heights
+        .iter()
+        .flatten()
+        .copied()
+        .fold(None, |a: Option<f64>, h| Some(a.map_or(h, |a| a.max(h))));
+    let (lo, hi, lo_path, hi_path) = match &req.spacing {
+        Spacing::Max(s) => (
+            Some(s.min_m),
+            Some(s.max_m),
+            "spacing.max.min",
+            "spacing.max.max",
+        ),
+        Spacing::Values(_) => {
+            let vals = p.spacings.iter().flatten().copied();
+            let lo = vals
+                .clone()
+                .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
+            let hi = vals.fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.max(v))));
+            (lo, hi, "spacing", "spacing")
+        }
+        Spacing::Base => (None, None, "spacing", "spacing"),
+    };
+    for (spacing, spacing_path) in [(lo, lo_path), (hi, hi_path)] {
+        let c = Combination {
+            height_m: height.or(c0.height_m),
+            spacing_m: spacing.or(c0.spacing_m),
+            ..c0.clone()
+        };
+        if let Err(es) = p.scheme(p.spec_for(&c, spacing)) {
+            for e in es {
+                let path = if spacing.is_some() && e.path.ends_with(".spacing") {
+                    spacing_path.to_string()
+                } else if height.is_some() && e.path.ends_with(".height") {
+                    "vary.height_m".to_string()
+                } else {
+                    format!("base.{}", e.path)
+                };
+                if !ps.iter().any(|q| q.path == path) {
+                    problem(ps, path, e.message);
+                }
+            }
+            return;
+        }
+    }
+}
+
+/// Most refinement values one search can add: every sweep interval changing verdict.
+fn refinement_worst_case(s: &SpacingSearch, samples: usize) -> usize {
+    match s.refine_m {
+        Some(r) if r > 0.0 && s.step_m / r <= MAX_REFINE_PER_STEP => {
+            ((s.step_m / r).floor() as usize).saturating_mul(samples.saturating_sub(1))
+        }
+        _ => 0,
     }
 }
 
@@ -287,6 +369,7 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
         ),
         Spacing::Max(s) => {
             samples = check_search(s, "spacing.max", &mut ps).max(1);
+            samples = samples.saturating_add(refinement_worst_case(s, samples));
             vec![None]
         }
     };
@@ -385,7 +468,13 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
         match p.scheme(spec) {
             Err(es) => {
                 for e in es {
-                    problem(&mut ps, format!("base.{}", e.path), e.message);
+                    // the first layout takes the search's smallest spacing
+                    let path = if s0.is_some() && e.path.ends_with(".spacing") {
+                        "spacing.max.min".to_string()
+                    } else {
+                        format!("base.{}", e.path)
+                    };
+                    problem(&mut ps, path, e.message);
                 }
             }
             Ok(scheme) => match resolve_classes(&scheme, &req.checks.options()) {
@@ -427,6 +516,9 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
             },
         }
         p.needs = needs;
+        if ps.is_empty() {
+            check_extremes(&p, &c, &mut ps);
+        }
         if ps.is_empty() {
             if total > req.limits.max_combinations || layouts > req.limits.max_layouts {
                 return Err(RequestError::TooManyCombinations {
@@ -552,7 +644,7 @@ impl Plan {
 
     /// Validate a spec with the request's surfaces.
     pub(crate) fn scheme(&self, spec: SchemeSpec) -> Result<Scheme, Vec<scheme::SchemeError>> {
-        Scheme::new_with(spec, scheme::Limits::default(), &resolver(&self.request))
+        Scheme::new_with(spec, self.request.limits.scheme, &resolver(&self.request))
     }
 }
 

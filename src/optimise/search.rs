@@ -375,6 +375,9 @@ pub(crate) fn search_max_group(
         if let Some(r) = search.refine_m {
             let mut fine = Vec::new();
             for w in all.windows(2) {
+                if control.cancelled() {
+                    return Err(());
+                }
                 let (a, b) = (&w[0].0, &w[1].0);
                 if a.pass != b.pass {
                     let mut j = 1u64;

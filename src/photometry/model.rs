@@ -15,12 +15,18 @@
 
 use crate::axis::{inverse_gaps, uniform_step};
 
+/// Largest luminous intensity a table may hold, cd (road luminaires reach 10⁵ cd; the bound
+/// keeps Φ = ∫ I dΩ and every E = I·cos/d² finite even with the largest flux factor).
+pub const MAX_INTENSITY_CD: f64 = 1.0e9;
+
 /// A full C/γ intensity table, cd.
 ///
 /// Invariants (enforced by [`IntensityTable::new`]):
 /// * `c` strictly ascending, `c[0] == 0`, last == 360 (the closing plane is a copy of C = 0);
 ///   a table with a single C-plane (rotational symmetry) is stored as two planes 0 and 360.
 /// * `gamma` strictly ascending inside [0, 180], at least one value.
+/// * every intensity at most [`MAX_INTENSITY_CD`], so that the flux and every illuminance
+///   formed from it stay finite;
 /// * `cd` is C-major: `cd[ic * gamma.len() + ig]`, every value finite and ≥ 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct IntensityTable {
@@ -91,6 +97,12 @@ impl IntensityTable {
         }
         if cd.iter().any(|v| !v.is_finite() || *v < 0.0) {
             return Err(TableError("intensities must be finite and ≥ 0".into()));
+        }
+        if let Some(v) = cd.iter().find(|v| **v > MAX_INTENSITY_CD) {
+            return Err(TableError(format!(
+                "an intensity of {v} cd exceeds {MAX_INTENSITY_CD} cd (after the multiplier): \
+                 no road luminaire is that bright, and the flux and illuminance would not be finite"
+            )));
         }
         let (mut c, mut cd) = (c, cd);
         if c.len() == 1 || (c[c.len() - 1] - 360.0).abs() > 1e-9 {

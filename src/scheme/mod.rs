@@ -5,10 +5,12 @@
 //! JSON-style path ("profile[1].width", "rows[0].height") — nothing half-built.
 //! Conventions (frame, angles, rotation, tilt): `crate::calc::frame`.
 
+mod budget;
 pub mod profile;
 pub mod rows;
 pub mod rules;
 
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 
 pub use profile::{Direction, Strip, StripKind, StripSpec, SurfaceRef, Traffic};
@@ -40,6 +42,12 @@ pub struct Limits {
     pub max_points: usize,
     /// Maximum number of luminaires that can contribute.
     pub max_luminaires: usize,
+    /// Maximum number of (area, observer) combinations: strips plus observers of every
+    /// carriageway.
+    pub max_combinations: usize,
+    /// Maximum predicted luminaire·point contributions (the evaluation time is linear in
+    /// them, ≈ 50 ns each on one core).
+    pub max_contributions: usize,
 }
 
 impl Default for Limits {
@@ -47,9 +55,37 @@ impl Default for Limits {
         Self {
             max_points: 2_000_000,
             max_luminaires: 100_000,
+            max_combinations: 4_096,
+            max_contributions: 4_000_000_000,
         }
     }
 }
+
+/// Largest flux factor f_Φ (a lumen package 100× the file's is no real luminaire; the bound
+/// keeps every product of intensities finite).
+pub const MAX_FLUX_FACTOR: f64 = 100.0;
+/// Smallest flux factor above 0 (a subnormal one would make Ē subnormal and D_P = P/(Ē·A)
+/// infinite, EN 13201-5).
+pub const MIN_FLUX_FACTOR: f64 = 1.0e-6;
+/// Smallest maintenance factor MF (EN 13201 practice lies around 0.5–0.95; a subnormal MF
+/// would turn maintained values and their ratios non-finite).
+pub const MIN_MAINTENANCE_FACTOR: f64 = 0.01;
+/// Largest system power per luminaire, W.
+pub const MAX_POWER_W: f64 = 100_000.0;
+/// Largest length along the road (row offset, spacing, field length, TI and observer
+/// distances), m.
+pub const MAX_LENGTH_M: f64 = 100_000.0;
+/// Largest mounting height, m.
+pub const MAX_HEIGHT_M: f64 = 1_000.0;
+/// Largest luminance/illuminance window, multiples of H (STANDARDS.md §4.4 uses 5H/12H).
+pub const MAX_WINDOW_H: f64 = 100.0;
+/// Largest strip width, m.
+pub const MAX_WIDTH_M: f64 = 1_000.0;
+/// Largest measured Q0 of a road surface, sr⁻¹ (road surfaces lie around 0.05–0.2;
+/// STANDARDS.md §8.1).
+pub const MAX_Q0: f64 = 10.0;
+/// Smallest measured Q0, sr⁻¹ (a subnormal Q0 would turn luminance ratios non-finite).
+pub const MIN_Q0: f64 = 1.0e-3;
 
 /// A road scheme as given (unvalidated).
 #[derive(Debug, Clone, Default)]
@@ -193,26 +229,42 @@ impl Scheme {
                 "at least one strip is needed",
             );
         }
+        if spec.profile.len() > limits.max_combinations {
+            // every strip is an area of its own: refuse before any per-strip work
+            err(
+                &mut errors,
+                "profile".into(),
+                format!(
+                    "{} strips exceed the limit of {} (area, observer) combinations \
+                     (ROADLUX_MAX_COMBINATIONS)",
+                    spec.profile.len(),
+                    limits.max_combinations
+                ),
+            );
+            return Err(errors);
+        }
         let mut strips = Vec::with_capacity(spec.profile.len());
+        let mut seen_ids: HashSet<&str> = HashSet::with_capacity(spec.profile.len());
         let mut y = 0.0;
         for (i, s) in spec.profile.iter().enumerate() {
             let p = format!("profile[{i}]");
             if s.id.trim().is_empty() {
                 err(&mut errors, format!("{p}.id"), "must not be empty");
-            } else if spec.profile[..i].iter().any(|o| o.id == s.id) {
+            } else if !seen_ids.insert(s.id.as_str()) {
                 err(
                     &mut errors,
                     format!("{p}.id"),
                     format!("duplicate strip id \"{}\"", s.id),
                 );
             }
-            let w_ok = finite(&mut errors, || format!("{p}.width"), s.width_m);
-            if w_ok && s.width_m <= 0.0 {
+            let mut w_ok = finite(&mut errors, || format!("{p}.width"), s.width_m);
+            if w_ok && !(s.width_m > 0.0 && s.width_m <= MAX_WIDTH_M) {
                 err(
                     &mut errors,
                     format!("{p}.width"),
-                    format!("must be > 0 m, got {}", s.width_m),
+                    format!("must lie in (0, {MAX_WIDTH_M}] m, got {}", s.width_m),
                 );
+                w_ok = false;
             }
             let mut surface = None;
             if s.kind == StripKind::Carriageway {
@@ -258,11 +310,11 @@ impl Scheme {
             if let Some((name, sf)) = resolved {
                 let sf = match (s.q0, &sf) {
                     (None, _) => Some(sf),
-                    (Some(q0), _) if !(q0.is_finite() && q0 > 0.0) => {
+                    (Some(q0), _) if !(q0.is_finite() && (MIN_Q0..=MAX_Q0).contains(&q0)) => {
                         err(
                             &mut errors,
                             format!("{p}.q0"),
-                            format!("must be > 0, got {q0}"),
+                            format!("must lie in {MIN_Q0} … {MAX_Q0} sr⁻¹, got {q0}"),
                         );
                         None
                     }
@@ -280,11 +332,7 @@ impl Scheme {
                     surface = Some((name, sf));
                 }
             }
-            let w = if w_ok && s.width_m > 0.0 {
-                s.width_m
-            } else {
-                0.0
-            };
+            let w = if w_ok { s.width_m } else { 0.0 };
             strips.push(Strip {
                 id: s.id.clone(),
                 kind: s.kind,
@@ -298,8 +346,32 @@ impl Scheme {
             y += w;
         }
         let total_width = y;
+        let strip_index: HashMap<&str, usize> = strips
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.id.as_str(), i))
+            .collect();
 
-        // ---- rows (explicit, then arrangements)
+        // ---- rows (explicit, then arrangements); each row has at least one luminaire in
+        // reach, so more rows than luminaires allowed are refused before any per-row work
+        let n_rows = spec.rows.len().saturating_add(spec.arrangements.len());
+        if n_rows > limits.max_luminaires {
+            let path = if spec.rows.len() >= spec.arrangements.len() {
+                "rows"
+            } else {
+                "arrangements"
+            };
+            err(
+                &mut errors,
+                path.into(),
+                format!(
+                    "{n_rows} rows and arrangements exceed the limit of {} luminaires \
+                     (ROADLUX_MAX_LUMINAIRES)",
+                    limits.max_luminaires
+                ),
+            );
+            return Err(errors);
+        }
         let mut rows: Vec<Row> = Vec::new();
         for (i, r) in spec.rows.iter().enumerate() {
             let p = format!("rows[{i}]");
@@ -309,7 +381,7 @@ impl Scheme {
         }
         for (i, a) in spec.arrangements.iter().enumerate() {
             let p = format!("arrangements[{i}]");
-            for r in expand(a, &strips, &p, &mut errors) {
+            for r in expand(a, &strips, &strip_index, &p, &mut errors) {
                 if let Some(row) = check_row(&r, &p, total_width, &mut errors, &mut warnings) {
                     rows.push(row);
                 }
@@ -385,6 +457,28 @@ impl Scheme {
         if !positive(rules.eye_height_m) {
             err(&mut errors, format!("{rp}.eye_height"), "must be > 0 m");
         }
+        for (name, v, max) in [
+            (
+                "field_length",
+                rules.field_length_m.unwrap_or(1.0),
+                MAX_LENGTH_M,
+            ),
+            ("observer_distance", rules.observer_distance_m, MAX_LENGTH_M),
+            ("ti.max_distance", rules.ti.max_distance_m, MAX_LENGTH_M),
+            ("eye_height", rules.eye_height_m, MAX_HEIGHT_M),
+            ("window_towards", rules.window_towards_h, MAX_WINDOW_H),
+            ("window_beyond", rules.window_beyond_h, MAX_WINDOW_H),
+            ("illuminance_window", rules.illum_window_h, MAX_WINDOW_H),
+            ("eir_max_width", rules.eir_max_width_m, MAX_WIDTH_M),
+        ] {
+            if v.is_finite() && v > max {
+                err(
+                    &mut errors,
+                    format!("{rp}.{name}"),
+                    format!("must be at most {max}, got {v}"),
+                );
+            }
+        }
         for (name, v) in [
             ("window_towards", rules.window_towards_h),
             ("window_beyond", rules.window_beyond_h),
@@ -423,7 +517,7 @@ impl Scheme {
             );
         }
         for (id, obs) in &rules.observers {
-            match strips.iter().find(|s| &s.id == id) {
+            match strip_index.get(id.as_str()).map(|&i| &strips[i]) {
                 None => err(
                     &mut errors,
                     format!("{rp}.observers.{id}"),
@@ -459,70 +553,9 @@ impl Scheme {
             }
         }
 
-        // ---- limits (before any work)
+        // ---- cost model (before any work or allocation)
         if errors.is_empty() {
-            let n_obs_of = |s: &Strip| -> usize {
-                rules
-                    .observers
-                    .iter()
-                    .find(|(id, _)| *id == s.id)
-                    .map(|(_, v)| v.len())
-                    .unwrap_or(s.lanes)
-            };
-            let mut points = 0usize;
-            for s in &strips {
-                let across = illuminance_n_across(s.width(), &rules);
-                points = points.saturating_add(field.n.saturating_mul(across));
-                if s.kind == StripKind::Carriageway {
-                    let lum = field.n.saturating_mul(s.lanes * rules.points_per_lane);
-                    points = points.saturating_add(lum.saturating_mul(n_obs_of(s).max(1)));
-                    let eir_w = rules.eir_width_m(s.width());
-                    points = points.saturating_add(
-                        4usize
-                            .saturating_mul(field.n)
-                            .saturating_mul(illuminance_n_across(eir_w, &rules)),
-                    );
-                }
-            }
-            if points > limits.max_points {
-                err(
-                    &mut errors,
-                    "rules".into(),
-                    format!(
-                        "{points} calculation points exceed the limit of {}",
-                        limits.max_points
-                    ),
-                );
-            }
-            let mut lum = 0usize;
-            for r in &rows {
-                let reach = (rules
-                    .window_beyond_h
-                    .max(rules.window_towards_h)
-                    .max(rules.illum_window_h)
-                    * r.spec.height_m)
-                    .max(if rules.ti.enabled {
-                        rules.ti.max_distance_m + rules.observer_distance_m
-                    } else {
-                        0.0
-                    });
-                let lo = field.x0 - reach;
-                let hi = field.x1() + reach;
-                let (k0, k1) = k_span(&r.spec, lo, hi);
-                if k1 >= k0 {
-                    lum = lum.saturating_add((k1 - k0 + 1) as usize);
-                }
-            }
-            if lum > limits.max_luminaires {
-                err(
-                    &mut errors,
-                    "rows".into(),
-                    format!(
-                        "{lum} luminaires in reach exceed the limit of {}",
-                        limits.max_luminaires
-                    ),
-                );
-            }
+            budget::check(&strips, &rows, &rules, &field, &limits, &mut errors);
         }
 
         if !errors.is_empty() {
@@ -625,28 +658,53 @@ fn check_row(
             format!("must lie within ±90°, got {tm}"),
         );
     }
-    if !(r.flux_factor.is_finite() && r.flux_factor >= 0.0) {
+    let ff = r.flux_factor;
+    if !(ff.is_finite() && (ff == 0.0 || (MIN_FLUX_FACTOR..=MAX_FLUX_FACTOR).contains(&ff))) {
         err(
             errors,
             format!("{p}.flux_factor"),
-            format!("must be ≥ 0, got {}", r.flux_factor),
+            format!("must be 0 (off) or lie in {MIN_FLUX_FACTOR} … {MAX_FLUX_FACTOR}, got {ff}"),
         );
     }
     if !(r.maintenance_factor.is_finite()
-        && r.maintenance_factor > 0.0
+        && r.maintenance_factor >= MIN_MAINTENANCE_FACTOR
         && r.maintenance_factor <= 1.0)
     {
         err(
             errors,
             format!("{p}.maintenance_factor"),
-            format!("must lie in (0, 1], got {}", r.maintenance_factor),
+            format!(
+                "must lie in {MIN_MAINTENANCE_FACTOR} … 1, got {}",
+                r.maintenance_factor
+            ),
         );
     }
-    if !(r.power_w.is_finite() && r.power_w >= 0.0) {
+    if !(r.power_w.is_finite() && (0.0..=MAX_POWER_W).contains(&r.power_w)) {
         err(
             errors,
             format!("{p}.power"),
-            format!("must be ≥ 0 W, got {}", r.power_w),
+            format!("must lie in 0 … {MAX_POWER_W} W, got {}", r.power_w),
+        );
+    }
+    if r.x_offset_m.is_finite() && r.x_offset_m.abs() > MAX_LENGTH_M {
+        err(
+            errors,
+            format!("{p}.x_offset"),
+            format!("must lie within ±{MAX_LENGTH_M} m, got {}", r.x_offset_m),
+        );
+    }
+    if r.spacing_m.is_finite() && r.spacing_m > MAX_LENGTH_M {
+        err(
+            errors,
+            format!("{p}.spacing"),
+            format!("must be at most {MAX_LENGTH_M} m, got {}", r.spacing_m),
+        );
+    }
+    if r.height_m.is_finite() && r.height_m > MAX_HEIGHT_M {
+        err(
+            errors,
+            format!("{p}.height"),
+            format!("must be at most {MAX_HEIGHT_M} m, got {}", r.height_m),
         );
     }
     if let Some((a, b)) = r.k_range
@@ -723,11 +781,12 @@ fn check_row(
 fn expand(
     a: &Arrangement,
     strips: &[Strip],
+    index: &HashMap<&str, usize>,
     p: &str,
     errors: &mut Vec<SchemeError>,
 ) -> Vec<RowSpec> {
     let find = |id: &str, path: String, errors: &mut Vec<SchemeError>| -> Option<Strip> {
-        match strips.iter().find(|s| s.id == id) {
+        match index.get(id).map(|&i| &strips[i]) {
             Some(s) if s.kind == StripKind::Carriageway => Some(s.clone()),
             Some(_) => {
                 err(errors, path, format!("strip \"{id}\" is not a carriageway"));

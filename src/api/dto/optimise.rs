@@ -264,9 +264,10 @@ pub enum OptimiseRefusal {
 pub fn plan_request(
     req: &OptimiseRequest,
     res: &dyn Resolver,
-    max_combinations: u64,
+    limits: &crate::config::Limits,
     prefix: &str,
 ) -> Result<optimise::Plan, OptimiseRefusal> {
+    let max_combinations = limits.max_optimise_combinations;
     let mut errors = Vec::new();
     let (mut base, base_errors) = to_spec(&req.base, res);
     errors.extend(base_errors.into_iter().map(|mut e| {
@@ -388,6 +389,7 @@ pub fn plan_request(
         limits: optimise::Limits {
             max_combinations,
             max_front: MAX_FRONT,
+            scheme: limits.scheme_limits(),
             ..optimise::Limits::default()
         },
     };

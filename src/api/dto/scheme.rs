@@ -162,7 +162,7 @@ pub struct StripDto {
     /// Unique id of the strip (used in results and arrangements).
     pub id: String,
     pub kind: StripKindDto,
-    /// Width across the road, m (> 0).
+    /// Width across the road, m (> 0, at most 1 000).
     pub width: f64,
     /// Number of lanes (carriageways: ≥ 1; ignored for other strips).
     #[serde(default)]
@@ -179,7 +179,8 @@ pub struct StripDto {
     /// Road surface (required for carriageways; luminance is calculated on carriageways only).
     #[serde(default)]
     pub surface: Option<SurfaceDto>,
-    /// Measured Q0 of the actual surface, sr⁻¹; the table is scaled by Q0 / Q0 of the table.
+    /// Measured Q0 of the actual surface, sr⁻¹ (0.001 … 10); the table is scaled by Q0 / Q0
+    /// of the table.
     #[serde(default)]
     pub q0: Option<f64>,
     /// Lighting class to check (`M3`, `C2`, `P4` …) in `standard`.
@@ -232,12 +233,13 @@ pub struct RowDto {
     pub photometry: PhotometryRefDto,
     /// Light-centre position across the road, m.
     pub y: f64,
-    /// Position along the road of luminaire k = 0, m (default 0).
+    /// Position along the road of luminaire k = 0, m (default 0; within ±100 000 m).
     #[serde(default)]
     pub x_offset: f64,
-    /// Spacing along the road, m (> 0).
+    /// Spacing along the road, m (> 0, at most 100 000; luminaires in reach count against
+    /// ROADLUX_MAX_LUMINAIRES).
     pub spacing: f64,
-    /// Light-centre height above the road, m (> 1.5).
+    /// Light-centre height above the road, m (> 1.5, at most 1 000).
     pub height: f64,
     /// Tilt in application, degrees; positive raises the C90 side (default 0).
     #[serde(default)]
@@ -256,13 +258,13 @@ pub struct RowDto {
     /// EULUMDAT, detected from the throw direction for IES).
     #[serde(default)]
     pub street_side_c: Option<f64>,
-    /// Maintenance factor MF, 0 < MF ≤ 1 (default 1).
+    /// Maintenance factor MF, 0.01 ≤ MF ≤ 1 (default 1).
     #[serde(default = "one")]
     pub maintenance_factor: f64,
-    /// Flux factor (dimming, lumen package), ≥ 0 (default 1).
+    /// Flux factor (dimming, lumen package): 0 (off) or 1e-6 … 100 (default 1).
     #[serde(default = "one")]
     pub flux_factor: f64,
-    /// System power per luminaire, W (default 0; used for energy indicators).
+    /// System power per luminaire, W, 0 … 100 000 (default 0; used for energy indicators).
     #[serde(default)]
     pub power_w: f64,
     /// Only luminaires k = first..=last exist (default: the row runs on indefinitely).
@@ -412,7 +414,8 @@ pub struct TiRulesDto {
     pub first_position_factor: Option<f64>,
     /// Step between observer positions, m (default: D of the luminance grid).
     pub step: Option<f64>,
-    /// Number of observer positions (default: N of the luminance grid).
+    /// Number of observer positions (default: N of the luminance grid); positions ×
+    /// observers count against ROADLUX_MAX_POINTS.
     pub positions: Option<usize>,
     /// Screening (car roof) angle above horizontal, degrees (default 20).
     pub screen_angle: Option<f64>,
@@ -680,10 +683,14 @@ fn surface_object(
         };
     }
     let q = o.lambertian_q.unwrap_or(0.0);
-    if !(q.is_finite() && q > 0.0) {
+    if !(q.is_finite() && (scheme::MIN_Q0..=scheme::MAX_Q0).contains(&q)) {
         errors.push(FieldError::new(
             format!("{p}.lambertian_q"),
-            format!("must be a luminance coefficient > 0 sr⁻¹, got {q}"),
+            format!(
+                "must be a luminance coefficient in {} … {} sr⁻¹, got {q}",
+                scheme::MIN_Q0,
+                scheme::MAX_Q0
+            ),
         ));
         return unresolved_surface();
     }

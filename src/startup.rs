@@ -34,8 +34,13 @@ pub fn app(state: Arc<AppState>) -> Router {
         ))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
+            api::hygiene::check_host,
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
             api::middleware::finish,
         ))
+        .layer(axum::middleware::from_fn(api::hygiene::security_headers))
         .layer(PropagateRequestIdLayer::new(REQUEST_ID_HEADER))
         .layer(
             TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
@@ -49,6 +54,7 @@ pub fn app(state: Arc<AppState>) -> Router {
             .on_response(DefaultOnResponse::new().level(Level::INFO)),
         )
         .layer(SetRequestIdLayer::new(REQUEST_ID_HEADER, MakeRequestUuidV7))
+        .layer(axum::middleware::from_fn(api::hygiene::sanitise_request_id))
 }
 
 /// Serves on `listener` until `shutdown` resolves, then stops accepting, cancels every queued
@@ -124,7 +130,9 @@ pub async fn shutdown_signal() {
 
 /// Binds `addr`, prints the actual address (port 0 picks one) on stdout, serves until a signal.
 pub async fn run(config: ServeConfig) -> Result<(), String> {
-    let state = Arc::new(AppState::new(config.limits.clone())?);
+    let mut state = AppState::new(config.limits.clone())?;
+    state.allowed_hosts = config.host_allow_list();
+    let state = Arc::new(state);
     let listener = TcpListener::bind(config.addr)
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", config.addr))?;

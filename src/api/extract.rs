@@ -20,19 +20,26 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
-        if let Some(ct) = req.headers().get(header::CONTENT_TYPE) {
-            let ct = ct.to_str().unwrap_or("").to_ascii_lowercase();
-            let essence = ct.split(';').next().unwrap_or("").trim();
-            if !(essence == "application/json" || essence.ends_with("+json")) {
-                return Err(ApiError::new(
-                    StatusCode::UNSUPPORTED_MEDIA_TYPE,
-                    "unsupported-media-type",
-                    "Unsupported media type",
-                    format!(
-                        "the body must be JSON (Content-Type: application/json), got `{essence}`"
-                    ),
-                ));
-            }
+        // A JSON body needs its media type: a browser can send text/plain or no type at all
+        // cross-origin without a CORS pre-flight, application/json it cannot.
+        let ct = req
+            .headers()
+            .get(header::CONTENT_TYPE)
+            .map(|v| v.to_str().unwrap_or("").to_ascii_lowercase());
+        let essence = ct
+            .as_deref()
+            .map(|c| c.split(';').next().unwrap_or("").trim().to_string());
+        if !essence
+            .as_deref()
+            .is_some_and(|e| e == "application/json" || e.ends_with("+json"))
+        {
+            let got = essence.map_or_else(|| "no Content-Type".to_string(), |e| format!("`{e}`"));
+            return Err(ApiError::new(
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported-media-type",
+                "Unsupported media type",
+                format!("the body must be JSON (Content-Type: application/json), got {got}"),
+            ));
         }
         let RawBody(bytes) = RawBody::from_request(req, state).await?;
         parse_json(&bytes).map(ApiJson)

@@ -5,6 +5,7 @@ pub mod cli;
 pub mod dto;
 pub mod error;
 pub mod extract;
+pub mod hygiene;
 pub mod metrics;
 pub mod middleware;
 pub mod openapi;
@@ -45,6 +46,8 @@ pub struct AppState {
     pub catalog: Catalog,
     /// False once shutdown has begun (readyz answers 503).
     pub ready: AtomicBool,
+    /// Host names answered (None = every host); see [`hygiene::check_host`].
+    pub allowed_hosts: Option<Vec<String>>,
 }
 
 impl AppState {
@@ -68,6 +71,7 @@ impl AppState {
             job_pool,
             jobs,
             ready: AtomicBool::new(true),
+            allowed_hosts: None,
             limits,
         })
     }

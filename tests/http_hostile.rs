@@ -1,0 +1,408 @@
+//! Hostile input over HTTP (real sockets, server on port 0): every count a client can send is
+//! refused before any allocation with a 422 naming its JSON path, out-of-range floats never
+//! reach a result as `null`, JSON endpoints want application/json, client request ids are
+//! sanitised, the HTML pages carry security headers, foreign Host headers are refused. After
+//! every class the server is alive and a normal evaluation still answers.
+
+mod http_support;
+
+use std::collections::BTreeSet;
+use std::time::Duration;
+
+use http_support::{Server, error_paths, example, problem, repo_file};
+use serde_json::{Value, json};
+
+/// Counts sent for every count-like field.
+const COUNTS: [u64; 4] = [
+    100_000,
+    1_000_000_000,
+    1_000_000_000_000_000,
+    1_000_000_000_000_000_000,
+];
+/// Floats sent for every float field.
+const FLOATS: [f64; 3] = [1e308, 5e-324, -0.0];
+
+/// The answer must come within this liveness bound (not a performance figure).
+const ANSWER_WITHIN: Duration = Duration::from_secs(2);
+
+fn scheme() -> Value {
+    let mut s = example("two-lane-m-class");
+    s["include_grids"] = json!(false);
+    s
+}
+
+/// Sets `value` at a dotted path with `[i]` indices, creating objects on the way.
+fn set(v: &mut Value, path: &str, value: Value) {
+    let mut cur = v;
+    let parts: Vec<&str> = path.split('.').collect();
+    for (n, part) in parts.iter().enumerate() {
+        let (key, idx) = match part.find('[') {
+            Some(i) => (
+                &part[..i],
+                Some(part[i + 1..part.len() - 1].parse::<usize>().unwrap()),
+            ),
+            None => (*part, None),
+        };
+        let last = n + 1 == parts.len() && idx.is_none();
+        if last {
+            cur[key] = value;
+            return;
+        }
+        if cur.get(key).is_none() || cur[key].is_null() {
+            cur[key] = json!({});
+        }
+        cur = &mut cur[key];
+        if let Some(i) = idx {
+            if n + 1 == parts.len() {
+                cur[i] = value;
+                return;
+            }
+            cur = &mut cur[i];
+        }
+    }
+}
+
+async fn post_within(s: &Server, path: &str, body: &Value) -> reqwest::Response {
+    tokio::time::timeout(ANSWER_WITHIN, s.post_json(path, body).send())
+        .await
+        .unwrap_or_else(|_| panic!("no answer to POST {path} within {ANSWER_WITHIN:?}"))
+        .unwrap()
+}
+
+/// The server is alive and a normal evaluation still gives a complete result.
+async fn still_serves(s: &Server) {
+    let r = post_within(s, "/v1/evaluate", &scheme()).await;
+    assert_eq!(
+        r.status(),
+        200,
+        "a normal evaluation after the hostile ones"
+    );
+    let v: Value = r.json().await.unwrap();
+    assert_no_null_numbers(&v, "after hostile input");
+}
+
+/// Property names that the OpenAPI document declares as plain numbers (never nullable) in
+/// every schema that has them.
+fn never_null_numbers() -> BTreeSet<String> {
+    let text = std::fs::read_to_string(repo_file("openapi/openapi.json")).unwrap();
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    let (mut plain, mut nullable) = (BTreeSet::new(), BTreeSet::new());
+    fn walk(v: &Value, plain: &mut BTreeSet<String>, nullable: &mut BTreeSet<String>) {
+        match v {
+            Value::Object(m) => {
+                if let Some(Value::Object(props)) = m.get("properties") {
+                    for (k, p) in props {
+                        let t = &p["type"];
+                        let is_num = |t: &Value| t == "number" || t == "integer";
+                        if is_num(t) {
+                            plain.insert(k.clone());
+                        } else {
+                            nullable.insert(k.clone());
+                        }
+                    }
+                }
+                for x in m.values() {
+                    walk(x, plain, nullable);
+                }
+            }
+            Value::Array(a) => a.iter().for_each(|x| walk(x, plain, nullable)),
+            _ => {}
+        }
+    }
+    walk(&doc["components"], &mut plain, &mut nullable);
+    plain.difference(&nullable).cloned().collect()
+}
+
+/// Fails when a property the schema declares as a plain number is `null` (a non-finite f64
+/// serialises as null), or any array of numbers holds a null.
+fn assert_no_null_numbers(v: &Value, what: &str) {
+    let keys = never_null_numbers();
+    fn walk(v: &Value, at: &str, keys: &BTreeSet<String>, what: &str) {
+        match v {
+            Value::Object(m) => {
+                for (k, x) in m {
+                    let p = format!("{at}.{k}");
+                    assert!(
+                        !(x.is_null() && keys.contains(k)),
+                        "{what}: {p} is null where the schema says number"
+                    );
+                    walk(x, &p, keys, what);
+                }
+            }
+            Value::Array(a) => {
+                let numbers = a.iter().any(Value::is_number);
+                for (i, x) in a.iter().enumerate() {
+                    assert!(
+                        !(numbers && x.is_null()),
+                        "{what}: {at}[{i}] is null in an array of numbers"
+                    );
+                    walk(x, &format!("{at}[{i}]"), keys, what);
+                }
+            }
+            _ => {}
+        }
+    }
+    walk(v, "$", &keys, what);
+}
+
+#[tokio::test]
+async fn example_results_have_no_null_numbers() {
+    let s = Server::start();
+    for name in [
+        "two-lane-m-class",
+        "dual-carriageway-twin-central",
+        "residential-p-class",
+    ] {
+        let r = s
+            .post_json("/v1/evaluate", &example(name))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 200, "{name}");
+        let v: Value = r.json().await.unwrap();
+        assert_no_null_numbers(&v, name);
+    }
+}
+
+#[tokio::test]
+async fn counts_are_refused_with_their_path_before_any_work() {
+    let s = Server::start();
+    let fields = [
+        ("rules.ti.positions", "rules.ti.positions"),
+        ("rules.n", "rules.n"),
+        ("rules.points_per_lane", "rules.points_per_lane"),
+        (
+            "rules.illuminance_points_across",
+            "rules.illuminance_points_across",
+        ),
+        ("profile[1].lanes", "profile[1].lanes"),
+    ];
+    for (field, path) in fields {
+        for n in COUNTS {
+            let mut body = scheme();
+            set(&mut body, field, json!(n));
+            let r = post_within(&s, "/v1/evaluate", &body).await;
+            let p = problem(r, 422).await;
+            assert_eq!(error_paths(&p), [path], "{field} = {n}: {p}");
+            let msg = p["errors"][0]["message"].as_str().unwrap();
+            assert!(
+                msg.contains("limit"),
+                "{field} = {n}: the limit is named: {msg}"
+            );
+        }
+    }
+    still_serves(&s).await;
+}
+
+#[tokio::test]
+async fn luminaires_in_reach_name_the_row_spacing() {
+    let s = Server::start();
+    for spacing in [1e-3, 1e-6, 1e-9, 5e-324] {
+        let mut body = scheme();
+        body["rows"][0]["spacing"] = json!(spacing);
+        let r = post_within(&s, "/v1/evaluate", &body).await;
+        let p = problem(r, 422).await;
+        assert_eq!(
+            error_paths(&p),
+            ["rows[0].spacing"],
+            "spacing {spacing}: {p}"
+        );
+    }
+    still_serves(&s).await;
+}
+
+#[tokio::test]
+async fn counts_inside_an_optimisation_are_refused_before_acceptance() {
+    let s = Server::start();
+    for n in COUNTS {
+        let mut body = example("optimise-two-lane");
+        set(&mut body, "base.rules.ti.positions", json!(n));
+        let r = post_within(&s, "/v1/jobs/optimise", &body).await;
+        let p = problem(r, 422).await;
+        assert_eq!(error_paths(&p), ["base.rules.ti.positions"], "{n}: {p}");
+    }
+    for refine in [1e-5, 1e-9, 1e-12, 5e-324] {
+        let mut body = example("optimise-two-lane");
+        body["spacing"] = json!({"max": {"min": 20.0, "max": 40.0, "step": 1.0, "refine": refine}});
+        let r = post_within(&s, "/v1/jobs/optimise", &body).await;
+        let p = problem(r, 422).await;
+        assert_eq!(
+            error_paths(&p),
+            ["spacing.max.refine"],
+            "refine {refine}: {p}"
+        );
+    }
+    for step in [1e-5, 1e-9, 1e-12] {
+        let mut body = example("optimise-two-lane");
+        body["spacing"] = json!({"max": {"min": 20.0, "max": 40.0, "step": step}});
+        let r = post_within(&s, "/v1/jobs/optimise", &body).await;
+        let p = problem(r, 422).await;
+        assert!(!error_paths(&p).is_empty(), "step {step}: {p}");
+    }
+    still_serves(&s).await;
+}
+
+#[tokio::test]
+async fn out_of_range_floats_are_refused_or_give_finite_numbers() {
+    let s = Server::start();
+    let fields = [
+        "rows[0].flux_factor",
+        "rows[0].power_w",
+        "rows[0].maintenance_factor",
+        "rows[0].x_offset",
+        "rows[0].height",
+        "profile[1].q0",
+        "profile[1].width",
+        "rules.ti.max_distance",
+    ];
+    for field in fields {
+        for x in FLOATS {
+            let mut body = scheme();
+            set(&mut body, field, json!(x));
+            let r = post_within(&s, "/v1/evaluate", &body).await;
+            let status = r.status().as_u16();
+            if status == 200 {
+                let v: Value = r.json().await.unwrap();
+                assert_no_null_numbers(&v, &format!("{field} = {x:e}"));
+            } else {
+                let p = problem(r, 422).await;
+                assert_eq!(error_paths(&p), [field], "{field} = {x:e}: {p}");
+            }
+        }
+        // the largest value is always refused
+        let mut body = scheme();
+        set(&mut body, field, json!(1e308));
+        let p = problem(post_within(&s, "/v1/evaluate", &body).await, 422).await;
+        assert_eq!(error_paths(&p), [field]);
+    }
+    still_serves(&s).await;
+}
+
+/// An IES file whose candela values are `cd` (one plane, two angles).
+fn ies_with(cd: f64) -> String {
+    format!("IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 1 1 2 0 0 0\n1 1 60\n0 90\n0\n{cd} {cd}\n")
+}
+
+#[tokio::test]
+async fn absurd_candela_values_are_refused_by_the_reader() {
+    let s = Server::start();
+    for cd in [1e308, 1e300, 1e20] {
+        let r = tokio::time::timeout(
+            ANSWER_WITHIN,
+            s.post("/v1/photometry")
+                .header("content-type", "text/plain")
+                .body(ies_with(cd))
+                .send(),
+        )
+        .await
+        .unwrap()
+        .unwrap();
+        let status = r.status().as_u16();
+        assert_eq!(status, 422, "candela {cd:e}");
+        let mut body = scheme();
+        body["rows"][0]["photometry"] = json!({"ies": ies_with(cd)});
+        let p = problem(post_within(&s, "/v1/evaluate", &body).await, 422).await;
+        assert_eq!(
+            error_paths(&p),
+            ["rows[0].photometry.ies"],
+            "candela {cd:e}"
+        );
+    }
+    still_serves(&s).await;
+}
+
+#[tokio::test]
+async fn json_endpoints_want_application_json() {
+    let s = Server::start();
+    let text = serde_json::to_string(&scheme()).unwrap();
+    for path in [
+        "/v1/evaluate",
+        "/v1/jobs",
+        "/v1/jobs/optimise",
+        "/v1/jobs/batch",
+    ] {
+        for ct in [
+            None,
+            Some("text/plain"),
+            Some("application/x-www-form-urlencoded"),
+        ] {
+            let mut req = s.post(path).body(text.clone());
+            if let Some(ct) = ct {
+                req = req.header("content-type", ct);
+            }
+            let r = req.send().await.unwrap();
+            problem(r, 415).await;
+        }
+    }
+    still_serves(&s).await;
+}
+
+#[tokio::test]
+async fn client_request_ids_are_kept_only_when_safe() {
+    let s = Server::start();
+    let r = s
+        .get("/healthz")
+        .header("x-request-id", "trace-42.a_b:c")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.headers()["x-request-id"], "trace-42.a_b:c");
+    let long = "a".repeat(10_000);
+    for bad in [long.as_str(), "a b", "x\"}{forged", "ü"] {
+        let Ok(v) = reqwest::header::HeaderValue::from_bytes(bad.as_bytes()) else {
+            continue;
+        };
+        let r = s
+            .get("/healthz")
+            .header("x-request-id", v)
+            .send()
+            .await
+            .unwrap();
+        let got = r.headers()["x-request-id"].to_str().unwrap().to_string();
+        assert_ne!(got, bad);
+        assert!(got.len() <= 128 && !got.contains(' '), "{got}");
+    }
+    still_serves(&s).await;
+}
+
+#[tokio::test]
+async fn docs_carry_security_headers() {
+    let s = Server::start();
+    let r = s.get("/docs/").send().await.unwrap();
+    assert_eq!(r.status(), 200);
+    let h = r.headers();
+    assert!(h["content-type"].to_str().unwrap().starts_with("text/html"));
+    assert_eq!(h["x-content-type-options"], "nosniff");
+    assert_eq!(h["x-frame-options"], "DENY");
+    let csp = h["content-security-policy"].to_str().unwrap();
+    assert!(csp.contains("frame-ancestors 'none'"), "{csp}");
+    let r = s.get("/healthz").send().await.unwrap();
+    assert_eq!(r.headers()["x-content-type-options"], "nosniff");
+}
+
+#[tokio::test]
+async fn foreign_host_headers_are_refused_on_loopback() {
+    let s = Server::start();
+    for host in ["evil.example", "127.0.0.1.evil.example:80", "attacker:8080"] {
+        let r = s.get("/healthz").header("host", host).send().await.unwrap();
+        problem(r, 421).await;
+    }
+    let port = s.base.rsplit(':').next().unwrap().to_string();
+    let r = s
+        .get("/healthz")
+        .header("host", format!("localhost:{port}"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    still_serves(&s).await;
+
+    let any = Server::start_with(&[("ROADLUX_ALLOWED_HOSTS", "*")]);
+    let r = any
+        .get("/healthz")
+        .header("host", "evil.example")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+}

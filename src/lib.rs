@@ -9,6 +9,7 @@ mod axis;
 pub mod calc;
 pub mod compliance;
 pub mod config;
+pub mod fit;
 pub mod jobs;
 pub mod optimise;
 pub mod photometry;

@@ -648,6 +648,42 @@ impl<'a> Calculator<'a> {
         [out[0], out[1]]
     }
 
+    /// The luminance at road point (x, y) seen by `obs` as its terms (STANDARDS.md §2):
+    /// L = Σ r(β, tan ε)·w over the luminaires of the luminance window (§4.4), one
+    /// `(β in degrees, tan ε, w = I·f/H² in cd/m² per sr⁻¹)` per luminaire, f the row factor
+    /// of `state`. The evaluator's own windows, attitude and intensities, one luminaire at a
+    /// time (not its lane-batched kernels: the same numbers to a few ulp). L is linear in
+    /// the r-table's values; the r-table fit builds its equations from these terms.
+    pub fn luminance_terms(
+        &self,
+        x: f64,
+        y: f64,
+        obs: &Observer,
+        state: State,
+        out: &mut Vec<(f64, f64, f64)>,
+    ) {
+        let rules = &self.scheme.rules;
+        let a = [x - obs.x, y - obs.y];
+        for row in &self.rows {
+            let dy = y - row.y;
+            let mut span = [(0i64, -1i64)];
+            let Some((lo, hi)) =
+                row.luminance_spans(rules, x, dy, std::slice::from_ref(obs), &mut span)
+            else {
+                continue;
+            };
+            let (lo, hi) = (lo.max(span[0].0), hi.min(span[0].1));
+            let w0 = row.factor(state) / (row.h * row.h);
+            for k in lo..=hi {
+                let dx = x - row.x(k);
+                let i = row.intensity([dx, dy, -row.h]);
+                let tan_eps = (dx * dx + dy * dy).sqrt() / row.h;
+                let beta = crate::calc::frame::beta_deg(a, [-dx, -dy]);
+                out.push((beta, tan_eps, i * w0));
+            }
+        }
+    }
+
     /// Luminance with r at observation angle `alpha_deg` (informative real-α luminance,
     /// issue 4 §3): r linear in α between the bracketing α planes of the table.
     pub fn luminance_at_alpha(

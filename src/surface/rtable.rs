@@ -558,6 +558,29 @@ pub(crate) fn bilinear(
     a * (1.0 - ft) + c * ft
 }
 
+/// The bilinear look-up of [`bilinear`] as weights: the four (cell index into a tan-ε-major
+/// plane, weight) pairs whose weighted sum is r(β, tan ε), `None` where r is 0 (beyond the
+/// table). r is linear in the table's values; the r-table fit (`crate::fit`) builds its design
+/// matrix from these.
+pub fn bilinear_weights(
+    tan_axis: &[f64],
+    beta_axis: &[f64],
+    beta_deg: f64,
+    tan_eps: f64,
+) -> Option<[(usize, f64); 4]> {
+    let (b, t) = prepare(tan_axis, beta_axis, beta_deg, tan_eps)?;
+    let nb = beta_axis.len();
+    let (it, ft) = locate(tan_axis, t);
+    let (ib, fb) = locate(beta_axis, b);
+    let ib1 = (ib + 1).min(nb - 1);
+    Some([
+        (it * nb + ib, (1.0 - fb) * (1.0 - ft)),
+        (it * nb + ib1, fb * (1.0 - ft)),
+        ((it + 1) * nb + ib, (1.0 - fb) * ft),
+        ((it + 1) * nb + ib1, fb * ft),
+    ])
+}
+
 /// Three-point Lagrange weights on `axis` around x: the three consecutive nodes centred on the
 /// node nearest to x, shifted inwards at the ends (STANDARDS.md §3.2). Returns (first index,
 /// weights, node count); axes with fewer than 3 nodes fall back to linear / constant.

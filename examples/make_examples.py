@@ -69,6 +69,8 @@ with open(os.path.join(HERE, "photometry", "street-lantern.ldt"), "w", newline="
 
 # 1. Two-lane M-class street with footways: one row on the south kerb, overhanging 0.5 m;
 #    flux_factor 2 = the 12 000 lm package of the lantern. Meets M4 and P3.
+#    power_w is always the system power at flux factor 1 (the lantern's 42 W); the default
+#    power model draws power_w x flux_factor (84 W here).
 write("two-lane-m-class.json", {
     "name": "Two-lane M4 street with footways",
     "profile": [
@@ -79,7 +81,7 @@ write("two-lane-m-class.json", {
     "rows": [{
         "photometry": {"ldt": lantern},
         "y": 2.5, "x_offset": 0.0, "spacing": 27.0, "height": 10.0, "tilt": 0.0,
-        "maintenance_factor": 0.8, "flux_factor": 2.0, "power_w": 84.0,
+        "maintenance_factor": 0.8, "flux_factor": 2.0, "power_w": 42.0,
     }],
 })
 
@@ -98,7 +100,7 @@ write("dual-carriageway-twin-central.json", {
     "arrangements": [{
         "kind": "twin_central", "carriageway": "eastbound", "second_carriageway": "westbound",
         "arm": 2.0, "photometry": {"ldt": lantern}, "spacing": 33.0, "height": 12.0,
-        "tilt": 5.0, "maintenance_factor": 0.8, "flux_factor": 2.5, "power_w": 105.0,
+        "tilt": 5.0, "maintenance_factor": 0.8, "flux_factor": 2.5, "power_w": 42.0,
     }],
 })
 
@@ -114,7 +116,7 @@ write("residential-p-class.json", {
     "rows": [{
         "photometry": {"ldt": lantern},
         "y": 1.5, "spacing": 25.0, "height": 6.0, "maintenance_factor": 0.85,
-        "flux_factor": 0.8, "power_w": 34.0,
+        "flux_factor": 0.8, "power_w": 42.0,
     }],
     "rules": {"ti": {"enabled": False}},
 })

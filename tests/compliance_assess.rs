@@ -151,10 +151,16 @@ fn energy_of_the_evaluated_installation() {
     let mut s = scheme("P3");
     s.rows[0].spec.power_w = 50.0;
     let ev = calc::evaluate(&s, &Control::none()).unwrap();
-    let inst = compliance::energy::installation_from_scheme(&s, &ev);
+    let inst = compliance::energy::installation_from_scheme(&s, &ev, compliance::PowerModel::Fixed);
     assert_eq!(inst.spacing_m, 30.0);
     assert_eq!(inst.luminaires_per_spacing, 1.0);
     assert_eq!(inst.luminaire_power_w, 50.0);
+    // power_w is the power at flux factor 1: dimmed to 0.6, the default model draws 30 W and
+    // the fixed model still 50 W (the flux factor does not change Ē here: the same evaluation).
+    s.rows[0].spec.flux_factor = 0.6;
+    let dimmed = |m| compliance::energy::installation_from_scheme(&s, &ev, m).luminaire_power_w;
+    assert!((dimmed(compliance::PowerModel::default()) - 30.0).abs() < 1e-12);
+    assert_eq!(dimmed(compliance::PowerModel::Fixed), 50.0);
     let names: Vec<&str> = inst.areas.iter().map(|a| a.name.as_str()).collect();
     assert_eq!(names, vec!["fw-left", "c"]);
     let r = compliance::energy(&compliance::EnergyInput {

@@ -191,10 +191,14 @@ async fn energy_indicators_follow_en13201_5() {
         .unwrap();
     let e = &v["energy"];
     let row = &scheme["rows"][0];
+    // power_w is the system power at flux factor 1; the default power model
+    // (proportional_to_flux) draws power_w × flux_factor.
     let (p, spacing) = (
-        row["power_w"].as_f64().unwrap(),
+        row["power_w"].as_f64().unwrap() * row["flux_factor"].as_f64().unwrap(),
         row["spacing"].as_f64().unwrap(),
     );
+    assert_eq!(row["flux_factor"], 2.0, "the test needs a flux factor ≠ 1");
+    assert_eq!(e["power_model"], "proportional_to_flux");
     let mut sum_ea = 0.0;
     let mut area = 0.0;
     for (i, strip) in scheme["profile"].as_array().unwrap().iter().enumerate() {

@@ -61,6 +61,82 @@ fn criteria(c: &Value) -> Vec<(String, Value, Value)> {
         .collect()
 }
 
+/// One energy rule (EN 13201-5, STANDARDS §7): `power_w` is the system power at flux factor
+/// 1 and the power model maps the dimming to the power drawn, with the same default in an
+/// optimisation and in POST /v1/evaluate. Every returned option, evaluated as a plain scheme
+/// with the same power model, reports the same D_P, D_E, W/km and poles/km.
+#[tokio::test]
+async fn an_optimised_option_evaluates_to_the_same_energy_figures() {
+    let s = Server::start();
+    let mut req = optimise_example();
+    req["vary"] = json!({"flux_factor": [1.5, 2.0, 2.5]});
+    req["spacing"] = json!({"fixed": 27.0});
+    req["top_k"] = json!(3);
+    let power_w = req["base"]["rows"][0]["power_w"].as_f64().unwrap();
+    for model in [None, Some("proportional_to_flux"), Some("fixed")] {
+        let mut r = req.clone();
+        let mut scheme_energy = json!({});
+        if let Some(m) = model {
+            r["energy"] = json!({"power_model": m});
+            scheme_energy = json!({"power_model": m});
+        }
+        let id = submit(&s, "/v1/jobs/optimise", &r).await;
+        let done = wait_job(&s, &id, Duration::from_secs(60), |st| {
+            st == "done" || st == "failed"
+        })
+        .await;
+        assert_eq!(done["status"], "done", "{done}");
+        let res = &done["result"];
+        let name = model.unwrap_or("proportional_to_flux");
+        assert!(
+            res["notes"][0].as_str().unwrap().contains(name),
+            "the result states the power rule: {}",
+            res["notes"]
+        );
+        let top = res["top"].as_array().unwrap();
+        assert!(top.len() >= 2, "at least two flux factors pass: {res}");
+        for o in top {
+            let mut sc = scheme_of(&req, o);
+            sc["energy"] = scheme_energy.clone();
+            let ev: Value = s
+                .post_json("/v1/evaluate", &sc)
+                .send()
+                .await
+                .unwrap()
+                .json()
+                .await
+                .unwrap();
+            let e = &ev["energy"];
+            assert_eq!(e["power_model"], name);
+            let ob = &o["objectives"];
+            for (opt, evk) in [
+                ("dp", "dp_w_per_lx_m2"),
+                ("de", "de_wh_per_m2"),
+                ("w_per_km", "w_per_km"),
+                ("poles_per_km", "poles_per_km"),
+            ] {
+                let (a, b) = (ob[opt].as_f64().unwrap(), e[evk].as_f64().unwrap());
+                assert!(
+                    ((a - b) / b).abs() < 1e-12,
+                    "{name}: optimiser {opt} {a} vs evaluate {evk} {b}"
+                );
+            }
+            // The rule itself: one luminaire per 27 m drawing power_w × f (or power_w).
+            let f = o["combination"]["flux_factor"].as_f64().unwrap();
+            let drawn = if name == "fixed" {
+                power_w
+            } else {
+                power_w * f
+            };
+            let w_km = ob["w_per_km"].as_f64().unwrap();
+            assert!(
+                (w_km - drawn * 1000.0 / 27.0).abs() < 1e-9 * w_km,
+                "{name} f {f}: {w_km}"
+            );
+        }
+    }
+}
+
 #[tokio::test]
 async fn optimisation_runs_to_done_with_reverified_options_sorted_by_objective() {
     let s = Server::start();

@@ -84,7 +84,7 @@ pub fn run_optimise(plan: &Plan, ctl: &Ctl) -> OptimiseResultDto {
         Ok(o) => o,
         Err(c) => *c.partial,
     };
-    outcome_dto(&o, plan.request.ranking.rank_by)
+    outcome_dto(&o, &plan.request)
 }
 
 enum ItemWork {
@@ -284,7 +284,7 @@ pub fn run_batch(b: &PreparedBatch, ctl: &Ctl) -> BatchResultDto {
                         Ok(o) => (o, false),
                         Err(c) => (*c.partial, true),
                     };
-                    let dto = outcome_dto(&o, plan.request.ranking.rank_by);
+                    let dto = outcome_dto(&o, &plan.request);
                     BatchItemResultDto {
                         status: if cancelled { "cancelled" } else { "ok" }.into(),
                         result: serde_json::to_value(&dto).ok(),

@@ -193,15 +193,17 @@ pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult,
             }
         }
     }
-    // EN 13201-5 indicators (STANDARDS §7) from the rows' power and the strips' maintained Ē.
-    let mut input = compliance::energy::installation_from_scheme(&p.scheme, &ev);
+    // EN 13201-5 indicators (STANDARDS §7) from the rows' power (at flux factor 1, mapped by
+    // the power model) and the strips' maintained Ē.
+    let mut input =
+        compliance::energy::installation_from_scheme(&p.scheme, &ev, p.energy.power_model);
     input.poles_per_spacing = input.luminaires_per_spacing / p.energy.luminaires_per_pole;
     let energy_input = compliance::EnergyInput {
         arrangements: vec![input],
         profile: p.energy.profile.clone(),
     };
     match compliance::energy(&energy_input) {
-        Ok(report) => out.energy = EnergyDto::from_report(&report, p.energy.luminaires_per_pole),
+        Ok(report) => out.energy = EnergyDto::from_report(&report, &p.energy),
         Err(e) => {
             for pr in e.problems {
                 out.warnings.push(format!(

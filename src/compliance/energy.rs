@@ -11,6 +11,40 @@
 use super::standards::Problem;
 use std::fmt;
 
+/// How the system power of a luminaire follows its flux factor f_Φ. The one rule for every
+/// energy figure (evaluation and optimiser alike): `power_w` of a row is the system power
+/// (incl. control gear, STANDARDS §7 "P") at f_Φ = 1, and the power model maps the dimming
+/// to the power drawn [M: a modelling choice, echoed in every result].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PowerModel {
+    /// Power drawn = `power_w × f_Φ` [default]: a dimmed (or up-rated) LED driver draws
+    /// approximately in proportion to the light output.
+    #[default]
+    ProportionalToFlux,
+    /// Power drawn = `power_w` whatever f_Φ (f_Φ models e.g. a different lumen package
+    /// rated at the same power).
+    Fixed,
+}
+
+impl PowerModel {
+    /// System power drawn by one luminaire, W, from its power at f_Φ = 1 (`power_w`, W) and
+    /// its flux factor f_Φ.
+    pub fn system_power_w(self, power_w: f64, flux_factor: f64) -> f64 {
+        match self {
+            PowerModel::ProportionalToFlux => power_w * flux_factor,
+            PowerModel::Fixed => power_w,
+        }
+    }
+
+    /// The name used in requests and results (`proportional_to_flux`, `fixed`).
+    pub fn name(self) -> &'static str {
+        match self {
+            PowerModel::ProportionalToFlux => "proportional_to_flux",
+            PowerModel::Fixed => "fixed",
+        }
+    }
+}
+
 /// One period of the operating profile: `hours` per year at `power_fraction` × full power.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Period {
@@ -354,7 +388,8 @@ pub fn energy(input: &EnergyInput) -> Result<EnergyReport, EnergyError> {
 /// luminaire cycle (the scheme's field length L):
 ///
 /// * luminaires per cycle = Σ_rows L / S_row; system power per luminaire = Σ_rows P_row·L/S_row
-///   divided by that count (so P of the cycle is exact even with mixed rows);
+///   divided by that count (so P of the cycle is exact even with mixed rows), where P_row is
+///   the row's `power_w` (at f_Φ = 1) mapped by `model` to the power drawn at its flux factor;
 /// * poles per cycle = luminaires per cycle, i.e. one luminaire per pole [assumption, echoed:
 ///   twin-central arms share a pole — the caller may overwrite `poles_per_spacing`];
 /// * areas = the strips with a lighting class (or every strip when none has one), width ×
@@ -365,13 +400,14 @@ pub fn energy(input: &EnergyInput) -> Result<EnergyReport, EnergyError> {
 pub fn installation_from_scheme(
     scheme: &crate::scheme::Scheme,
     evaluation: &crate::calc::Evaluation,
+    model: PowerModel,
 ) -> ArrangementEnergyInput {
     let cycle = scheme.field.length;
     let (mut count, mut power) = (0.0, 0.0);
     for r in &scheme.rows {
         let per_cycle = cycle / r.spec.spacing_m;
         count += per_cycle;
-        power += r.spec.power_w * per_cycle;
+        power += model.system_power_w(r.spec.power_w, r.spec.flux_factor) * per_cycle;
     }
     let any_class = scheme.strips.iter().any(|s| s.class.is_some());
     let areas = scheme

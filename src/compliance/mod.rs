@@ -21,7 +21,7 @@ pub use assess::{
 pub use check::{ClassCheck, CriterionCheck, MetricValue, MetricValues, check, margin};
 pub use energy::{
     AreaEnergy, ArrangementEnergy, ArrangementEnergyInput, EnergyError, EnergyInput, EnergyReport,
-    EnergyTotals, LitArea, OperatingProfile, Period, energy,
+    EnergyTotals, LitArea, OperatingProfile, Period, PowerModel, energy,
 };
 pub use rp8::{Rp8Error, Rp8Params, Rp8Point, Rp8Result};
 pub use standards::{

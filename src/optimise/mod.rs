@@ -73,16 +73,9 @@ impl Checks {
     }
 }
 
-/// How the system power of a luminaire follows its flux factor f_Φ.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum PowerModel {
-    /// The row's (or candidate's) `power_w` is the power at f_Φ = 1; the power used is
-    /// `power_w × f_Φ` (dimmed LED drivers draw roughly proportional power) [M, default].
-    #[default]
-    ProportionalToFlux,
-    /// `power_w` is used as given, whatever f_Φ.
-    Fixed,
-}
+/// The power model of the energy figures: one rule with POST /v1/evaluate (see
+/// [`compliance::energy::PowerModel`]).
+pub use crate::compliance::PowerModel;
 
 /// Which strips count as lit areas for D_P and D_E (EN 13201-5, STANDARDS.md §7).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -556,12 +556,10 @@ impl Plan {
     }
 }
 
-/// Power per luminaire actually drawn under the power model.
+/// Power per luminaire actually drawn under the power model (the same rule as an evaluation's
+/// energy figures, [`crate::compliance::PowerModel::system_power_w`]).
 pub(crate) fn power_of(row: &RowSpec, model: super::PowerModel) -> f64 {
-    match model {
-        super::PowerModel::ProportionalToFlux => row.power_w * row.flux_factor,
-        super::PowerModel::Fixed => row.power_w,
-    }
+    model.system_power_w(row.power_w, row.flux_factor)
 }
 
 /// Resolve the named surfaces of a spec once, so that no layout of a run looks them up again.

@@ -8,6 +8,7 @@ use utoipa::ToSchema;
 use crate::api::error::FieldError;
 use crate::compliance::energy::{
     ArrangementEnergyInput, EnergyInput, EnergyReport, LitArea, OperatingProfile, Period,
+    PowerModel,
 };
 use crate::compliance::{
     ClassParts, CriteriaSet, CriteriaSetParts, CriterionParts, Rp8Result, Standard,
@@ -153,6 +154,32 @@ pub struct EnergyProfileDto {
     /// Luminaires sharing one pole, for poles/km (default 1; 2 for twin-central arms).
     #[serde(default = "one")]
     pub luminaires_per_pole: f64,
+    /// How the power drawn follows `rows[].flux_factor`; `rows[].power_w` is the system power
+    /// at flux factor 1 (default `proportional_to_flux`, as in optimisations).
+    #[serde(default)]
+    pub power_model: Option<PowerModelDto>,
+}
+
+/// How the system power follows the flux factor. `power_w` is always the system power (incl.
+/// control gear) at flux factor 1; the same rule and default in evaluations and optimisations.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum PowerModelDto {
+    /// Power drawn = power_w × flux_factor (default: a dimmed LED driver draws roughly in
+    /// proportion to its light output).
+    ProportionalToFlux,
+    /// Power drawn = power_w, whatever the flux factor.
+    Fixed,
+}
+
+impl PowerModelDto {
+    /// The engine's model; `None` = the default (`proportional_to_flux`).
+    pub fn engine(m: Option<PowerModelDto>) -> PowerModel {
+        match m {
+            Some(PowerModelDto::Fixed) => PowerModel::Fixed,
+            Some(PowerModelDto::ProportionalToFlux) | None => PowerModel::ProportionalToFlux,
+        }
+    }
 }
 
 /// Default annual operating time at full power, h (a common EN 13201-5 Annex example
@@ -179,6 +206,7 @@ impl Default for EnergyProfileDto {
             standby_power_w: 0.0,
             year_hours: default_year_hours(),
             luminaires_per_pole: 1.0,
+            power_model: None,
         }
     }
 }
@@ -188,6 +216,7 @@ impl Default for EnergyProfileDto {
 pub struct EnergyAssumptions {
     pub profile: OperatingProfile,
     pub luminaires_per_pole: f64,
+    pub power_model: PowerModel,
 }
 
 impl EnergyProfileDto {
@@ -238,6 +267,7 @@ impl EnergyProfileDto {
             Ok(EnergyAssumptions {
                 profile,
                 luminaires_per_pole: self.luminaires_per_pole,
+                power_model: PowerModelDto::engine(self.power_model),
             })
         } else {
             Err(errors)
@@ -297,20 +327,20 @@ pub struct EnergyDto {
     pub lit_hours: f64,
     pub standby_hours: f64,
     pub luminaires_per_pole: f64,
-    /// Assumptions and remarks (power from `rows[].power_w`, one luminaire per pole …).
+    /// Power model used: `proportional_to_flux` (power drawn = rows[].power_w × flux_factor)
+    /// or `fixed` (power drawn = rows[].power_w).
+    pub power_model: String,
+    /// Assumptions and remarks (the power rule, one luminaire per pole …).
     pub notes: Vec<String>,
 }
 
 impl EnergyDto {
-    pub fn from_report(r: &EnergyReport, luminaires_per_pole: f64) -> Option<Self> {
+    pub fn from_report(r: &EnergyReport, assumed: &EnergyAssumptions) -> Option<Self> {
         let a = r.arrangements.first()?;
         let input = r.assumptions.arrangements.first()?;
         let mut notes = r.notes.clone();
-        notes.push(
-            "system power per luminaire from rows[].power_w (include the driver/ballast); \
-             areas = strips with a lighting class"
-                .into(),
-        );
+        notes.push(power_rule(assumed.power_model));
+        notes.push("areas = strips with a lighting class".into());
         Some(EnergyDto {
             dp_w_per_lx_m2: a.dp,
             de_wh_per_m2: a.de,
@@ -346,10 +376,25 @@ impl EnergyDto {
             year_hours: r.assumptions.profile.year_hours,
             lit_hours: r.lit_hours,
             standby_hours: r.standby_hours,
-            luminaires_per_pole,
+            luminaires_per_pole: assumed.luminaires_per_pole,
+            power_model: assumed.power_model.name().into(),
             notes,
         })
     }
+}
+
+/// The power rule of the energy figures in words (stated in every evaluation and
+/// optimisation result).
+pub fn power_rule(model: PowerModel) -> String {
+    let drawn = match model {
+        PowerModel::ProportionalToFlux => "power_w × flux_factor",
+        PowerModel::Fixed => "power_w, whatever the flux factor",
+    };
+    format!(
+        "rows[].power_w is the system power per luminaire (incl. driver/ballast) at flux factor 1; \
+         power model {}: power drawn = {drawn}",
+        model.name()
+    )
 }
 
 /// IES RP-8 luminance figures of a carriageway, computed the RP-8 way: one observer 83.07 m

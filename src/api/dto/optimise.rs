@@ -5,6 +5,7 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::api::dto::compliance::{PowerModelDto, power_rule};
 use crate::api::dto::result::{ComplianceDto, EvaluationResult};
 use crate::api::dto::scheme::{
     ArrangementKindDto, PhotometryRefDto, Resolver, SchemeRequest, json_path_of_engine,
@@ -13,8 +14,8 @@ use crate::api::dto::scheme::{
 use crate::api::error::{FieldError, Problem};
 use crate::compliance::OperatingProfile;
 use crate::optimise::{
-    self, Candidate, Checks, EnergyAreas, EnergySettings, Objective, ObjectiveValues, PowerModel,
-    Ranking, Request, Spacing, SpacingSearch, Values, Vary,
+    self, Candidate, Checks, EnergyAreas, EnergySettings, Objective, ObjectiveValues, Ranking,
+    Request, Spacing, SpacingSearch, Values, Vary,
 };
 use crate::scheme::SurfaceRef;
 
@@ -156,16 +157,6 @@ impl From<ObjectiveDto> for Objective {
             ObjectiveDto::PolesPerKm => Objective::PolesPerKm,
         }
     }
-}
-
-/// How the system power follows the flux factor.
-#[derive(Debug, Clone, Copy, Deserialize, ToSchema, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum PowerModelDto {
-    /// `power_w` is the power at flux factor 1; power used = power_w × flux_factor (default).
-    ProportionalToFlux,
-    /// `power_w` as given, whatever the flux factor.
-    Fixed,
 }
 
 /// Which strips count as lit areas for D_P and D_E.
@@ -376,10 +367,7 @@ pub fn plan_request(
         energy: EnergySettings {
             profile: OperatingProfile::full_power(e.hours_per_year.unwrap_or(4000.0)),
             poles_per_spacing: e.poles_per_spacing,
-            power_model: match e.power_model {
-                Some(PowerModelDto::Fixed) => PowerModel::Fixed,
-                _ => PowerModel::ProportionalToFlux,
-            },
+            power_model: PowerModelDto::engine(e.power_model),
             areas: match e.areas {
                 Some(EnergyAreasDto::All) => EnergyAreas::All,
                 _ => EnergyAreas::Classed,
@@ -633,8 +621,11 @@ fn option_dto(o: &optimise::OptionResult) -> OptionDto {
     }
 }
 
-/// The result document of an optimisation.
-pub fn outcome_dto(o: &optimise::Outcome, rank_by: Objective) -> OptimiseResultDto {
+/// The result document of an optimisation of `request`; its notes state the power rule.
+pub fn outcome_dto(o: &optimise::Outcome, request: &optimise::Request) -> OptimiseResultDto {
+    let rank_by = request.ranking.rank_by;
+    let mut notes = vec![power_rule(request.energy.power_model)];
+    notes.extend(o.notes.iter().cloned());
     OptimiseResultDto {
         kind: "optimise".into(),
         total: o.total,
@@ -654,7 +645,7 @@ pub fn outcome_dto(o: &optimise::Outcome, rank_by: Objective) -> OptimiseResultD
         },
         top: o.top.iter().map(option_dto).collect(),
         pareto: o.pareto.iter().map(option_dto).collect(),
-        notes: o.notes.clone(),
+        notes,
     }
 }
 

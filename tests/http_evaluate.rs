@@ -283,6 +283,27 @@ async fn invalid_values_are_422_with_every_path() {
     assert_eq!(error_paths(&p), ["profile[1].surface"]);
 }
 
+/// "All problems at once": a class problem is reported together with the scheme's value
+/// problems, not after they are fixed (also for a job, which validates the same way).
+#[tokio::test]
+async fn class_and_value_problems_come_in_one_answer() {
+    let s = Server::start();
+    let mut sc = example("two-lane-m-class");
+    sc["rows"][0]["spacing"] = json!(-27.0);
+    sc["profile"][1]["class"] = json!("M9");
+    sc["profile"][0]["class"] = json!("M3"); // an M class on a footway
+    for path in ["/v1/evaluate", "/v1/jobs"] {
+        let p = problem(s.post_json(path, &sc).send().await.unwrap(), 422).await;
+        let mut paths = error_paths(&p);
+        paths.sort();
+        assert_eq!(
+            paths,
+            ["profile[0].class", "profile[1].class", "rows[0].spacing"],
+            "{path}: {p}"
+        );
+    }
+}
+
 #[tokio::test]
 async fn photometry_errors_name_the_row() {
     let s = Server::start();

@@ -128,6 +128,10 @@ pub fn prepare(
         max_points: limits.max_points,
         max_luminaires: limits.max_luminaires,
     };
+    // A criteria set with problems of its own cannot tell which class names it defines.
+    if req.criteria_set.is_none() || criteria_set.is_some() {
+        errors.extend(class_problems(&spec, req, criteria_set.as_ref()));
+    }
     let resolve = |name: &str| catalog.surface(name);
     match Scheme::new_with(spec, engine_limits, &resolve) {
         Err(errs) => errors.extend(
@@ -135,14 +139,6 @@ pub fn prepare(
                 .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message)),
         ),
         Ok(scheme) => {
-            let opts = AssessOptions {
-                standard: req.standard.clone(),
-                criteria_set: criteria_set.as_ref(),
-                ..AssessOptions::default()
-            };
-            if let Err(ps) = compliance::resolve_classes(&scheme, &opts) {
-                errors.extend(ps.into_iter().map(|p| FieldError::new(p.path, p.message)));
-            }
             if errors.is_empty()
                 && let Some(energy) = energy
             {
@@ -160,6 +156,28 @@ pub fn prepare(
         }
     }
     Err(errors)
+}
+
+/// The strips' classes resolved against the request's standard and criteria set, from the
+/// profile as given: reported together with the scheme's own problems, not after them.
+fn class_problems(
+    spec: &scheme::SchemeSpec,
+    req: &SchemeRequest,
+    criteria_set: Option<&CriteriaSet>,
+) -> Vec<FieldError> {
+    let opts = AssessOptions {
+        standard: req.standard.clone(),
+        criteria_set,
+        ..AssessOptions::default()
+    };
+    let strips = compliance::ClassedStrip::of_profile(&spec.profile);
+    match compliance::resolve_strip_classes(&strips, &opts) {
+        Ok(_) => Vec::new(),
+        Err(ps) => ps
+            .into_iter()
+            .map(|p| FieldError::new(p.path, p.message))
+            .collect(),
+    }
 }
 
 /// Evaluates a prepared scheme. `ctl` carries the cancel flag (checked inside the engine's

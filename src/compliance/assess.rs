@@ -91,6 +91,28 @@ fn resolve_one<'a>(
     find_class(standard.or(opts.standard.as_deref()), class)
 }
 
+/// The part of a strip that class resolution needs: its id, kind and class name.
+#[derive(Debug, Clone, Copy)]
+pub struct ClassedStrip<'s> {
+    pub id: &'s str,
+    pub kind: scheme::StripKind,
+    pub class: Option<&'s str>,
+}
+
+impl<'s> ClassedStrip<'s> {
+    /// The strips of a profile as given (before the scheme is validated), in profile order.
+    pub fn of_profile(profile: &'s [scheme::StripSpec]) -> Vec<ClassedStrip<'s>> {
+        profile
+            .iter()
+            .map(|s| ClassedStrip {
+                id: &s.id,
+                kind: s.kind,
+                class: s.class.as_deref(),
+            })
+            .collect()
+    }
+}
+
 /// Resolves every strip's class (scheme class or override) and checks it fits the strip
 /// kind. Call it before evaluating to reject a scheme early; every problem has a path
 /// (`profile[2].class`, `classes[0].strip_id`).
@@ -98,35 +120,40 @@ pub fn resolve_classes<'a>(
     scheme: &Scheme,
     opts: &AssessOptions<'a>,
 ) -> Result<Vec<ResolvedClass<'a>>, Vec<Problem>> {
-    let mut problems = Vec::new();
+    let strips: Vec<ClassedStrip<'_>> = scheme
+        .strips
+        .iter()
+        .map(|s| ClassedStrip {
+            id: &s.id,
+            kind: s.kind,
+            class: s.class.as_deref(),
+        })
+        .collect();
+    resolve_strip_classes(&strips, opts)
+}
+
+/// [`resolve_classes`] on the strips of a profile, so that the class problems can be reported
+/// together with the problems of a profile that does not validate yet.
+pub fn resolve_strip_classes<'a>(
+    strips: &[ClassedStrip<'_>],
+    opts: &AssessOptions<'a>,
+) -> Result<Vec<ResolvedClass<'a>>, Vec<Problem>> {
+    let mut problems = override_problems(strips, opts);
     let mut out = Vec::new();
-    for (k, o) in opts.classes.iter().enumerate() {
-        if !scheme.strips.iter().any(|s| s.id == o.strip_id) {
-            let known: Vec<&str> = scheme.strips.iter().map(|s| s.id.as_str()).collect();
-            problems.push(Problem {
-                path: format!("classes[{k}].strip_id"),
-                message: format!(
-                    "no strip '{}' in the profile (strips: {})",
-                    o.strip_id,
-                    known.join(", ")
-                ),
-            });
-        }
-    }
-    for (i, s) in scheme.strips.iter().enumerate() {
+    for (i, s) in strips.iter().enumerate() {
         let over = opts
             .classes
             .iter()
             .enumerate()
             .rev()
             .find(|(_, o)| o.strip_id == s.id);
-        let (path, standard, name) = match (over, &s.class) {
+        let (path, standard, name) = match (over, s.class) {
             (Some((k, o)), _) => (
                 format!("classes[{k}]"),
                 o.standard.as_deref(),
                 o.class.as_str(),
             ),
-            (None, Some(c)) => (format!("profile[{i}]"), None, c.as_str()),
+            (None, Some(c)) => (format!("profile[{i}]"), None, c),
             (None, None) => continue,
         };
         let resolved = resolve_one(opts, standard, name).and_then(|c| {
@@ -146,6 +173,25 @@ pub fn resolve_classes<'a>(
     } else {
         Err(problems)
     }
+}
+
+/// Class overrides that name no strip of the profile.
+fn override_problems(strips: &[ClassedStrip<'_>], opts: &AssessOptions<'_>) -> Vec<Problem> {
+    let mut problems = Vec::new();
+    for (k, o) in opts.classes.iter().enumerate() {
+        if !strips.iter().any(|s| s.id == o.strip_id) {
+            let known: Vec<&str> = strips.iter().map(|s| s.id).collect();
+            problems.push(Problem {
+                path: format!("classes[{k}].strip_id"),
+                message: format!(
+                    "no strip '{}' in the profile (strips: {})",
+                    o.strip_id,
+                    known.join(", ")
+                ),
+            });
+        }
+    }
+    problems
 }
 
 /// Checks every classed strip of `scheme` against its class with the figures of

@@ -16,7 +16,8 @@ pub mod rp8;
 pub mod standards;
 
 pub use assess::{
-    AreaCompliance, AssessOptions, ResolvedClass, StripClass, assess, resolve_classes,
+    AreaCompliance, AssessOptions, ClassedStrip, ResolvedClass, StripClass, assess,
+    resolve_classes, resolve_strip_classes,
 };
 pub use check::{ClassCheck, CriterionCheck, MetricValue, MetricValues, check, margin};
 pub use energy::{

@@ -121,6 +121,49 @@ async fn unparsable_ies_is_422_with_line() {
     );
 }
 
+/// `curl --data @file` drops every CR and LF: the file arrives as one line. The 422 says so
+/// and names the fix; a broken file that still has its lines, or a short line, gets no hint.
+#[tokio::test]
+async fn a_file_without_its_newlines_is_422_naming_the_likely_cause() {
+    let s = Server::start();
+    let ies = std::fs::read(repo_file(
+        "tests/fixtures/photometry/bhc_streetlight_test_isym2.ies",
+    ))
+    .unwrap();
+    for file in [lantern(), ies] {
+        let flat: Vec<u8> = file
+            .into_iter()
+            .filter(|b| *b != b'\n' && *b != b'\r')
+            .collect();
+        let p = problem(
+            s.post("/v1/photometry").body(flat).send().await.unwrap(),
+            422,
+        )
+        .await;
+        let detail = p["detail"].as_str().unwrap();
+        assert!(
+            detail.contains("newlines were probably stripped") && detail.contains("--data-binary"),
+            "{p}"
+        );
+    }
+    let broken = "IESNA:LM-63-2002\n[TEST] broken\nTILT=NONE\n1 1000 1 abc\n".repeat(8);
+    for body in [broken.as_str(), "hello world"] {
+        let p = problem(
+            s.post("/v1/photometry")
+                .body(body.to_string())
+                .send()
+                .await
+                .unwrap(),
+            422,
+        )
+        .await;
+        assert!(
+            !p["detail"].as_str().unwrap().contains("--data-binary"),
+            "{p}"
+        );
+    }
+}
+
 #[tokio::test]
 async fn garbage_is_422_not_500() {
     let s = Server::start();

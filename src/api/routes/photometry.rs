@@ -99,6 +99,7 @@ pub async fn upload(
         (decode_text(&bytes), opts, content_id(&key))
     };
     let size = text.len();
+    let one_line = newlines_stripped(&text);
     if !s.catalog.photometry.fits(size) {
         return Err(ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
@@ -137,12 +138,32 @@ pub async fn upload(
             };
             Ok(answer(code, &ins.value.summary))
         }
-        Err(f) => Err(ApiError::invalid(
-            "The photometry file was rejected",
-            report_errors(&f.report, ""),
-        )
-        .kind("invalid-photometry")),
+        Err(f) => {
+            let mut e = ApiError::invalid(
+                "The photometry file was rejected",
+                report_errors(&f.report, ""),
+            )
+            .kind("invalid-photometry");
+            if one_line {
+                e.problem.detail = format!("{} {}", ONE_LINE_HINT, e.problem.detail);
+            }
+            Err(e)
+        }
     }
+}
+
+/// Shortest single-line text taken for a whole file whose line breaks were lost: a real IES
+/// or EULUMDAT file has dozens of lines (LDT: 42 header lines alone), a few hundred bytes.
+const ONE_LINE_MIN_BYTES: usize = 200;
+
+const ONE_LINE_HINT: &str = "The upload is a single line with no line break, but IES and \
+    EULUMDAT files have one record per line: the newlines were probably stripped on the way \
+    (curl --data does that; send the file with curl --data-binary @FILE).";
+
+/// True for a text of several records run together on one line, as `curl --data @file`
+/// sends a file (it drops CR and LF).
+fn newlines_stripped(text: &str) -> bool {
+    text.len() >= ONE_LINE_MIN_BYTES && !text.contains(['\n', '\r'])
 }
 
 fn answer(code: StatusCode, sm: &PhotometrySummary) -> Response {

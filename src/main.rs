@@ -104,7 +104,8 @@ fn main() -> ExitCode {
 }
 
 fn serve(config: ServeConfig) -> ExitCode {
-    roadlux::telemetry::init(config.log_format);
+    let format = config.log_format;
+    roadlux::telemetry::init(format);
     let rt = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .thread_name("roadlux-io")
@@ -112,14 +113,14 @@ fn serve(config: ServeConfig) -> ExitCode {
     {
         Ok(rt) => rt,
         Err(e) => {
-            eprintln!("roadlux: cannot start the runtime: {e}");
+            roadlux::telemetry::fatal(format, &format!("cannot start the runtime: {e}"));
             return ExitCode::FAILURE;
         }
     };
     match rt.block_on(roadlux::startup::run(config)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("roadlux: {e}");
+            roadlux::telemetry::fatal(format, &e);
             ExitCode::FAILURE
         }
     }

@@ -130,7 +130,10 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         .map_err(|e| format!("cannot listen on {}: {e}", config.addr))?;
     let local: SocketAddr = listener.local_addr().map_err(|e| e.to_string())?;
     // Tests and scripts read this line to learn the port.
-    println!("roadlux listening on http://{local}");
+    println!(
+        "{}",
+        crate::telemetry::listening_line(config.log_format, &format!("http://{local}"))
+    );
     tracing::info!(
         addr = %local,
         workers = state.pool.threads(),

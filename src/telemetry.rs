@@ -3,6 +3,8 @@
 use axum::http::{HeaderName, Request};
 use tower_http::request_id::{MakeRequestId, RequestId};
 use tracing_subscriber::EnvFilter;
+use tracing_subscriber::fmt::format::Writer;
+use tracing_subscriber::fmt::time::{FormatTime, SystemTime};
 
 use crate::config::LogFormat;
 
@@ -27,6 +29,37 @@ pub fn init(format: LogFormat) {
             .try_init(),
         LogFormat::Text => builder.try_init(),
     };
+}
+
+/// The line on stdout that announces the address (tests and scripts read it to learn the
+/// port): `roadlux listening on URL`, or in JSON mode one JSON object shaped like the log
+/// lines, with the same message and the address in `url`.
+pub fn listening_line(format: LogFormat, url: &str) -> String {
+    let message = format!("roadlux listening on {url}");
+    match format {
+        LogFormat::Text => message,
+        LogFormat::Json => {
+            let mut timestamp = String::new();
+            let _ = SystemTime.format_time(&mut Writer::new(&mut timestamp));
+            serde_json::json!({
+                "timestamp": timestamp,
+                "level": "INFO",
+                "message": message,
+                "url": url,
+                "target": module_path!(),
+            })
+            .to_string()
+        }
+    }
+}
+
+/// Reports an error that stops the service: a plain `roadlux: …` line on stderr, or in JSON
+/// mode an ERROR log line (the subscriber of [`init`] writes it to stderr as JSON).
+pub fn fatal(format: LogFormat, error: &str) {
+    match format {
+        LogFormat::Text => eprintln!("roadlux: {error}"),
+        LogFormat::Json => tracing::error!(error = %error, "roadlux stopped"),
+    }
 }
 
 /// Request ids are UUID v7: unique without coordination and sortable by time in log searches.

@@ -118,6 +118,51 @@ async fn json_logs_carry_the_request_id() {
     assert!(found, "no log line with the request id:\n{}", s.stderr());
 }
 
+/// In JSON log mode every line the service prints is one JSON object: the "listening on"
+/// line on stdout, the request and shutdown logs on stderr, and a start-up failure.
+#[tokio::test]
+async fn json_log_mode_prints_only_json_lines() {
+    let json = [("ROADLUX_LOG_FORMAT", "json")];
+    let mut s = Server::start_with(&json);
+    assert_eq!(s.get("/healthz").send().await.unwrap().status(), 200);
+    assert_eq!(s.get("/no-such-route").send().await.unwrap().status(), 404);
+    let addr = s.base.strip_prefix("http://").unwrap().to_string();
+    // A second server on the same address cannot listen: its error is a JSON line too.
+    let failed = std::process::Command::new(http_support::bin())
+        .args(["serve", "--addr", &addr])
+        .env("ROADLUX_LOG_FORMAT", "json")
+        .output()
+        .unwrap();
+    assert!(!failed.status.success());
+    let failed_err = String::from_utf8_lossy(&failed.stderr).into_owned();
+    let failed_out = String::from_utf8_lossy(&failed.stdout).into_owned();
+    assert!(failed_err.contains("cannot listen"), "{failed_err}");
+    assert!(
+        s.terminate(Duration::from_secs(10))
+            .is_some_and(|st| st.success())
+    );
+    tokio::time::sleep(Duration::from_millis(200)).await; // the pipes drain to EOF
+    let stdout = s.stdout_lines();
+    assert!(stdout[0].contains("listening on"), "{stdout:?}");
+    let stderr = s.stderr();
+    let lines: Vec<&str> = stdout
+        .iter()
+        .map(String::as_str)
+        .chain(stderr.lines())
+        .chain(failed_err.lines())
+        .chain(failed_out.lines())
+        .collect();
+    assert!(lines.len() >= 4, "{lines:?}");
+    for line in lines {
+        let v: serde_json::Value =
+            serde_json::from_str(line).unwrap_or_else(|e| panic!("not a JSON line ({e}): {line}"));
+        assert!(
+            v["timestamp"].is_string() && v["level"].is_string(),
+            "{line}"
+        );
+    }
+}
+
 #[tokio::test]
 async fn sigterm_shuts_down_cleanly() {
     let mut s = Server::start();

@@ -16,7 +16,22 @@ pub struct Server {
     child: Option<Child>,
     pub base: String,
     pub client: reqwest::Client,
+    stdout: Arc<Mutex<Vec<String>>>,
     stderr: Arc<Mutex<Vec<u8>>>,
+}
+
+/// The address of the first stdout line: `roadlux listening on URL`, or in JSON log mode the
+/// same message as a JSON object with `url`.
+fn listening_url(first: &str) -> String {
+    if let Ok(v) = serde_json::from_str::<serde_json::Value>(first)
+        && let Some(url) = v["url"].as_str()
+    {
+        return url.to_string();
+    }
+    first
+        .strip_prefix("roadlux listening on ")
+        .unwrap_or_else(|| panic!("unexpected first line {first:?}"))
+        .to_string()
 }
 
 impl Server {
@@ -47,12 +62,15 @@ impl Server {
             .next()
             .expect("roadlux printed nothing")
             .expect("read stdout");
-        let base = first
-            .strip_prefix("roadlux listening on ")
-            .unwrap_or_else(|| panic!("unexpected first line {first:?}"))
-            .to_string();
+        let base = listening_url(&first);
         // Keep draining stdout and stderr so the child never blocks on a full pipe.
-        std::thread::spawn(move || for _ in lines {});
+        let stdout = Arc::new(Mutex::new(vec![first]));
+        let out_sink = stdout.clone();
+        std::thread::spawn(move || {
+            for line in lines.map_while(Result::ok) {
+                out_sink.lock().unwrap().push(line);
+            }
+        });
         let stderr = Arc::new(Mutex::new(Vec::new()));
         let mut err_pipe = child.stderr.take().unwrap();
         let sink = stderr.clone();
@@ -73,6 +91,7 @@ impl Server {
             child: Some(child),
             base,
             client,
+            stdout,
             stderr,
         }
     }
@@ -95,6 +114,11 @@ impl Server {
 
     pub fn post_json(&self, path: &str, body: &serde_json::Value) -> reqwest::RequestBuilder {
         self.client.post(self.url(path)).json(body)
+    }
+
+    /// Every line the server printed on stdout so far.
+    pub fn stdout_lines(&self) -> Vec<String> {
+        self.stdout.lock().unwrap().clone()
     }
 
     pub fn stderr(&self) -> String {

@@ -99,7 +99,8 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_JOB_CONCURRENCY", default_value_t = 2)]
     pub job_concurrency: usize,
 
-    /// Longest run time of one job, seconds; a job over it is stopped and marked failed.
+    /// Longest run time of one job, seconds; a job over it is stopped: an optimisation or
+    /// batch ends done with its partial result (`partial: true`), an evaluation job failed.
     #[arg(long, env = "ROADLUX_JOB_MAX_RUNTIME_S", default_value_t = 300.0)]
     pub job_max_runtime_s: f64,
 

@@ -25,6 +25,59 @@ fn check_grid(g: &serde_json::Value) {
     }
 }
 
+/// The README's scheme snippet, with the example lantern uploaded and its id filled in, meets
+/// every class it names (the README says so), and at flux factor 1 it fails M4 (as it says).
+#[tokio::test]
+async fn the_readme_scheme_snippet_meets_its_classes() {
+    let s = Server::start();
+    let readme = std::fs::read_to_string(http_support::repo_file("README.md")).unwrap();
+    let section = &readme[readme.find("### The scheme").unwrap()..];
+    let start = section.find("```json\n").unwrap() + "```json\n".len();
+    let snippet = &section[start..start + section[start..].find("```").unwrap()];
+    let mut sc: serde_json::Value = serde_json::from_str(snippet).unwrap();
+    let ldt = std::fs::read(http_support::repo_file(
+        "examples/photometry/street-lantern.ldt",
+    ));
+    let up: serde_json::Value = s
+        .post("/v1/photometry")
+        .body(ldt.unwrap())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    sc["rows"][0]["photometry"] = json!({"id": up["id"]});
+    sc["include_grids"] = json!(false);
+    let pass_of = |v: &serde_json::Value| -> Vec<bool> {
+        v["areas"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["compliance"]["pass"].as_bool().unwrap())
+            .collect()
+    };
+    let v: serde_json::Value = s
+        .post_json("/v1/evaluate", &sc)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(pass_of(&v), [true, true, true], "{v}");
+    sc["rows"][0]["flux_factor"] = json!(1.0);
+    let v: serde_json::Value = s
+        .post_json("/v1/evaluate", &sc)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(!pass_of(&v)[1], "M4 fails at flux factor 1");
+}
+
 #[tokio::test]
 async fn examples_evaluate_and_meet_their_classes() {
     let s = Server::start();

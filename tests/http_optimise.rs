@@ -262,18 +262,18 @@ async fn invalid_optimisation_requests_name_the_field() {
     )
     .await;
     assert_eq!(error_paths(&p), ["vary.height[1]"]);
-    // a bad base scheme: path inside base
+    // a bad base scheme: path inside base; its class problem comes in the same answer
     let mut req = optimise_example();
     req["base"]["profile"][1]["width"] = json!(-7.0);
+    req["base"]["profile"][1]["class"] = json!("M9");
     let p = problem(
         s.post_json("/v1/jobs/optimise", &req).send().await.unwrap(),
         422,
     )
     .await;
-    assert!(
-        error_paths(&p).iter().any(|x| x == "base.profile[1].width"),
-        "{p}"
-    );
+    for want in ["base.profile[1].width", "base.profile[1].class"] {
+        assert!(error_paths(&p).iter().any(|x| x == want), "{want}: {p}");
+    }
     // wrong type
     let mut req = optimise_example();
     req["vary"]["tilt"] = json!("steep");

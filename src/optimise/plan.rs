@@ -382,23 +382,20 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
             _ => None,
         };
         let spec = p.spec_for(&c, s0);
+        let profile = spec.profile.clone();
         match p.scheme(spec) {
             Err(es) => {
                 for e in es {
                     problem(&mut ps, format!("base.{}", e.path), e.message);
                 }
+                // the class problems in the same answer, from the profile as given
+                let strips = compliance::ClassedStrip::of_profile(&profile);
+                if let Err(es) = compliance::resolve_strip_classes(&strips, &req.checks.options()) {
+                    class_problems(&mut ps, es);
+                }
             }
             Ok(scheme) => match resolve_classes(&scheme, &req.checks.options()) {
-                Err(es) => {
-                    for e in es {
-                        let path = if e.path.starts_with("classes") {
-                            format!("checks.{}", e.path)
-                        } else {
-                            format!("base.{}", e.path)
-                        };
-                        problem(&mut ps, path, e.message);
-                    }
-                }
+                Err(es) => class_problems(&mut ps, es),
                 Ok(classes) if classes.is_empty() => problem(
                     &mut ps,
                     "checks.classes",
@@ -553,6 +550,18 @@ impl Plan {
     /// Validate a spec with the request's surfaces.
     pub(crate) fn scheme(&self, spec: SchemeSpec) -> Result<Scheme, Vec<scheme::SchemeError>> {
         Scheme::new_with(spec, scheme::Limits::default(), &resolver(&self.request))
+    }
+}
+
+/// Class problems with their request paths: overrides under `checks`, strips under `base`.
+fn class_problems(ps: &mut Vec<Problem>, es: Vec<Problem>) {
+    for e in es {
+        let path = if e.path.starts_with("classes") {
+            format!("checks.{}", e.path)
+        } else {
+            format!("base.{}", e.path)
+        };
+        problem(ps, path, e.message);
     }
 }
 

@@ -141,7 +141,6 @@ async fn json_log_mode_prints_only_json_lines() {
         s.terminate(Duration::from_secs(10))
             .is_some_and(|st| st.success())
     );
-    tokio::time::sleep(Duration::from_millis(200)).await; // the pipes drain to EOF
     let stdout = s.stdout_lines();
     assert!(stdout[0].contains("listening on"), "{stdout:?}");
     let stderr = s.stderr();

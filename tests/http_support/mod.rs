@@ -18,6 +18,8 @@ pub struct Server {
     pub client: reqwest::Client,
     stdout: Arc<Mutex<Vec<String>>>,
     stderr: Arc<Mutex<Vec<u8>>>,
+    /// The threads draining stdout and stderr; they end at EOF, once the server has exited.
+    readers: Vec<std::thread::JoinHandle<()>>,
 }
 
 /// The address of the first stdout line: `roadlux listening on URL`, or in JSON log mode the
@@ -66,7 +68,7 @@ impl Server {
         // Keep draining stdout and stderr so the child never blocks on a full pipe.
         let stdout = Arc::new(Mutex::new(vec![first]));
         let out_sink = stdout.clone();
-        std::thread::spawn(move || {
+        let out_reader = std::thread::spawn(move || {
             for line in lines.map_while(Result::ok) {
                 out_sink.lock().unwrap().push(line);
             }
@@ -74,7 +76,7 @@ impl Server {
         let stderr = Arc::new(Mutex::new(Vec::new()));
         let mut err_pipe = child.stderr.take().unwrap();
         let sink = stderr.clone();
-        std::thread::spawn(move || {
+        let err_reader = std::thread::spawn(move || {
             let mut buf = [0u8; 4096];
             while let Ok(n) = err_pipe.read(&mut buf) {
                 if n == 0 {
@@ -93,6 +95,7 @@ impl Server {
             client,
             stdout,
             stderr,
+            readers: vec![out_reader, err_reader],
         }
     }
 
@@ -138,6 +141,10 @@ impl Server {
         let t0 = std::time::Instant::now();
         while t0.elapsed() < wait {
             if let Ok(Some(s)) = child.try_wait() {
+                // everything the server wrote before it exited is read, up to EOF
+                for r in self.readers.drain(..) {
+                    let _ = r.join();
+                }
                 return Some(s);
             }
             std::thread::sleep(Duration::from_millis(10));

@@ -100,25 +100,33 @@ fn begin_shutdown(state: &AppState) {
     }
 }
 
-/// SIGINT or SIGTERM.
-pub async fn shutdown_signal() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
+/// SIGINT or SIGTERM. The handlers are installed by this call, not when the future is first
+/// polled (axum polls it on a task of its own, possibly after the first requests), so a signal
+/// that comes right after the listening line already shuts down gracefully.
+pub fn shutdown_signal() -> impl Future<Output = ()> + Send + 'static {
     #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
+    {
+        use tokio::signal::unix::{SignalKind, signal};
+        let term = signal(SignalKind::terminate()).ok();
+        let int = signal(SignalKind::interrupt()).ok();
+        async move {
+            let wait = |s: Option<tokio::signal::unix::Signal>| async move {
+                match s {
+                    Some(mut s) => {
+                        s.recv().await;
+                    }
+                    None => std::future::pending::<()>().await,
+                }
+            };
+            tokio::select! {
+                _ = wait(term) => {},
+                _ = wait(int) => {},
             }
-            Err(_) => std::future::pending::<()>().await,
         }
-    };
+    }
     #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {},
-        _ = term => {},
+    async {
+        let _ = tokio::signal::ctrl_c().await;
     }
 }
 
@@ -129,6 +137,7 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", config.addr))?;
     let local: SocketAddr = listener.local_addr().map_err(|e| e.to_string())?;
+    let shutdown = shutdown_signal();
     // Tests and scripts read this line to learn the port.
     println!(
         "{}",
@@ -140,7 +149,7 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         job_workers = state.job_pool.threads(),
         "listening"
     );
-    serve(listener, state, shutdown_signal(), Duration::from_secs(10))
+    serve(listener, state, shutdown, Duration::from_secs(10))
         .await
         .map_err(|e| e.to_string())
 }

@@ -25,6 +25,59 @@ fn check_grid(g: &serde_json::Value) {
     }
 }
 
+/// The README's scheme snippet, with the example lantern uploaded and its id filled in, meets
+/// every class it names (the README says so), and at flux factor 1 it fails M4 (as it says).
+#[tokio::test]
+async fn the_readme_scheme_snippet_meets_its_classes() {
+    let s = Server::start();
+    let readme = std::fs::read_to_string(http_support::repo_file("README.md")).unwrap();
+    let section = &readme[readme.find("### The scheme").unwrap()..];
+    let start = section.find("```json\n").unwrap() + "```json\n".len();
+    let snippet = &section[start..start + section[start..].find("```").unwrap()];
+    let mut sc: serde_json::Value = serde_json::from_str(snippet).unwrap();
+    let ldt = std::fs::read(http_support::repo_file(
+        "examples/photometry/street-lantern.ldt",
+    ));
+    let up: serde_json::Value = s
+        .post("/v1/photometry")
+        .body(ldt.unwrap())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    sc["rows"][0]["photometry"] = json!({"id": up["id"]});
+    sc["include_grids"] = json!(false);
+    let pass_of = |v: &serde_json::Value| -> Vec<bool> {
+        v["areas"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| a["compliance"]["pass"].as_bool().unwrap())
+            .collect()
+    };
+    let v: serde_json::Value = s
+        .post_json("/v1/evaluate", &sc)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(pass_of(&v), [true, true, true], "{v}");
+    sc["rows"][0]["flux_factor"] = json!(1.0);
+    let v: serde_json::Value = s
+        .post_json("/v1/evaluate", &sc)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(!pass_of(&v)[1], "M4 fails at flux factor 1");
+}
+
 #[tokio::test]
 async fn examples_evaluate_and_meet_their_classes() {
     let s = Server::start();
@@ -281,6 +334,27 @@ async fn invalid_values_are_422_with_every_path() {
     sc["profile"][1]["surface"] = json!("R7");
     let p = problem(s.post_json("/v1/evaluate", &sc).send().await.unwrap(), 422).await;
     assert_eq!(error_paths(&p), ["profile[1].surface"]);
+}
+
+/// "All problems at once": a class problem is reported together with the scheme's value
+/// problems, not after they are fixed (also for a job, which validates the same way).
+#[tokio::test]
+async fn class_and_value_problems_come_in_one_answer() {
+    let s = Server::start();
+    let mut sc = example("two-lane-m-class");
+    sc["rows"][0]["spacing"] = json!(-27.0);
+    sc["profile"][1]["class"] = json!("M9");
+    sc["profile"][0]["class"] = json!("M3"); // an M class on a footway
+    for path in ["/v1/evaluate", "/v1/jobs"] {
+        let p = problem(s.post_json(path, &sc).send().await.unwrap(), 422).await;
+        let mut paths = error_paths(&p);
+        paths.sort();
+        assert_eq!(
+            paths,
+            ["profile[0].class", "profile[1].class", "rows[0].spacing"],
+            "{path}: {p}"
+        );
+    }
 }
 
 #[tokio::test]

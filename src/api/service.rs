@@ -125,6 +125,10 @@ pub fn prepare(
         ));
     }
     let engine_limits = limits.scheme_limits();
+    // A criteria set with problems of its own cannot tell which class names it defines.
+    if req.criteria_set.is_none() || criteria_set.is_some() {
+        errors.extend(class_problems(&spec, req, criteria_set.as_ref()));
+    }
     let resolve = |name: &str| catalog.surface(name);
     match Scheme::new_with(spec, engine_limits, &resolve) {
         Err(errs) => errors.extend(
@@ -132,14 +136,6 @@ pub fn prepare(
                 .map(|e| FieldError::new(json_path_of_engine(&e.path), e.message)),
         ),
         Ok(scheme) => {
-            let opts = AssessOptions {
-                standard: req.standard.clone(),
-                criteria_set: criteria_set.as_ref(),
-                ..AssessOptions::default()
-            };
-            if let Err(ps) = compliance::resolve_classes(&scheme, &opts) {
-                errors.extend(ps.into_iter().map(|p| FieldError::new(p.path, p.message)));
-            }
             if errors.is_empty()
                 && let Some(energy) = energy
             {
@@ -157,6 +153,28 @@ pub fn prepare(
         }
     }
     Err(errors)
+}
+
+/// The strips' classes resolved against the request's standard and criteria set, from the
+/// profile as given: reported together with the scheme's own problems, not after them.
+fn class_problems(
+    spec: &scheme::SchemeSpec,
+    req: &SchemeRequest,
+    criteria_set: Option<&CriteriaSet>,
+) -> Vec<FieldError> {
+    let opts = AssessOptions {
+        standard: req.standard.clone(),
+        criteria_set,
+        ..AssessOptions::default()
+    };
+    let strips = compliance::ClassedStrip::of_profile(&spec.profile);
+    match compliance::resolve_strip_classes(&strips, &opts) {
+        Ok(_) => Vec::new(),
+        Err(ps) => ps
+            .into_iter()
+            .map(|p| FieldError::new(p.path, p.message))
+            .collect(),
+    }
 }
 
 /// Evaluates a prepared scheme. `ctl` carries the cancel flag (checked inside the engine's
@@ -190,8 +208,10 @@ pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult,
             }
         }
     }
-    // EN 13201-5 indicators (STANDARDS §7) from the rows' power and the strips' maintained Ē.
-    let mut input = compliance::energy::installation_from_scheme(&p.scheme, &ev);
+    // EN 13201-5 indicators (STANDARDS §7) from the rows' power (at flux factor 1, mapped by
+    // the power model) and the strips' maintained Ē.
+    let mut input =
+        compliance::energy::installation_from_scheme(&p.scheme, &ev, p.energy.power_model);
     input.poles_per_spacing = input.luminaires_per_spacing / p.energy.luminaires_per_pole;
     let energy_input = compliance::EnergyInput {
         arrangements: vec![input],
@@ -203,7 +223,7 @@ pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult,
              flux_factor 0), so D_P = P/(Ē·A) and D_E are not defined"
                 .into(),
         ),
-        Ok(report) => out.energy = EnergyDto::from_report(&report, p.energy.luminaires_per_pole),
+        Ok(report) => out.energy = EnergyDto::from_report(&report, &p.energy),
         Err(e) => {
             for pr in e.problems {
                 out.warnings.push(format!(

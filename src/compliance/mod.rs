@@ -16,12 +16,13 @@ pub mod rp8;
 pub mod standards;
 
 pub use assess::{
-    AreaCompliance, AssessOptions, ResolvedClass, StripClass, assess, resolve_classes,
+    AreaCompliance, AssessOptions, ClassedStrip, ResolvedClass, StripClass, assess,
+    resolve_classes, resolve_strip_classes,
 };
 pub use check::{ClassCheck, CriterionCheck, MetricValue, MetricValues, check, margin};
 pub use energy::{
     AreaEnergy, ArrangementEnergy, ArrangementEnergyInput, EnergyError, EnergyInput, EnergyReport,
-    EnergyTotals, LitArea, OperatingProfile, Period, energy,
+    EnergyTotals, LitArea, OperatingProfile, Period, PowerModel, energy,
 };
 pub use rp8::{Rp8Error, Rp8Params, Rp8Point, Rp8Result};
 pub use standards::{

@@ -242,13 +242,14 @@ mod tests {
         let mut s = System::new(3);
         s.add_equation([(0, 1.0), (1, 2.0)].into_iter(), 1.0);
         s.add_equation([(1, 1.0), (2, 1.0)].into_iter(), 1.0);
-        s.add_equation([(0, 1.0), (2, 3.0)].into_iter(), 1.0);
+        s.add_equation([(0, 0.5), (2, 1.5)].into_iter(), 1.0);
         for c in 0..3 {
             s.add_prior(c, 1e-9, 0.0);
         }
         let r = s.solve_nonnegative(&AtomicBool::new(false)).unwrap();
-        for (a, b, c) in [(1.0, 2.0, 0.0), (0.0, 1.0, 1.0), (1.0, 0.0, 3.0)] {
-            assert!((a * r[0] + b * r[1] + c * r[2] - 1.0).abs() < 1e-6, "{r:?}");
+        // the exact solution (0.2, 0.4, 0.6) is positive: the active set stays empty
+        for (k, want) in [0.2, 0.4, 0.6].into_iter().enumerate() {
+            assert!((r[k] - want).abs() < 1e-6, "{r:?}");
         }
     }
 

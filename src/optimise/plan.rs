@@ -455,6 +455,7 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
             _ => None,
         };
         let spec = p.spec_for(&c, s0);
+        let profile = spec.profile.clone();
         match p.scheme(spec) {
             Err(es) => {
                 for e in es {
@@ -466,18 +467,14 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
                     };
                     problem(&mut ps, path, e.message);
                 }
+                // the class problems in the same answer, from the profile as given
+                let strips = compliance::ClassedStrip::of_profile(&profile);
+                if let Err(es) = compliance::resolve_strip_classes(&strips, &req.checks.options()) {
+                    class_problems(&mut ps, es);
+                }
             }
             Ok(scheme) => match resolve_classes(&scheme, &req.checks.options()) {
-                Err(es) => {
-                    for e in es {
-                        let path = if e.path.starts_with("classes") {
-                            format!("checks.{}", e.path)
-                        } else {
-                            format!("base.{}", e.path)
-                        };
-                        problem(&mut ps, path, e.message);
-                    }
-                }
+                Err(es) => class_problems(&mut ps, es),
                 Ok(classes) if classes.is_empty() => problem(
                     &mut ps,
                     "checks.classes",
@@ -625,12 +622,22 @@ impl Plan {
     }
 }
 
-/// Power per luminaire actually drawn under the power model.
-pub(crate) fn power_of(row: &RowSpec, model: super::PowerModel) -> f64 {
-    match model {
-        super::PowerModel::ProportionalToFlux => row.power_w * row.flux_factor,
-        super::PowerModel::Fixed => row.power_w,
+/// Class problems with their request paths: overrides under `checks`, strips under `base`.
+fn class_problems(ps: &mut Vec<Problem>, es: Vec<Problem>) {
+    for e in es {
+        let path = if e.path.starts_with("classes") {
+            format!("checks.{}", e.path)
+        } else {
+            format!("base.{}", e.path)
+        };
+        problem(ps, path, e.message);
     }
+}
+
+/// Power per luminaire actually drawn under the power model (the same rule as an evaluation's
+/// energy figures, [`crate::compliance::PowerModel::system_power_w`]).
+pub(crate) fn power_of(row: &RowSpec, model: super::PowerModel) -> f64 {
+    model.system_power_w(row.power_w, row.flux_factor)
 }
 
 /// Resolve the named surfaces of a spec once, so that no layout of a run looks them up again.

@@ -16,7 +16,24 @@ pub struct Server {
     child: Option<Child>,
     pub base: String,
     pub client: reqwest::Client,
+    stdout: Arc<Mutex<Vec<String>>>,
     stderr: Arc<Mutex<Vec<u8>>>,
+    /// The threads draining stdout and stderr; they end at EOF, once the server has exited.
+    readers: Vec<std::thread::JoinHandle<()>>,
+}
+
+/// The address of the first stdout line: `roadlux listening on URL`, or in JSON log mode the
+/// same message as a JSON object with `url`.
+fn listening_url(first: &str) -> String {
+    if let Ok(v) = serde_json::from_str::<serde_json::Value>(first)
+        && let Some(url) = v["url"].as_str()
+    {
+        return url.to_string();
+    }
+    first
+        .strip_prefix("roadlux listening on ")
+        .unwrap_or_else(|| panic!("unexpected first line {first:?}"))
+        .to_string()
 }
 
 impl Server {
@@ -47,16 +64,19 @@ impl Server {
             .next()
             .expect("roadlux printed nothing")
             .expect("read stdout");
-        let base = first
-            .strip_prefix("roadlux listening on ")
-            .unwrap_or_else(|| panic!("unexpected first line {first:?}"))
-            .to_string();
+        let base = listening_url(&first);
         // Keep draining stdout and stderr so the child never blocks on a full pipe.
-        std::thread::spawn(move || for _ in lines {});
+        let stdout = Arc::new(Mutex::new(vec![first]));
+        let out_sink = stdout.clone();
+        let out_reader = std::thread::spawn(move || {
+            for line in lines.map_while(Result::ok) {
+                out_sink.lock().unwrap().push(line);
+            }
+        });
         let stderr = Arc::new(Mutex::new(Vec::new()));
         let mut err_pipe = child.stderr.take().unwrap();
         let sink = stderr.clone();
-        std::thread::spawn(move || {
+        let err_reader = std::thread::spawn(move || {
             let mut buf = [0u8; 4096];
             while let Ok(n) = err_pipe.read(&mut buf) {
                 if n == 0 {
@@ -73,7 +93,9 @@ impl Server {
             child: Some(child),
             base,
             client,
+            stdout,
             stderr,
+            readers: vec![out_reader, err_reader],
         }
     }
 
@@ -97,6 +119,11 @@ impl Server {
         self.client.post(self.url(path)).json(body)
     }
 
+    /// Every line the server printed on stdout so far.
+    pub fn stdout_lines(&self) -> Vec<String> {
+        self.stdout.lock().unwrap().clone()
+    }
+
     pub fn stderr(&self) -> String {
         String::from_utf8_lossy(&self.stderr.lock().unwrap()).into_owned()
     }
@@ -114,6 +141,10 @@ impl Server {
         let t0 = std::time::Instant::now();
         while t0.elapsed() < wait {
             if let Ok(Some(s)) = child.try_wait() {
+                // everything the server wrote before it exited is read, up to EOF
+                for r in self.readers.drain(..) {
+                    let _ = r.join();
+                }
                 return Some(s);
             }
             std::thread::sleep(Duration::from_millis(10));

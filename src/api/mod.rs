@@ -10,6 +10,7 @@ pub mod metrics;
 pub mod middleware;
 pub mod openapi;
 pub mod optimise_service;
+pub mod playground;
 pub mod routes;
 pub mod service;
 pub mod store;
@@ -118,9 +119,10 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
     api_router().split_for_parts().1
 }
 
-/// The complete router (API + /openapi.json + /docs), without the outer layers.
+/// The complete router (API + /openapi.json + /docs + the playground page at /), without the outer layers.
 pub fn router(state: Arc<AppState>) -> Router {
     let (r, doc) = api_router().split_for_parts();
     r.merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
+        .merge(playground::router())
         .with_state(state)
 }

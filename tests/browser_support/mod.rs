@@ -44,10 +44,12 @@ fn which(names: &[&str]) -> Option<PathBuf> {
 pub fn find_browser() -> Result<(PathBuf, PathBuf), String> {
     let chromium = std::env::var_os("ROADLUX_CHROMIUM")
         .map(PathBuf::from)
+        .filter(|p| p.is_file())
         .or_else(|| which(&["chromium", "chromium-browser", "google-chrome"]))
         .ok_or("no chromium on PATH (Debian: apt-get install chromium chromium-driver)")?;
     let driver = std::env::var_os("ROADLUX_CHROMEDRIVER")
         .map(PathBuf::from)
+        .filter(|p| p.is_file())
         .or_else(|| which(&["chromedriver"]))
         .ok_or("no chromedriver on PATH (Debian: apt-get install chromium-driver)")?;
     Ok((chromium, driver))
@@ -66,7 +68,10 @@ pub fn browser_or_skip(test: &str) -> Option<(PathBuf, PathBuf)> {
             panic!("{test}: ROADLUX_REQUIRE_BROWSER=1 but the browser is missing: {why}")
         }
         Err(why) => {
-            eprintln!("{test}: SKIPPED, {why}");
+            // straight to stderr: the test harness would swallow eprintln! of a passing test
+            use std::io::Write;
+            let line = format!("{test}: SKIPPED, {why}\n");
+            let _ = std::io::stderr().write_all(line.as_bytes());
             None
         }
     }

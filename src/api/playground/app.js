@@ -61,7 +61,10 @@ function showProblem(problem, mapPath = (p) => p) {
   const errors = (problem.errors || []).map((e) => ({ ...e, path: mapPath(e.path || '') }));
   const unplaced = showErrors(errors);
   const box = $('general-errors');
-  box.replaceChildren(el('strong', { text: problem.title || 'Error' }), ' ', problem.detail || '');
+  const placed = errors.length - unplaced.length;
+  const text = placed && !unplaced.length
+    ? `${placed === 1 ? 'One field is' : `${placed} fields are`} marked below.` : problem.detail || '';
+  box.replaceChildren(el('strong', { text: problem.title || 'Error' }), ' ', text);
   if (unplaced.length) {
     box.append(el('ul', {}, ...unplaced.map((e) => el('li', { text: `${e.path || '(body)'}: ${e.message}` }))));
   }
@@ -186,6 +189,7 @@ async function evaluate() {
   const r = await api.evaluate(b);
   if (!r.ok) {
     showProblem(r.problem);
+    $('results').replaceChildren(el('p', { class: 'note', text: 'No result: the API refused the scheme (see the marked fields).' }));
     $('results').dataset.state = 'error';
     setStatus(`The API refused the scheme: ${r.problem.title}.`, 'error');
     return;
@@ -354,6 +358,8 @@ async function start() {
   });
   wireDrop();
   wireDownloads();
+  let resize;
+  window.addEventListener('resize', () => { clearTimeout(resize); resize = setTimeout(draw, 150); });
   const wanted = new URLSearchParams(location.search).get('example');
   const kept = restore();
   if (wanted) {

@@ -34,7 +34,8 @@ export function drawCrossSection(box, scheme, usedRows) {
   const total = widths.reduce((a, b) => a + b, 0);
   const lum = luminaires(scheme, usedRows).filter((l) => num(l.y) !== null && num(l.h) !== null);
   const maxH = Math.max(1, ...lum.map((l) => l.h));
-  const W = 800, left = 40;
+  // the drawing's own width follows its box, so that its text stays readable on a phone
+  const W = Math.max(320, Math.min(800, box.clientWidth || 800)), left = 30;
   const scale = Math.min((W - 2 * left) / Math.max(total, 1), 230 / maxH);
   const ground = 36 + maxH * scale;
   const H = ground + 84;
@@ -53,7 +54,9 @@ export function drawCrossSection(box, scheme, usedRows) {
         root.append(svg('line', { x1: lx, y1: ground + 3, x2: lx, y2: ground + 19, class: 'lane-mark' }));
       }
     }
-    root.append(svg('text', { x: x + w / 2, y: ground + 15, class: s.kind === 'carriageway' ? 'strip-no light' : 'strip-no' }, String(i + 1)));
+    // the strip's number (named in the legend), clear of the lane lines
+    const nx = w > 40 ? x + 10 : x + w / 2;
+    root.append(svg('text', { x: nx, y: ground + 15, class: s.kind === 'carriageway' ? 'strip-no light' : 'strip-no' }, String(i + 1)));
     // dimension line and its label (the width the user entered)
     root.append(svg('line', { x1: x, y1: ground + 34, x2: x + w, y2: ground + 34, class: 'dim' }));
     root.append(svg('line', { x1: x, y1: ground + 28, x2: x, y2: ground + 40, class: 'dim' }));

@@ -26,14 +26,16 @@ function verdict(pass, counts = true) {
   return el('span', { class: cls, text: pass ? 'pass' : 'fail' });
 }
 
+/** A unit after a number; the API writes `1` for ratios. */
+const unit = (u) => (u && u !== '1' ? ` ${u}` : '');
+
 function criteriaTable(area) {
   const c = area.compliance;
-  const head = el('tr', {}, ...['Metric', 'Value', 'Required', 'Unit', 'Margin', 'Result'].map((h) => el('th', { scope: 'col', text: h })));
+  const head = el('tr', {}, ...['Metric', 'Value', 'Required', 'Margin', 'Result'].map((h) => el('th', { scope: 'col', text: h })));
   const body = c.criteria.map((k, i) => el('tr', { 'data-metric': k.metric, 'data-criterion': i, class: k.counts ? '' : 'advisory' },
-    el('th', { scope: 'row', text: k.metric + (k.counts ? '' : ' (advisory)') }),
-    numCell(k.value, { 'data-field': 'value' }),
-    el('td', { class: 'num', 'data-value': String(k.required), 'data-field': 'required', text: `${k.op} ${fmt(k.required)}` }),
-    el('td', { text: k.unit }),
+    el('th', { scope: 'row', class: 'metric', text: k.metric + (k.counts ? '' : ' (advisory)') }),
+    el('td', { class: 'num', 'data-field': 'value', 'data-value': typeof k.value === 'number' ? String(k.value) : '', text: `${fmt(k.value)}${unit(k.unit)}` }),
+    el('td', { class: 'num', 'data-value': String(k.required), 'data-field': 'required', text: `${k.op} ${fmt(k.required)}${unit(k.unit)}` }),
     el('td', { class: 'num', 'data-value': k.margin ?? '', 'data-field': 'margin', text: pct(k.margin) }),
     el('td', {}, verdict(k.pass, k.counts))));
   return el('table', { class: 'criteria' },
@@ -115,8 +117,8 @@ export function renderPhotometry(box, s) {
 }
 
 const OBJECTIVE = {
-  spacing: ['spacing', 'm'], dp: ['D_P', 'W/(lx·m²)'], de: ['D_E', 'Wh/(m²·yr)'],
-  w_per_km: ['W/km', 'W/km'], poles_per_km: ['poles/km', '1/km'],
+  spacing: ['Spacing', 'm'], dp: ['D_P', 'W/(lx·m²)'], de: ['D_E', 'Wh/(m²·yr)'],
+  w_per_km: ['Power per km', 'W/km'], poles_per_km: ['Poles per km', '1/km'],
 };
 
 /** Renders an optimisation result: table of the best options and the Pareto scatter. */

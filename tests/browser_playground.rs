@@ -260,6 +260,35 @@ async fn evaluate_on_the_page_equals_the_api() {
     }
     assert!(compared > 30, "compared {compared} figures");
 
+    // every input and select has a label; the keyboard alone reaches Evaluate and presses it
+    let unlabelled = b
+        .js(
+            "return [...document.querySelectorAll('input, select')].filter(e => e.labels.length === 0).map(e => e.id);",
+            vec![],
+        )
+        .await;
+    assert_eq!(unlabelled, json!([]), "inputs without a label");
+    b.js("document.getElementById('example').focus();", vec![])
+        .await;
+    let mut tabs = 0;
+    while b.js("return document.activeElement.id;", vec![]).await != json!("evaluate") {
+        b.press("\u{E004}").await;
+        tabs += 1;
+        assert!(tabs < 200, "Tab never reached Evaluate");
+    }
+    b.js(
+        "document.getElementById('results').dataset.state = 'keyboard';",
+        vec![],
+    )
+    .await;
+    b.press("\u{E007}").await;
+    b.wait_until(
+        "document.getElementById('results').dataset.state === 'done'",
+        "Enter on Evaluate to evaluate",
+        WAIT,
+    )
+    .await;
+
     // the pictures: shown, or a note when this server has no pictures endpoint
     b.wait_until(
         "document.querySelector('#pictures figure img, #pictures .picture-missing')",
@@ -362,6 +391,24 @@ async fn api_error_is_shown_at_the_field_it_names() {
         )
         .await;
     assert_eq!(left, json!(0));
+
+    // a reload without ?example= keeps the edited scheme (localStorage)
+    b.clear(width).await;
+    b.type_text(width, "7.5").await;
+    b.goto(&s.url("/")).await;
+    b.wait_until(
+        "document.body.dataset.ready === 'true'",
+        "the page to reload",
+        WAIT,
+    )
+    .await;
+    let kept = b
+        .js(
+            "return document.querySelector(arguments[0]).value;",
+            vec![json!(width)],
+        )
+        .await;
+    assert_eq!(kept, json!("7.5"));
     b.quit().await;
 }
 

@@ -292,6 +292,14 @@ impl Browser {
             .await;
     }
 
+    /// Presses `key` (a WebDriver key code such as "\u{E004}" = Tab) as the keyboard does,
+    /// on whatever has the focus.
+    pub async fn press(&self, key: &str) {
+        let actions = json!({"actions": [{"type": "key", "id": "keyboard", "actions": [
+            {"type": "keyDown", "value": key}, {"type": "keyUp", "value": key}]}]});
+        self.post("/actions", actions).await;
+    }
+
     pub async fn text(&self, css: &str) -> String {
         let e = self.find(css).await;
         self.get(&format!("/element/{e}/text"))

@@ -36,7 +36,7 @@ export function drawCrossSection(box, scheme, usedRows) {
   const maxH = Math.max(1, ...lum.map((l) => l.h));
   // the drawing's own width follows its box, so that its text stays readable on a phone
   const W = Math.max(320, Math.min(800, box.clientWidth || 800)), left = 30;
-  const scale = Math.min((W - 2 * left) / Math.max(total, 1), 230 / maxH);
+  const scale = Math.min((W - 2 * left) / Math.max(total, 1), 180 / maxH);
   const ground = 36 + maxH * scale;
   const H = ground + 84;
   const x0 = left + ((W - 2 * left) - total * scale) / 2;

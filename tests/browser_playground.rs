@@ -299,6 +299,27 @@ async fn evaluate_on_the_page_equals_the_api() {
 
     let dir = shots_dir();
     b.screenshot(&dir.join("1280x800-evaluated.png")).await;
+
+    // an arrangement example: the drawing places its luminaires as the evaluation used them
+    open(&b, &s, "dual-carriageway-twin-central").await;
+    press_evaluate(&b, "done").await;
+    let api: Value = s
+        .post_json("/v1/evaluate", &page_scheme(&b).await)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let poles = b
+        .js(
+            "return document.querySelectorAll('#drawing svg .lantern').length;",
+            vec![],
+        )
+        .await;
+    assert_eq!(poles, json!(api["rows"].as_array().unwrap().len()));
+    b.screenshot(&dir.join("1280x800-dual-carriageway.png"))
+        .await;
     b.quit().await;
 
     // the phone-sized viewport: same page, one column, no horizontal scrolling

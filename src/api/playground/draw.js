@@ -69,8 +69,10 @@ export function drawCrossSection(box, scheme, usedRows) {
     const px = x0 + l.y * scale, top = ground - l.h * scale;
     root.append(svg('line', { x1: px, y1: ground, x2: px, y2: top, class: 'pole' }));
     root.append(svg('circle', { cx: px, cy: top, r: 6, class: 'lantern' }));
-    root.append(svg('text', { x: px + 10, y: top + 5, class: 'pole-text' }, `h ${l.h} m`));
-    root.append(svg('text', { x: px + 10, y: top + 21, class: 'pole-y' }, `y ${l.y} m`));
+    // labels on the outer side of the pole, so that two rows near the middle stay legible
+    const side = px < W / 2 ? { x: px - 10, 'text-anchor': 'end' } : { x: px + 10, 'text-anchor': 'start' };
+    root.append(svg('text', { ...side, y: top + 5, class: 'pole-text' }, `h ${l.h} m`));
+    root.append(svg('text', { ...side, y: top + 21, class: 'pole-y' }, `y ${l.y} m`));
   }
   root.append(svg('text', { x: 8, y: 18, class: 'axis-note' },
     usedRows && usedRows.length ? 'luminaires as used in the last evaluation' : 'luminaire rows as entered (arrangements: after Evaluate)'));

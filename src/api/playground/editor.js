@@ -274,7 +274,7 @@ export function renderOptimise(opt, onChange) {
     num('min', 'Spacing from', 'm', 1), num('max', 'Spacing to', 'm', 1), num('step', 'Step', 'm', 0.5),
     num('refine', 'Refine to', 'm', 0.1),
     values('height', 'Heights', 'm'), values('flux_factor', 'Flux factors', '×'),
-    values('tilt', 'Tilts', '°'), rank, topk,
+    values('tilt', 'Tilts', '°'), values('row_y', 'Row y', 'm'), rank, topk,
   );
   box.append(el('p', { class: 'note', text: 'Lists: 8, 10, 12 — ranges: min:max:step. Empty = the scheme\'s value.' }));
 }

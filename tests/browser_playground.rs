@@ -413,6 +413,32 @@ async fn api_error_is_shown_at_the_field_it_names() {
         .await;
     assert_eq!(left, json!(0));
 
+    // a file that is no photometry: the reader's problems appear at the drop zone, the
+    // scheme keeps its photometry
+    let before = page_scheme(&b).await;
+    let bad = repo_file("tests/fixtures/photometry/SOURCES.md");
+    b.type_text("#photometry-file", bad.to_str().unwrap()).await;
+    b.wait_until(
+        "!document.getElementById('photometry-errors').hidden",
+        "the photometry errors",
+        WAIT,
+    )
+    .await;
+    let shown_err = b.text("#photometry-errors").await;
+    let api_err: Value = s
+        .post("/v1/photometry")
+        .header("content-type", "application/octet-stream")
+        .body(std::fs::read(&bad).unwrap())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let first = api_err["errors"][0]["message"].as_str().unwrap();
+    assert!(shown_err.contains(first), "{shown_err:?} lacks {first:?}");
+    assert_eq!(page_scheme(&b).await, before);
+
     // a reload without ?example= keeps the edited scheme (localStorage)
     b.clear(width).await;
     b.type_text(width, "7.5").await;
@@ -442,6 +468,56 @@ async fn widest_spacing_runs_and_cancels() {
     let s = Server::start();
     let b = Browser::start(&chromium, &driver, 1280, 800).await;
     open(&b, &s, "optimise-two-lane").await;
+
+    // a bad search setting: the API's error appears at that field
+    let step = "input[data-path='spacing.max.step']";
+    b.clear(step).await;
+    b.type_text(step, "-2").await;
+    b.click("#optimise").await;
+    b.wait_until(
+        "!document.getElementById('general-errors').hidden",
+        "the refusal of the search",
+        WAIT,
+    )
+    .await;
+    let kept = b
+        .js("return localStorage.getItem('roadlux.playground');", vec![])
+        .await;
+    let kept: Value = serde_json::from_str(kept.as_str().unwrap()).unwrap();
+    let mut request = kept["opt"].clone();
+    request["base"] = page_scheme(&b).await;
+    let problem: Value = s
+        .post_json("/v1/jobs/optimise", &request)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let errors = problem["errors"].as_array().unwrap();
+    assert!(!errors.is_empty(), "{problem}");
+    for e in errors {
+        let (path, msg) = (e["path"].as_str().unwrap(), e["message"].as_str().unwrap());
+        // at the field of that path when the page has one, else in the summary with its path
+        let at = b
+            .js(
+                "const f = document.querySelector(`.field[data-path=\"${arguments[0]}\"] .field-error`); return f ? f.textContent : null;",
+                vec![json!(path)],
+            )
+            .await;
+        match at.as_str() {
+            Some(text) => assert!(text.contains(msg), "{path}: {text:?} lacks {msg:?}"),
+            None => {
+                let general = b.text("#general-errors").await;
+                assert!(
+                    general.contains(&format!("{path}: {msg}")),
+                    "{general:?} lacks {path}: {msg}"
+                );
+            }
+        }
+    }
+    b.clear(step).await;
+    b.type_text(step, "2").await;
 
     // a small search to the end: one height, one flux factor (3 combinations of row y)
     for (path, v) in [("vary.height", "10"), ("vary.flux_factor", "2")] {

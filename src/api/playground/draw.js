@@ -57,12 +57,13 @@ export function drawCrossSection(box, scheme, usedRows) {
     // the strip's number (named in the legend), clear of the lane lines
     const nx = w > 40 ? x + 10 : x + w / 2;
     root.append(svg('text', { x: nx, y: ground + 15, class: s.kind === 'carriageway' ? 'strip-no light' : 'strip-no' }, String(i + 1)));
+    y += widths[i];
+    if (!(num(s.width) > 0)) return; // no dimension for a width that is not valid (yet)
     // dimension line and its label (the width the user entered)
     root.append(svg('line', { x1: x, y1: ground + 34, x2: x + w, y2: ground + 34, class: 'dim' }));
     root.append(svg('line', { x1: x, y1: ground + 28, x2: x, y2: ground + 40, class: 'dim' }));
     root.append(svg('line', { x1: x + w, y1: ground + 28, x2: x + w, y2: ground + 40, class: 'dim' }));
     root.append(svg('text', { x: x + w / 2, y: ground + 54, class: 'dim-text' }, `${label(s.width)} m`));
-    y += widths[i];
   });
   root.append(svg('text', { x: W / 2, y: ground + 76, class: 'dim-text total' }, `total ${Math.round(total * 1000) / 1000} m`));
   for (const l of lum) {
@@ -80,7 +81,8 @@ export function drawCrossSection(box, scheme, usedRows) {
   legend.className = 'legend';
   strips.forEach((s, i) => {
     const li = document.createElement('li');
-    li.textContent = `${i + 1} ${s.id} · ${s.kind}${s.class ? ' · ' + s.class : ''}`;
+    const bad = num(s.width) > 0 ? '' : ' · width not valid';
+    li.textContent = `${i + 1} ${s.id} · ${s.kind}${s.class ? ' · ' + s.class : ''}${bad}`;
     legend.append(li);
   });
   box.replaceChildren(root, legend);

@@ -439,6 +439,37 @@ async fn api_error_is_shown_at_the_field_it_names() {
     assert!(shown_err.contains(first), "{shown_err:?} lacks {first:?}");
     assert_eq!(page_scheme(&b).await, before);
 
+    // an uploaded r-table becomes a surface choice, under the id POST /v1/surfaces gives it
+    let rtb = repo_file("tests/fixtures/surface/r3.rtb");
+    b.type_text("#surface-file", rtb.to_str().unwrap()).await;
+    b.wait_until(
+        "/Uploaded r-table/.test(document.getElementById('surface-upload-note').textContent)",
+        "the r-table upload",
+        WAIT,
+    )
+    .await;
+    let up: Value = s
+        .post("/v1/surfaces")
+        .header("content-type", "text/plain")
+        .body(std::fs::read(&rtb).unwrap())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let id = up["id"].as_str().expect("an uploaded table has an id");
+    let offered = b
+        .js(
+            "return [...document.querySelector(\"select[data-path='profile[1].surface']\").options].map(o => o.value);",
+            vec![],
+        )
+        .await;
+    assert!(
+        offered.as_array().unwrap().contains(&json!(id)),
+        "{offered}"
+    );
+
     // a reload without ?example= keeps the edited scheme (localStorage)
     b.clear(width).await;
     b.type_text(width, "7.5").await;

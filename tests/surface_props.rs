@@ -90,7 +90,13 @@ proptest! {
         let t = surface::builtin(name).unwrap();
         let v = t.r(beta, tan);
         prop_assert_eq!(t.r(-beta, tan), v);
-        let tol = 1e-12 * v.max(1e-6);
+        // 360° − β rounds β by up to 2 ulp(360°) ≈ 1.2e-13°: r moves by that times its slope
+        // in β (at most r_max over the smallest β gap), which near a "not defined" 0 cell is
+        // large relative to r itself (R1, β 24.998°, tan ε 10.12 exceeded a purely relative
+        // 1e-12 once)
+        let r_max = t.reference_plane().r.iter().cloned().fold(0.0, f64::max);
+        let gap = t.beta().windows(2).map(|w| w[1] - w[0]).fold(f64::INFINITY, f64::min);
+        let tol = 1e-12 * v.max(1e-6) + r_max / gap * 1.2e-13;
         prop_assert!((t.r(360.0 - beta, tan) - v).abs() <= tol);
         prop_assert!((t.r(beta + 360.0 * k as f64, tan) - v).abs() <= tol);
         let f = fold_beta(beta + 360.0 * k as f64);

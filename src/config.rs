@@ -28,6 +28,9 @@ pub struct ServeConfig {
 
     #[command(flatten)]
     pub limits: Limits,
+
+    #[command(flatten)]
+    pub store: crate::persist::StoreConfig,
 }
 
 impl Default for ServeConfig {
@@ -37,6 +40,7 @@ impl Default for ServeConfig {
             log_format: LogFormat::Text,
             allowed_hosts: None,
             limits: Limits::default(),
+            store: crate::persist::StoreConfig::default(),
         }
     }
 }
@@ -142,6 +146,11 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_JOB_STORE_MAX", default_value_t = 1_000)]
     pub job_store_max: usize,
 
+    /// Most bytes of finished jobs' results (serialised JSON) kept; the oldest are dropped
+    /// first (then 410 Gone).
+    #[arg(long, env = "ROADLUX_JOB_STORE_BYTES", default_value_t = 256 * 1024 * 1024)]
+    pub job_store_bytes: usize,
+
     /// Most photometry files kept in the store (least recently used evicted).
     #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_MAX", default_value_t = 256)]
     pub photometry_store_max: usize,
@@ -179,6 +188,7 @@ impl Default for Limits {
             job_max_runtime_s: 300.0,
             job_ttl_s: 900.0,
             job_store_max: 1_000,
+            job_store_bytes: 256 * 1024 * 1024,
             photometry_store_max: 256,
             photometry_store_bytes: 64 * 1024 * 1024,
             surface_store_max: 128,

@@ -11,6 +11,7 @@ pub mod compliance;
 pub mod config;
 pub mod jobs;
 pub mod optimise;
+pub mod persist;
 pub mod photometry;
 pub mod radiance;
 pub mod scheme;

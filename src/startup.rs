@@ -72,6 +72,7 @@ pub async fn serve(
             loop {
                 tick.tick().await;
                 s.jobs.store.sweep();
+                api::durable::forget_evicted(&s).await;
             }
         })
     };
@@ -101,8 +102,17 @@ fn begin_shutdown(state: &AppState) {
             "the service shut down before this job finished; submit it again",
         )
         .problem;
-        let n = state.jobs.store.close(*reason);
-        tracing::info!(cancelled_jobs = n, "shutdown: no longer accepting work");
+        if state.jobs.is_durable() {
+            // The store keeps them queued or running: the next start runs them again.
+            let n = state.jobs.store.close_for_restart();
+            tracing::info!(
+                stopped_jobs = n,
+                "shutdown: no longer accepting work; unfinished jobs resume at the next start"
+            );
+        } else {
+            let n = state.jobs.store.close(*reason);
+            tracing::info!(cancelled_jobs = n, "shutdown: no longer accepting work");
+        }
     }
 }
 
@@ -130,9 +140,18 @@ pub async fn shutdown_signal() {
 
 /// Binds `addr`, prints the actual address (port 0 picks one) on stdout, serves until a signal.
 pub async fn run(config: ServeConfig) -> Result<(), String> {
-    let mut state = AppState::new(config.limits.clone())?;
+    let durable = config.store.open()?;
+    let mut state = AppState::with_store(config.limits.clone(), durable)?;
     state.allowed_hosts = config.host_allow_list();
     let state = Arc::new(state);
+    let (finished, resumed) = api::durable::recover(&state).await?;
+    tracing::info!(
+        store = state.catalog.durable.as_ref().map_or("memory", |d| d.name()),
+        data_dir = %config.store.data_dir.display(),
+        finished_jobs = finished,
+        resumed_jobs = resumed,
+        "store opened"
+    );
     let listener = TcpListener::bind(config.addr)
         .await
         .map_err(|e| format!("cannot listen on {}: {e}", config.addr))?;

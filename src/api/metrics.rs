@@ -56,6 +56,8 @@ pub struct JobGauges {
     pub photometry_entries: u64,
     pub photometry_bytes: u64,
     pub surface_entries: u64,
+    /// Serialised bytes of the results and errors the job store holds.
+    pub job_result_bytes: u64,
 }
 
 impl Metrics {
@@ -205,6 +207,14 @@ impl Metrics {
             "roadlux_store_bytes{{store=\"photometry\"}} {}",
             jobs.photometry_bytes
         );
+        out.push_str(
+            "# HELP roadlux_job_store_bytes Serialised bytes of the finished jobs' results and errors held.\n",
+        );
+        out.push_str("# TYPE roadlux_job_store_bytes gauge\n");
+        out.push_str(&format!(
+            "roadlux_job_store_bytes {}\n",
+            jobs.job_result_bytes
+        ));
         out
     }
 }
@@ -234,6 +244,7 @@ mod tests {
             photometry_entries: 0,
             photometry_bytes: 0,
             surface_entries: 0,
+            job_result_bytes: 0,
         };
         let t = m.render(&g);
         // 3 ms lies above 2.5 ms and below 5 ms.

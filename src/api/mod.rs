@@ -3,6 +3,7 @@
 
 pub mod cli;
 pub mod dto;
+pub mod durable;
 pub mod error;
 pub mod extract;
 pub mod hygiene;
@@ -29,8 +30,9 @@ use error::Problem;
 use metrics::{JobGauges, Metrics};
 use service::Catalog;
 
-/// A finished job's result: the evaluation response as JSON, shared between GETs.
-pub type JobResult = Arc<serde_json::Value>;
+/// A finished job's result: the response serialised as JSON text (compact, counted in bytes
+/// against the job store's budget, written as is to the durable store), shared between GETs.
+pub type JobResult = Arc<str>;
 
 /// Everything the handlers share.
 pub struct AppState {
@@ -52,21 +54,36 @@ pub struct AppState {
 
 impl AppState {
     pub fn new(limits: Limits) -> Result<Self, String> {
+        Self::with_store(limits, None)
+    }
+
+    /// The state over a durable store (`None`: in memory only).
+    pub fn with_store(
+        limits: Limits,
+        durable: Option<Arc<dyn crate::persist::Durable>>,
+    ) -> Result<Self, String> {
         limits.check()?;
         let pool = Arc::new(Pool::new(limits.worker_threads(), "roadlux-sync")?);
         let job_pool = Arc::new(Pool::new(limits.job_worker_threads(), "roadlux-job")?);
-        let jobs = Jobs::new(
-            job_pool.clone(),
-            limits.job_queue_len,
-            limits.job_concurrency,
-            limits.job_max_runtime(),
-            limits.job_ttl(),
-            limits.job_store_max,
-        );
+        let bounds = crate::jobs::JobBounds {
+            queue_len: limits.job_queue_len,
+            concurrency: limits.job_concurrency,
+            max_runtime: limits.job_max_runtime(),
+            ttl: limits.job_ttl(),
+            max_finished: limits.job_store_max,
+            max_bytes: limits.job_store_bytes,
+        };
+        let recorder = durable.clone().map(|d| {
+            Arc::new(durable::DurableRecorder(d))
+                as Arc<dyn crate::jobs::Recorder<JobResult, Problem>>
+        });
+        let jobs = Jobs::with_recorder(job_pool.clone(), bounds, recorder);
+        let mut catalog = Catalog::new(&limits);
+        catalog.durable = durable;
         Ok(AppState {
             eval_permits: Arc::new(Semaphore::new(limits.max_concurrent_evaluations)),
             metrics: Metrics::default(),
-            catalog: Catalog::new(&limits),
+            catalog,
             pool,
             job_pool,
             jobs,
@@ -89,6 +106,7 @@ impl AppState {
             photometry_entries: self.catalog.photometry.len() as u64,
             photometry_bytes: self.catalog.photometry.bytes() as u64,
             surface_entries: self.catalog.surfaces.len() as u64,
+            job_result_bytes: self.jobs.store.bytes() as u64,
         }
     }
 }

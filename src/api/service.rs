@@ -33,6 +33,9 @@ pub struct StoredSurface {
 pub struct Catalog {
     pub photometry: LruStore<StoredPhotometry>,
     pub surfaces: LruStore<StoredSurface>,
+    /// Where uploads are kept beyond this process (None: in memory only); the LRU stores
+    /// above are then its cache (see `api::durable`).
+    pub durable: Option<Arc<dyn crate::persist::Durable>>,
 }
 
 impl Catalog {
@@ -40,18 +43,19 @@ impl Catalog {
         Catalog {
             photometry: LruStore::new(limits.photometry_store_max, limits.photometry_store_bytes),
             surfaces: LruStore::new(limits.surface_store_max, limits.surface_store_bytes),
+            durable: None,
         }
     }
 
     /// A built-in table by name, else an uploaded one by id.
     pub fn table(&self, name: &str) -> Option<Arc<RTable>> {
-        surface::builtin(name).or_else(|| self.surfaces.get(name).map(|s| s.table.clone()))
+        surface::builtin(name).or_else(|| self.surface_entry(name).map(|s| s.table.clone()))
     }
 }
 
 impl Resolver for Catalog {
     fn photometry(&self, id: &str) -> Option<Arc<Photometry>> {
-        self.photometry.get(id).map(|s| s.photometry.clone())
+        self.photometry_entry(id).map(|s| s.photometry.clone())
     }
 
     fn surface(&self, name: &str) -> Option<Surface> {

@@ -63,6 +63,11 @@ impl<V> LruStore<V> {
         self.max_bytes
     }
 
+    /// (most entries, most bytes).
+    pub fn bounds(&self) -> (usize, usize) {
+        (self.max_entries, self.max_bytes)
+    }
+
     /// Looks `id` up and marks it as recently used.
     pub fn get(&self, id: &str) -> Option<Arc<V>> {
         let mut g = self.lock();

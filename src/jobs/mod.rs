@@ -11,7 +11,17 @@ use tokio::sync::Semaphore;
 use uuid::Uuid;
 
 pub use pool::{CancelOnDrop, Ctl, Pool, PoolError};
-pub use store::{Counts, JobStatus, JobStore, JobView, Lookup, QueueFull};
+pub use store::{
+    Accept, Counts, Final, JobStatus, JobStore, JobView, KeyMatch, Lookup, QueueFull, Refused,
+    Weigh,
+};
+
+/// Where a job's start and end are recorded beyond this process (a durable store). Called on
+/// a blocking thread; a failure is logged by the recorder, the job goes on.
+pub trait Recorder<R, E>: Send + Sync {
+    fn started(&self, id: Uuid);
+    fn finished(&self, id: Uuid, state: Final<R, E>);
+}
 
 /// Why a job ended without its own result.
 #[derive(Debug, Clone)]
@@ -35,12 +45,24 @@ pub struct Jobs<R, E> {
     pool: Arc<Pool>,
     run_permits: Arc<Semaphore>,
     max_runtime: Duration,
+    recorder: Option<Arc<dyn Recorder<R, E>>>,
+}
+
+/// Bounds of the job store.
+#[derive(Clone, Copy, Debug)]
+pub struct JobBounds {
+    pub queue_len: usize,
+    pub concurrency: usize,
+    pub max_runtime: Duration,
+    pub ttl: Duration,
+    pub max_finished: usize,
+    pub max_bytes: usize,
 }
 
 impl<R, E> Jobs<R, E>
 where
-    R: Clone + Send + 'static,
-    E: Clone + Send + 'static,
+    R: Clone + Weigh + Send + 'static,
+    E: Clone + Weigh + Send + 'static,
 {
     pub fn new(
         pool: Arc<Pool>,
@@ -50,12 +72,48 @@ where
         ttl: Duration,
         max_finished: usize,
     ) -> Self {
-        Jobs {
-            store: Arc::new(JobStore::new(queue_len, ttl, max_finished)),
-            pool,
-            run_permits: Arc::new(Semaphore::new(concurrency.max(1))),
+        let b = JobBounds {
+            queue_len,
+            concurrency,
             max_runtime,
+            ttl,
+            max_finished,
+            max_bytes: usize::MAX,
+        };
+        Self::with_recorder(pool, b, None)
+    }
+
+    pub fn with_recorder(
+        pool: Arc<Pool>,
+        b: JobBounds,
+        recorder: Option<Arc<dyn Recorder<R, E>>>,
+    ) -> Self {
+        Jobs {
+            store: Arc::new(JobStore::with_bytes(
+                b.queue_len,
+                b.ttl,
+                b.max_finished,
+                b.max_bytes,
+            )),
+            pool,
+            run_permits: Arc::new(Semaphore::new(b.concurrency.max(1))),
+            max_runtime: b.max_runtime,
+            recorder,
         }
+    }
+
+    /// Whether starts and ends are recorded durably.
+    pub fn is_durable(&self) -> bool {
+        self.recorder.is_some()
+    }
+
+    /// Cancels a job (see [`JobStore::cancel`]) and records its end.
+    pub async fn cancel(&self, id: Uuid, reason: Option<E>) -> Lookup<JobView<R, E>> {
+        let l = self.store.cancel(id, reason);
+        if let Lookup::Found(_) = &l {
+            record_end(&self.store, &self.recorder, id).await;
+        }
+        l
     }
 
     /// Accepts `work` as a job and returns its id at once. `work` runs on the pool and should
@@ -66,7 +124,18 @@ where
         M: Fn(JobFailure) -> E + Send + Sync + 'static,
     {
         let (id, ctl) = self.store.submit()?;
+        self.run(id, ctl, work, failure);
+        Ok(id)
+    }
+
+    /// Runs the accepted job `id` (from [`JobStore::accept`] or `restore_active`).
+    pub fn run<F, M>(&self, id: Uuid, ctl: Ctl, work: F, failure: M)
+    where
+        F: FnOnce(&Ctl) -> Result<R, E> + Send + 'static,
+        M: Fn(JobFailure) -> E + Send + Sync + 'static,
+    {
         let store = self.store.clone();
+        let recorder = self.recorder.clone();
         let pool = self.pool.clone();
         let permits = self.run_permits.clone();
         let max_runtime = self.max_runtime;
@@ -77,6 +146,9 @@ where
             };
             if !store.start(id) {
                 return; // cancelled while queued
+            }
+            if let Some(r) = recorder.clone() {
+                let _ = tokio::task::spawn_blocking(move || r.started(id)).await;
             }
             let c2 = ctl.clone();
             let mut run = std::pin::pin!(pool.run(Some(permit), move || work(&c2)));
@@ -99,8 +171,27 @@ where
                     }
                 }
             };
+            if recorder.is_some() && store.is_closed() {
+                // Stopped by a shutdown: the durable store keeps the job queued or running,
+                // so the next start runs it again.
+                return;
+            }
             store.finish(id, outcome);
+            record_end(&store, &recorder, id).await;
         });
-        Ok(id)
     }
+}
+
+async fn record_end<R, E>(
+    store: &Arc<JobStore<R, E>>,
+    recorder: &Option<Arc<dyn Recorder<R, E>>>,
+    id: Uuid,
+) where
+    R: Clone + Weigh + Send + 'static,
+    E: Clone + Weigh + Send + 'static,
+{
+    let (Some(r), Some(state)) = (recorder.clone(), store.final_state(id)) else {
+        return;
+    };
+    let _ = tokio::task::spawn_blocking(move || r.finished(id, state)).await;
 }

@@ -1,6 +1,7 @@
 //! The bounded job store. Active jobs (queued + running) are capped by the queue length;
-//! finished jobs are kept for a TTL and up to a count, then remembered as "gone" (410) for a
-//! while longer, then forgotten (404).
+//! finished jobs are kept for a TTL, up to a count and up to a number of bytes of results
+//! (their serialised size, see [`Weigh`]), then remembered as "gone" (410) for a while longer,
+//! then forgotten (404). Jobs submitted with an idempotency key are found again by it.
 
 use std::collections::{HashMap, VecDeque};
 use std::sync::Mutex;
@@ -28,6 +29,29 @@ impl JobStatus {
     }
 }
 
+/// The bytes a stored value holds (a result's serialised size), for the byte budget.
+pub trait Weigh {
+    fn weight(&self) -> usize;
+}
+
+impl Weigh for u32 {
+    fn weight(&self) -> usize {
+        4
+    }
+}
+
+impl Weigh for String {
+    fn weight(&self) -> usize {
+        self.len()
+    }
+}
+
+impl Weigh for std::sync::Arc<str> {
+    fn weight(&self) -> usize {
+        self.len()
+    }
+}
+
 /// A copy of a job's state for answering GET.
 #[derive(Clone, Debug)]
 pub struct JobView<R, E> {
@@ -47,6 +71,46 @@ struct Entry<R, E> {
     finished: Option<(Instant, SystemTime)>,
     result: Option<R>,
     error: Option<E>,
+    /// Bytes counted against the budget (result + error).
+    weight: usize,
+    /// Idempotency key and the hash of the request it came with.
+    key: Option<(String, String)>,
+}
+
+/// What an idempotency key found.
+#[derive(Debug, PartialEq, Eq)]
+pub enum KeyMatch {
+    /// Not seen (or its job was forgotten).
+    New,
+    /// The job accepted with this key and the same request.
+    Same(Uuid),
+    /// The key was used with another request.
+    Conflict(Uuid),
+}
+
+/// A new job's identity: its id, the idempotency key and request hash, the creation time.
+pub struct Accept {
+    pub id: Uuid,
+    pub key: Option<(String, String)>,
+    pub created_at: SystemTime,
+}
+
+impl Accept {
+    pub fn fresh(key: Option<(String, String)>) -> Self {
+        Accept {
+            id: Uuid::now_v7(),
+            key,
+            created_at: SystemTime::now(),
+        }
+    }
+}
+
+/// Why a job was not accepted.
+#[derive(Debug)]
+pub enum Refused {
+    Full(QueueFull),
+    /// A job with this idempotency key exists (same request) or conflicts (another request).
+    Key(KeyMatch),
 }
 
 pub enum Lookup<T> {
@@ -78,6 +142,12 @@ struct Inner<R, E> {
     gone: VecDeque<Uuid>,
     active: usize,
     closed: bool,
+    /// Idempotency key → job id.
+    keys: HashMap<String, Uuid>,
+    /// Bytes of results and errors held.
+    bytes: usize,
+    /// Ids dropped since the last [`JobStore::take_evicted`] (to delete from a durable store).
+    evicted: Vec<Uuid>,
 }
 
 pub struct JobStore<R, E> {
@@ -85,13 +155,25 @@ pub struct JobStore<R, E> {
     queue_len: usize,
     ttl: Duration,
     max_finished: usize,
+    max_bytes: usize,
 }
 
 /// How many expired ids are remembered for 410 answers.
 const GONE_MEMORY: usize = 10_000;
 
-impl<R: Clone, E: Clone> JobStore<R, E> {
+impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
     pub fn new(queue_len: usize, ttl: Duration, max_finished: usize) -> Self {
+        Self::with_bytes(queue_len, ttl, max_finished, usize::MAX)
+    }
+
+    /// As [`JobStore::new`], with a budget of `max_bytes` for the results of finished jobs
+    /// (the newest finished job is kept even when it alone is larger).
+    pub fn with_bytes(
+        queue_len: usize,
+        ttl: Duration,
+        max_finished: usize,
+        max_bytes: usize,
+    ) -> Self {
         JobStore {
             inner: Mutex::new(Inner {
                 jobs: HashMap::new(),
@@ -99,10 +181,14 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
                 gone: VecDeque::new(),
                 active: 0,
                 closed: false,
+                keys: HashMap::new(),
+                bytes: 0,
+                evicted: Vec::new(),
             }),
             queue_len,
             ttl,
             max_finished: max_finished.max(1),
+            max_bytes,
         }
     }
 
@@ -113,28 +199,125 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
     /// Accepts a new job in state `queued`, or refuses when the queue is full or the service
     /// is shutting down (then `QueueFull { active: usize::MAX }`).
     pub fn submit(&self) -> Result<(Uuid, Ctl), QueueFull> {
+        match self.accept(Accept::fresh(None)) {
+            Ok(ctl_id) => Ok(ctl_id),
+            Err(Refused::Full(f)) => Err(f),
+            Err(Refused::Key(_)) => unreachable!("no key given"),
+        }
+    }
+
+    /// What `key` (with the request hash `hash`) finds.
+    pub fn find_key(&self, key: &str, hash: &str) -> KeyMatch {
+        let g = self.lock();
+        Self::key_match(&g, key, hash)
+    }
+
+    fn key_match(g: &Inner<R, E>, key: &str, hash: &str) -> KeyMatch {
+        let Some(id) = g.keys.get(key) else {
+            return KeyMatch::New;
+        };
+        match g.jobs.get(id).and_then(|e| e.key.as_ref()) {
+            Some((_, h)) if h == hash => KeyMatch::Same(*id),
+            Some(_) => KeyMatch::Conflict(*id),
+            None => KeyMatch::New,
+        }
+    }
+
+    /// Accepts a new job with the identity `a` in state `queued` (see [`JobStore::submit`]);
+    /// a key already taken is refused with what it found, under the same lock, so two
+    /// concurrent submissions with one key give one job.
+    pub fn accept(&self, a: Accept) -> Result<(Uuid, Ctl), Refused> {
         let mut g = self.lock();
         if g.closed {
-            return Err(QueueFull { active: usize::MAX });
+            return Err(Refused::Full(QueueFull { active: usize::MAX }));
+        }
+        if let Some((k, h)) = &a.key {
+            let m = Self::key_match(&g, k, h);
+            if m != KeyMatch::New {
+                return Err(Refused::Key(m));
+            }
         }
         if g.active >= self.queue_len {
-            return Err(QueueFull { active: g.active });
+            return Err(Refused::Full(QueueFull { active: g.active }));
         }
-        let id = Uuid::now_v7();
+        Ok(Self::insert_active(&mut g, a, JobStatus::Queued))
+    }
+
+    fn insert_active(g: &mut Inner<R, E>, a: Accept, status: JobStatus) -> (Uuid, Ctl) {
         let ctl = Ctl::new();
+        if let Some((k, _)) = &a.key {
+            g.keys.insert(k.clone(), a.id);
+        }
         g.jobs.insert(
-            id,
+            a.id,
             Entry {
-                status: JobStatus::Queued,
+                status,
                 ctl: ctl.clone(),
-                created_at: SystemTime::now(),
+                created_at: a.created_at,
                 finished: None,
                 result: None,
                 error: None,
+                weight: 0,
+                key: a.key,
             },
         );
         g.active += 1;
-        Ok((id, ctl))
+        (a.id, ctl)
+    }
+
+    /// Puts back a job that was queued or running when the service stopped (start-up), in
+    /// state `queued`, over the queue bound if need be.
+    pub fn restore_active(&self, a: Accept) -> Ctl {
+        let mut g = self.lock();
+        Self::insert_active(&mut g, a, JobStatus::Queued).1
+    }
+
+    /// Puts back a finished job (start-up); its TTL runs from `finished_at` (wall clock).
+    pub fn restore_finished(
+        &self,
+        a: Accept,
+        status: JobStatus,
+        finished_at: SystemTime,
+        result: Option<R>,
+        error: Option<E>,
+    ) {
+        let now = Instant::now();
+        let age = SystemTime::now()
+            .duration_since(finished_at)
+            .unwrap_or_default();
+        let at = now.checked_sub(age).unwrap_or(now);
+        let mut g = self.lock();
+        let (id, _) = Self::insert_active(&mut g, a, JobStatus::Queued);
+        Self::finish_locked(&mut g, id, status, result, error);
+        if let Some(e) = g.jobs.get_mut(&id) {
+            e.finished = Some((at, finished_at));
+        }
+        self.evict_locked(&mut g, now);
+    }
+
+    /// Ids of jobs dropped (expired or over a bound) since the last call.
+    pub fn take_evicted(&self) -> Vec<Uuid> {
+        std::mem::take(&mut self.lock().evicted)
+    }
+
+    /// Bytes of results and errors held by finished jobs.
+    pub fn bytes(&self) -> usize {
+        self.lock().bytes
+    }
+
+    /// Forgets an accepted job that could not be recorded durably (its 202 is not sent).
+    pub fn withdraw(&self, id: Uuid) {
+        let mut g = self.lock();
+        if let Some(e) = g.jobs.remove(&id) {
+            if !e.status.is_final() {
+                g.active -= 1;
+            }
+            if let Some((k, _)) = e.key {
+                g.keys.remove(&k);
+            }
+            g.finished_order.retain(|f| *f != id);
+            g.bytes -= e.weight;
+        }
     }
 
     /// Moves a queued job to running; false if it was cancelled meanwhile.
@@ -165,15 +348,21 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
                 && e.result.is_none()
                 && e.error.is_none()
             {
+                let w = result.as_ref().map_or(0, Weigh::weight);
                 e.result = result;
+                e.weight += w;
+                g.bytes += w;
             }
             return;
         }
+        let w = result.as_ref().map_or(0, Weigh::weight) + error.as_ref().map_or(0, Weigh::weight);
         e.status = status;
         e.result = result;
         e.error = error;
+        e.weight = w;
         e.finished = Some((Instant::now(), SystemTime::now()));
         g.active -= 1;
+        g.bytes += w;
         g.finished_order.push_back(id);
     }
 
@@ -243,14 +432,21 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
     fn evict_locked(&self, g: &mut Inner<R, E>, now: Instant) {
         while let Some(&id) = g.finished_order.front() {
             let expired = match g.jobs.get(&id).and_then(|e| e.finished) {
-                Some((t, _)) => now.duration_since(t) >= self.ttl,
+                Some((t, _)) => now.saturating_duration_since(t) >= self.ttl,
                 None => true,
             };
-            if !(expired || g.finished_order.len() > self.max_finished) {
+            let over_bytes = g.bytes > self.max_bytes && g.finished_order.len() > 1;
+            if !(expired || over_bytes || g.finished_order.len() > self.max_finished) {
                 break;
             }
             g.finished_order.pop_front();
-            g.jobs.remove(&id);
+            if let Some(e) = g.jobs.remove(&id) {
+                g.bytes -= e.weight;
+                if let Some((k, _)) = e.key {
+                    g.keys.remove(&k);
+                }
+            }
+            g.evicted.push(id);
             g.gone.push_back(id);
             if g.gone.len() > GONE_MEMORY {
                 g.gone.pop_front();
@@ -263,6 +459,25 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
     pub fn close(&self, reason: E) -> usize {
         let mut g = self.lock();
         g.closed = true;
+        drop(g);
+        self.end_all(reason)
+    }
+
+    /// Refuses new jobs and stops the work of every queued and running one, leaving their
+    /// state as it is (a durable store resumes them at the next start). Returns how many.
+    pub fn close_for_restart(&self) -> usize {
+        let mut g = self.lock();
+        g.closed = true;
+        let mut n = 0;
+        for e in g.jobs.values().filter(|e| !e.status.is_final()) {
+            e.ctl.cancel();
+            n += 1;
+        }
+        n
+    }
+
+    fn end_all(&self, reason: E) -> usize {
+        let mut g = self.lock();
         let active: Vec<Uuid> = g
             .jobs
             .iter()
@@ -282,6 +497,24 @@ impl<R: Clone, E: Clone> JobStore<R, E> {
             );
         }
         active.len()
+    }
+}
+
+/// A job's state for a durable store: status, finish time, result and error.
+pub type Final<R, E> = (JobStatus, SystemTime, Option<R>, Option<E>);
+
+impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
+    /// The final state of a finished job, to record durably.
+    pub fn final_state(&self, id: Uuid) -> Option<Final<R, E>> {
+        let g = self.lock();
+        let e = g.jobs.get(&id)?;
+        let (_, at) = e.finished?;
+        Some((e.status, at, e.result.clone(), e.error.clone()))
+    }
+
+    /// Whether the service is shutting down (no new jobs).
+    pub fn is_closed(&self) -> bool {
+        self.lock().closed
     }
 }
 
@@ -394,6 +627,119 @@ mod tests {
             assert_eq!(v.status, JobStatus::Cancelled);
             assert_eq!(v.error.as_deref(), Some("shutting down"));
         }
+        assert!(s.submit().is_err());
+    }
+
+    fn keyed(k: &str, h: &str) -> Accept {
+        Accept::fresh(Some((k.into(), h.into())))
+    }
+
+    #[test]
+    fn an_idempotency_key_finds_its_job_until_the_job_is_dropped() {
+        let s = Store::new(8, Duration::from_secs(60), 1);
+        let (a, _) = s.accept(keyed("k", "h1")).unwrap();
+        assert_eq!(s.find_key("k", "h1"), KeyMatch::Same(a));
+        assert_eq!(s.find_key("k", "h2"), KeyMatch::Conflict(a));
+        assert_eq!(s.find_key("other", "h1"), KeyMatch::New);
+        assert!(matches!(
+            s.accept(keyed("k", "h1")),
+            Err(Refused::Key(KeyMatch::Same(id))) if id == a
+        ));
+        assert!(matches!(
+            s.accept(keyed("k", "h2")),
+            Err(Refused::Key(KeyMatch::Conflict(_)))
+        ));
+        s.finish(a, Ok(1));
+        // a second finished job pushes the first out (count bound 1): its key is free again
+        let (b, _) = s.submit().unwrap();
+        s.finish(b, Ok(2));
+        assert_eq!(s.find_key("k", "h1"), KeyMatch::New);
+        assert_eq!(s.take_evicted(), vec![a]);
+        assert!(s.take_evicted().is_empty());
+    }
+
+    #[test]
+    fn withdraw_frees_the_slot_and_the_key() {
+        let s = Store::new(1, Duration::from_secs(60), 10);
+        let (a, _) = s.accept(keyed("k", "h")).unwrap();
+        assert!(s.submit().is_err());
+        s.withdraw(a);
+        assert!(matches!(s.get(a), Lookup::NotFound));
+        assert_eq!(s.find_key("k", "h"), KeyMatch::New);
+        assert!(s.submit().is_ok());
+    }
+
+    #[test]
+    fn byte_budget_drops_the_oldest_results_but_keeps_the_newest() {
+        let s = JobStore::<String, String>::with_bytes(8, Duration::from_secs(60), 100, 10);
+        let ids: Vec<_> = (0..3).map(|_| s.submit().unwrap().0).collect();
+        s.finish(ids[0], Ok("aaaa".into()));
+        s.finish(ids[1], Ok("bbbb".into()));
+        assert_eq!(s.bytes(), 8);
+        s.finish(ids[2], Ok("cccccccccccc".into())); // 12 bytes alone: over the budget
+        assert!(matches!(s.get(ids[0]), Lookup::Gone));
+        assert!(matches!(s.get(ids[1]), Lookup::Gone));
+        assert!(matches!(s.get(ids[2]), Lookup::Found(_)));
+        assert_eq!(s.bytes(), 12);
+        // errors count too
+        let (e, _) = s.submit().unwrap();
+        s.finish(e, Err("bad".into()));
+        assert_eq!(s.bytes(), 3);
+    }
+
+    #[test]
+    fn restored_jobs_keep_their_state_and_their_ttl_runs_from_the_finish_time() {
+        let s = Store::new(1, Duration::from_secs(60), 10);
+        let old = Accept::fresh(None);
+        let old_id = old.id;
+        s.restore_finished(
+            old,
+            JobStatus::Done,
+            SystemTime::now() - Duration::from_secs(120),
+            Some(3),
+            None,
+        );
+        assert!(matches!(s.get(old_id), Lookup::Gone));
+        let recent = keyed("k", "h");
+        let recent_id = recent.id;
+        s.restore_finished(
+            recent,
+            JobStatus::Failed,
+            SystemTime::now() - Duration::from_secs(10),
+            None,
+            Some("why".into()),
+        );
+        let Lookup::Found(v) = s.get(recent_id) else {
+            panic!()
+        };
+        assert_eq!(
+            (v.status, v.error.as_deref()),
+            (JobStatus::Failed, Some("why"))
+        );
+        assert_eq!(s.find_key("k", "h"), KeyMatch::Same(recent_id));
+        // active jobs come back queued, over the queue bound if need be
+        let q1 = Accept::fresh(None);
+        let q1_id = q1.id;
+        s.restore_active(q1);
+        s.restore_active(Accept::fresh(None));
+        let Lookup::Found(v) = s.get(q1_id) else {
+            panic!()
+        };
+        assert_eq!(v.status, JobStatus::Queued);
+        assert_eq!(s.counts().queued, 2);
+        assert!(s.submit().is_err());
+    }
+
+    #[test]
+    fn close_for_restart_stops_the_work_but_keeps_the_state() {
+        let s = Store::new(8, Duration::from_secs(60), 10);
+        let (a, ctl) = s.submit().unwrap();
+        s.start(a);
+        assert_eq!(s.close_for_restart(), 1);
+        assert!(ctl.is_cancelled());
+        assert!(s.is_closed());
+        let Lookup::Found(v) = s.get(a) else { panic!() };
+        assert_eq!(v.status, JobStatus::Running);
         assert!(s.submit().is_err());
     }
 }

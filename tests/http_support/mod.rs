@@ -37,6 +37,14 @@ impl Server {
                 cmd.env_remove(k);
             }
         }
+        // Servers of parallel tests must not share the default data directory: in memory
+        // unless the test names a store.
+        if !env
+            .iter()
+            .any(|(k, _)| *k == "ROADLUX_STORE" || *k == "ROADLUX_DATA_DIR")
+        {
+            cmd.env("ROADLUX_STORE", "memory");
+        }
         for (k, v) in env {
             cmd.env(k, v);
         }

@@ -58,7 +58,7 @@ pub struct JobDto {
     /// batch result (`kind: batch`, items paged).
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<JobResultSchema>)]
-    pub result: Option<serde_json::Value>,
+    pub result: Option<Box<serde_json::value::RawValue>>,
     /// Why the job failed or was cancelled by the service (status `failed` / `cancelled`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<Problem>,

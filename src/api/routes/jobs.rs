@@ -4,18 +4,24 @@ use std::sync::Arc;
 
 use axum::Json;
 use axum::extract::{Path, RawQuery, State};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use serde_json::value::RawValue;
 use uuid::Uuid;
 
 use crate::api::dto::jobs::{JobAccepted, JobDto, JobStatusDto, rfc3339};
+use crate::api::dto::optimise::{BatchRequest, OptimiseRequest};
 use crate::api::dto::scheme::SchemeRequest;
+use crate::api::durable::{Recording, record_job};
 use crate::api::error::{ApiError, FieldError, Problem};
-use crate::api::extract::ApiJson;
+use crate::api::extract::{ApiJson, parse_json};
 use crate::api::metrics::EvalOutcome;
+use crate::api::optimise_service::{prepare_batch, prepare_optimise, run_batch, run_optimise};
 use crate::api::service::{self, EvalFailure};
+use crate::api::store::content_id;
 use crate::api::{AppState, JobResult};
-use crate::jobs::{JobFailure, JobView, Lookup};
+use crate::jobs::{Accept, Ctl, JobFailure, JobView, KeyMatch, Lookup, Refused};
+use crate::persist::{BlobKind, JobKind, NewJob};
 
 /// Submit a scheme for background evaluation.
 ///
@@ -23,78 +29,203 @@ use crate::jobs::{JobFailure, JobView, Lookup};
 /// queued and the answer is 202 with `Location: /v1/jobs/{id}`. At most 64 jobs wait or run
 /// at once (`ROADLUX_JOB_QUEUE_LEN`); beyond that the answer is 429 with Retry-After. A job
 /// runs at most 300 s (`ROADLUX_JOB_MAX_RUNTIME_S`), then fails. Finished jobs are kept 900 s
-/// (`ROADLUX_JOB_TTL_S`, at most 1 000 of them), then answer 410 Gone.
+/// (`ROADLUX_JOB_TTL_S`, at most 1 000 of them and 256 MiB of results), then answer 410 Gone.
+///
+/// A job is recorded in the store before the 202 is sent: with the default durable store it
+/// survives a restart (a queued or running job runs again). With `Idempotency-Key: <1–255
+/// visible ASCII characters>` a retry of the same request gets the same job (202, same id)
+/// for as long as the job is kept; the same key with another request is 422
+/// `idempotency-key-reused`.
 #[utoipa::path(post, path = "/v1/jobs", tag = "jobs",
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job")),
     request_body = SchemeRequest,
     responses(
-        (status = 202, description = "Accepted", body = JobAccepted,
+        (status = 202, description = "Accepted (or the job this Idempotency-Key already made)", body = JobAccepted,
             headers(("Location" = String, description = "/v1/jobs/{id}"))),
-        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "Malformed JSON or Idempotency-Key", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid scheme", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid scheme, or an Idempotency-Key reused with another request", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Job queue full; retry after Retry-After seconds", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Shutting down, or validation slots busy", body = Problem, content_type = "application/problem+json")))]
+        (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit(
     State(s): State<Arc<AppState>>,
-    ApiJson(req): ApiJson<SchemeRequest>,
+    headers: HeaderMap,
+    ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
+    submit_kind(s, JobKind::Evaluate, &headers, body).await
+}
+
+/// A job request of any kind, parsed.
+pub enum JobRequest {
+    Evaluate(Box<SchemeRequest>),
+    Optimise(Box<OptimiseRequest>),
+    Batch(Box<BatchRequest>),
+}
+
+/// Parses a stored or submitted request body of `kind`.
+pub fn parse_request(kind: JobKind, body: &[u8]) -> Result<JobRequest, ApiError> {
+    Ok(match kind {
+        JobKind::Evaluate => JobRequest::Evaluate(parse_json(body)?),
+        JobKind::Optimise => JobRequest::Optimise(parse_json(body)?),
+        JobKind::Batch => JobRequest::Batch(parse_json(body)?),
+    })
+}
+
+/// The calculation of an accepted job.
+pub type Work = Box<dyn FnOnce(&Ctl) -> Result<JobResult, Problem> + Send>;
+
+// The error is stored as the job's problem document; its size does not matter here.
+#[allow(clippy::result_large_err)]
+pub(crate) fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
+    serde_json::to_string(v)
+        .map(Arc::from)
+        .map_err(|e| *ApiError::internal(format!("could not serialise the result: {e}")).problem)
+}
+
+/// Validates a job request (blocking: run it on the pool) into its work and the uploads it
+/// names.
+// The work's error is stored as the job's problem document; its size does not matter here.
+#[allow(clippy::result_large_err)]
+pub fn prepare_job(
+    s: &Arc<AppState>,
+    req: JobRequest,
+) -> Result<(Work, Vec<(BlobKind, String)>), ApiError> {
+    let rec = Recording::new(&s.catalog);
+    let work: Work = match req {
+        JobRequest::Evaluate(req) => {
+            let prepared = service::prepare(&req, &rec, &s.limits).map_err(|errors| {
+                s.metrics.record_evaluation(EvalOutcome::Invalid);
+                ApiError::invalid("The scheme is not valid", errors)
+            })?;
+            let st = s.clone();
+            Box::new(move |ctl: &Ctl| evaluate_work(&st, &prepared, ctl))
+        }
+        JobRequest::Optimise(req) => {
+            let plan = prepare_optimise(&req, &rec, &s.limits)?;
+            Box::new(move |ctl: &Ctl| to_json(&run_optimise(&plan, ctl)))
+        }
+        JobRequest::Batch(req) => {
+            let batch = prepare_batch(&req, &rec, &s.limits)?;
+            Box::new(move |ctl: &Ctl| to_json(&run_batch(&batch, ctl)))
+        }
+    };
+    Ok((work, rec.into_refs()))
+}
+
+// The error is stored as the job's problem document; its size does not matter here.
+#[allow(clippy::result_large_err)]
+fn evaluate_work(
+    st: &AppState,
+    prepared: &service::Prepared,
+    ctl: &Ctl,
+) -> Result<JobResult, Problem> {
+    match service::run(prepared, ctl) {
+        Ok(v) => {
+            st.metrics.record_evaluation(EvalOutcome::Ok);
+            to_json(&v)
+        }
+        Err(EvalFailure::Cancelled) => {
+            st.metrics.record_evaluation(EvalOutcome::Cancelled);
+            Err(*ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "cancelled",
+                "Cancelled",
+                "the job was cancelled",
+            )
+            .problem)
+        }
+        Err(EvalFailure::Invalid(e)) => {
+            Err(*ApiError::invalid("The scheme is not valid", e).problem)
+        }
+    }
+}
+
+/// Longest accepted `Idempotency-Key`.
+pub const MAX_IDEMPOTENCY_KEY: usize = 255;
+
+fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
+    let Some(v) = headers.get("idempotency-key") else {
+        return Ok(None);
+    };
+    let ok = (1..=MAX_IDEMPOTENCY_KEY).contains(&v.len())
+        && v.as_bytes().iter().all(|b| (0x21..=0x7e).contains(b));
+    if !ok {
+        return Err(ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "bad-idempotency-key",
+            "Bad Idempotency-Key",
+            format!("the Idempotency-Key header must be 1–{MAX_IDEMPOTENCY_KEY} visible ASCII characters"),
+        )
+        .with_errors(vec![FieldError::new(
+            "header:Idempotency-Key",
+            format!("1–{MAX_IDEMPOTENCY_KEY} visible ASCII characters"),
+        )]));
+    }
+    Ok(v.to_str().ok().map(String::from))
+}
+
+fn key_conflict() -> ApiError {
+    ApiError::new(
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "idempotency-key-reused",
+        "Idempotency-Key reused",
+        "this Idempotency-Key was already used with a different request; use a new key for a new job",
+    )
+    .with_errors(vec![FieldError::new(
+        "header:Idempotency-Key",
+        "already used with a different request",
+    )])
+}
+
+/// Validates and accepts a job of `kind` from its JSON body (all three submission routes).
+pub(crate) async fn submit_kind(
+    s: Arc<AppState>,
+    kind: JobKind,
+    headers: &HeaderMap,
+    body: Box<RawValue>,
+) -> Result<Response, ApiError> {
+    let key = idempotency_key(headers)?;
+    // The body's own text (syntax checked), stored as is: re-validated after a restart, it
+    // gives the same numbers.
+    let bytes = body.get().as_bytes().to_vec();
+    let req = parse_request(kind, &bytes)?;
+    let mut hashed = kind.as_str().as_bytes().to_vec();
+    hashed.push(0);
+    hashed.extend_from_slice(&bytes);
+    let key = key.map(|k| (k, content_id(&hashed)));
+    if let Some((k, h)) = &key {
+        match s.jobs.store.find_key(k, h) {
+            KeyMatch::Same(id) => return Ok(accepted_again(&s, id)),
+            KeyMatch::Conflict(_) => return Err(key_conflict()),
+            KeyMatch::New => {}
+        }
+    }
     // Validation parses inline photometry: pool work, under the same permits as /v1/evaluate.
     let Ok(permit) = s.eval_permits.clone().try_acquire_owned() else {
         s.metrics.record_busy_rejection();
         return Err(super::evaluate::busy());
     };
     let st = s.clone();
-    let prepared = s
+    let (work, refs) = s
         .pool
-        .run(Some(permit), move || {
-            service::prepare(&req, &st.catalog, &st.limits)
-        })
+        .run(Some(permit), move || prepare_job(&st, req))
         .await
-        .map_err(|e| ApiError::internal(format!("validation failed unexpectedly: {e:?}")))?;
-    let prepared = match prepared {
-        Ok(p) => p,
-        Err(errors) => {
-            s.metrics.record_evaluation(EvalOutcome::Invalid);
-            return Err(ApiError::invalid("The scheme is not valid", errors));
-        }
+        .map_err(|e| ApiError::internal(format!("validation failed unexpectedly: {e:?}")))??;
+    let job = NewJob {
+        id: uuid::Uuid::nil(),
+        kind,
+        request: bytes,
+        idempotency: key,
+        created_at: std::time::SystemTime::now(),
+        refs,
     };
-    let st = s.clone();
-    // The error is stored as the job's problem document; its size does not matter here.
-    #[allow(clippy::result_large_err)]
-    let work = move |ctl: &crate::jobs::Ctl| -> Result<JobResult, Problem> {
-        let r = service::run(&prepared, ctl);
-        match r {
-            Ok(v) => {
-                st.metrics.record_evaluation(EvalOutcome::Ok);
-                serde_json::to_value(&v).map(Arc::new).map_err(|e| {
-                    *ApiError::internal(format!("could not serialise the result: {e}")).problem
-                })
-            }
-            Err(EvalFailure::Cancelled) => {
-                st.metrics.record_evaluation(EvalOutcome::Cancelled);
-                Err(*ApiError::new(
-                    StatusCode::SERVICE_UNAVAILABLE,
-                    "cancelled",
-                    "Cancelled",
-                    "the job was cancelled",
-                )
-                .problem)
-            }
-            Err(EvalFailure::Invalid(e)) => {
-                Err(*ApiError::invalid("The scheme is not valid", e).problem)
-            }
-        }
-    };
-    enqueue(&s, work)
+    enqueue(&s, job, work).await
 }
 
-/// Accepts `work` as a background job on the job pool: 202 with `Location`, or 429 / 503.
-pub(crate) fn enqueue<F>(s: &Arc<AppState>, work: F) -> Result<Response, ApiError>
-where
-    F: FnOnce(&crate::jobs::Ctl) -> Result<JobResult, Problem> + Send + 'static,
-{
+/// How a job that ended without its own result is described.
+pub(crate) fn failure(s: &Arc<AppState>) -> impl Fn(JobFailure) -> Problem + Send + Sync + 'static {
     let m = s.clone();
-    let failure = move |f: JobFailure| -> Problem {
+    move |f: JobFailure| -> Problem {
         m.metrics.record_evaluation(EvalOutcome::Failed);
         let e = match f {
             JobFailure::Timeout(d) => ApiError::new(
@@ -112,27 +243,68 @@ where
             JobFailure::Lost => ApiError::internal("the calculation pool dropped the job"),
         };
         *e.problem
+    }
+}
+
+fn accepted(id: uuid::Uuid, status: JobStatusDto) -> Response {
+    let body = JobAccepted {
+        id: id.to_string(),
+        status,
     };
-    match s.jobs.submit(work, failure) {
-        Ok(id) => {
-            let body = JobAccepted {
-                id: id.to_string(),
-                status: JobStatusDto::Queued,
-            };
-            let mut res = (StatusCode::ACCEPTED, Json(body)).into_response();
-            if let Ok(v) = HeaderValue::from_str(&format!("/v1/jobs/{id}")) {
-                res.headers_mut().insert(header::LOCATION, v);
+    let mut res = (StatusCode::ACCEPTED, Json(body)).into_response();
+    if let Ok(v) = HeaderValue::from_str(&format!("/v1/jobs/{id}")) {
+        res.headers_mut().insert(header::LOCATION, v);
+    }
+    res
+}
+
+/// The 202 of a retried submission: the job its key made, in its current state.
+fn accepted_again(s: &AppState, id: uuid::Uuid) -> Response {
+    let status = match s.jobs.store.get(id) {
+        Lookup::Found(v) => v.status.into(),
+        _ => JobStatusDto::Queued,
+    };
+    accepted(id, status)
+}
+
+/// Accepts `job` (its id is made here) with its `work` on the job pool: recorded in the store,
+/// then 202 with `Location`; or 429 / 503.
+pub(crate) async fn enqueue(
+    s: &Arc<AppState>,
+    mut job: NewJob,
+    work: Work,
+) -> Result<Response, ApiError> {
+    let accept = Accept::fresh(job.idempotency.clone());
+    job.created_at = accept.created_at;
+    match s.jobs.store.accept(accept) {
+        Ok((id, ctl)) => {
+            job.id = id;
+            if s.catalog.durable.is_some() {
+                let st = s.clone();
+                let r = tokio::task::spawn_blocking(move || record_job(&st, &job)).await;
+                if let Some(e) = match r {
+                    Ok(Ok(())) => None,
+                    Ok(Err(e)) => Some(e.0),
+                    Err(e) => Some(e.to_string()),
+                } {
+                    s.jobs.store.withdraw(id);
+                    tracing::error!(error = %e, "could not record an accepted job");
+                    return Err(store_unavailable());
+                }
             }
-            Ok(res)
+            s.jobs.run(id, ctl, work, failure(s));
+            Ok(accepted(id, JobStatusDto::Queued))
         }
-        Err(full) if full.active == usize::MAX => Err(ApiError::new(
+        Err(Refused::Key(KeyMatch::Same(id))) => Ok(accepted_again(s, id)),
+        Err(Refused::Key(_)) => Err(key_conflict()),
+        Err(Refused::Full(full)) if full.active == usize::MAX => Err(ApiError::new(
             StatusCode::SERVICE_UNAVAILABLE,
             "shutdown",
             "The service is shutting down",
             "no new jobs are accepted while the service shuts down",
         )
         .retry_after(5)),
-        Err(full) => {
+        Err(Refused::Full(full)) => {
             s.metrics.record_busy_rejection();
             Err(ApiError::new(
                 StatusCode::TOO_MANY_REQUESTS,
@@ -146,6 +318,17 @@ where
             .retry_after(2))
         }
     }
+}
+
+/// 503 when the store cannot record a job or an upload.
+pub(crate) fn store_unavailable() -> ApiError {
+    ApiError::new(
+        StatusCode::SERVICE_UNAVAILABLE,
+        "store-unavailable",
+        "The store is unavailable",
+        "the request could not be recorded in the store, so it was not accepted; retry later",
+    )
+    .retry_after(5)
 }
 
 /// Batch items returned by GET when no `limit` is given, and the largest `limit`.
@@ -198,7 +381,17 @@ fn parse_page(q: Option<&str>) -> Result<Page, ApiError> {
     }
 }
 
-/// The result as returned: a batch result's `items` cut to the page, with `page` saying which.
+/// The result as returned: the stored JSON text, or for a batch its `items` cut to the page.
+fn paged_raw(r: &str, page: Page) -> Option<Box<RawValue>> {
+    // Our own serialiser writes a batch result's `kind` first (`BatchResultDto`).
+    if !r.starts_with(r#"{"kind":"batch""#) {
+        return RawValue::from_string(r.to_string()).ok();
+    }
+    let v: serde_json::Value = serde_json::from_str(r).ok()?;
+    serde_json::value::to_raw_value(&paged(&v, page)).ok()
+}
+
+/// A batch result's `items` cut to the page, with `page` saying which.
 fn paged(r: &serde_json::Value, page: Page) -> serde_json::Value {
     let Some(items) = r
         .get("items")
@@ -236,7 +429,7 @@ fn view_dto(v: JobView<JobResult, Problem>, page: Page) -> JobDto {
         progress: v.progress,
         created_at: rfc3339(v.created_at),
         finished_at: v.finished_at.map(rfc3339),
-        result: v.result.map(|r| paged(&r, page)),
+        result: v.result.and_then(|r| paged_raw(&r, page)),
         error: v.error,
     }
 }
@@ -298,8 +491,9 @@ pub async fn cancel(
     State(s): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Json<JobDto>, ApiError> {
-    let l = Uuid::parse_str(&id)
-        .ok()
-        .map(|u| s.jobs.store.cancel(u, None));
+    let l = match Uuid::parse_str(&id) {
+        Ok(u) => Some(s.jobs.cancel(u, None).await),
+        Err(_) => None,
+    };
     lookup(&id, l, Page::default())
 }

@@ -5,24 +5,17 @@
 use std::sync::Arc;
 
 use axum::extract::State;
+use axum::http::HeaderMap;
 use axum::response::Response;
 
+use crate::api::AppState;
 use crate::api::dto::jobs::JobAccepted;
 use crate::api::dto::optimise::{BatchRequest, OptimiseRequest};
 use crate::api::error::{ApiError, Problem};
 use crate::api::extract::ApiJson;
-use crate::api::optimise_service::{prepare_batch, prepare_optimise, run_batch, run_optimise};
-use crate::api::routes::evaluate::busy;
-use crate::api::routes::jobs::enqueue;
-use crate::api::{AppState, JobResult};
-
-// The error is stored as the job's problem document; its size does not matter here.
-#[allow(clippy::result_large_err)]
-fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
-    serde_json::to_value(v)
-        .map(Arc::new)
-        .map_err(|e| *ApiError::internal(format!("could not serialise the result: {e}")).problem)
-}
+use crate::api::routes::jobs::submit_kind;
+use crate::persist::JobKind;
+use serde_json::value::RawValue;
 
 /// Submit an optimisation: the widest spacing / cheapest layout that passes.
 ///
@@ -38,8 +31,10 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
 /// (or `spacing.max` when the spacing samples multiply it past 20 000 000 layouts). Progress =
 /// combinations done / total. DELETE /v1/jobs/{id} stops the calculation within milliseconds; the
 /// job is then `cancelled` and its `result` (once the pool has stopped, `partial: true`) holds
-/// the options found so far. Queue and run-time limits as for POST /v1/jobs.
+/// the options found so far. Queue and run-time limits, durability and `Idempotency-Key` as for
+/// POST /v1/jobs.
 #[utoipa::path(post, path = "/v1/jobs/optimise", tag = "jobs",
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job")),
     request_body = OptimiseRequest,
     responses(
         (status = 202, description = "Accepted", body = JobAccepted,
@@ -48,29 +43,13 @@ fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request, or more combinations than allowed", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Job queue full; retry after Retry-After seconds", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Shutting down, or validation slots busy", body = Problem, content_type = "application/problem+json")))]
+        (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit_optimise(
     State(s): State<Arc<AppState>>,
-    ApiJson(req): ApiJson<OptimiseRequest>,
+    headers: HeaderMap,
+    ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
-    let Ok(permit) = s.eval_permits.clone().try_acquire_owned() else {
-        s.metrics.record_busy_rejection();
-        return Err(busy());
-    };
-    let st = s.clone();
-    let plan = s
-        .pool
-        .run(Some(permit), move || {
-            prepare_optimise(&req, &st.catalog, &st.limits)
-        })
-        .await
-        .map_err(|e| ApiError::internal(format!("validation failed unexpectedly: {e:?}")))??;
-    // The error is stored as the job's problem document; its size does not matter here.
-    #[allow(clippy::result_large_err)]
-    let work = move |ctl: &crate::jobs::Ctl| -> Result<JobResult, Problem> {
-        to_json(&run_optimise(&plan, ctl))
-    };
-    enqueue(&s, work)
+    submit_kind(s, JobKind::Optimise, &headers, body).await
 }
 
 /// Submit a batch: many schemes (e.g. every street of a district) in one job.
@@ -83,6 +62,7 @@ pub async fn submit_optimise(
 /// (`ROADLUX_MAX_OPTIMISE_COMBINATIONS`), else 422 naming `items`. Progress = items done / items.
 /// GET /v1/jobs/{id}?offset=&limit= pages the items of the result.
 #[utoipa::path(post, path = "/v1/jobs/batch", tag = "jobs",
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job")),
     request_body = BatchRequest,
     responses(
         (status = 202, description = "Accepted", body = JobAccepted,
@@ -91,26 +71,11 @@ pub async fn submit_optimise(
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "No items, too many items or combinations", body = Problem, content_type = "application/problem+json"),
         (status = 429, description = "Job queue full; retry after Retry-After seconds", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "Shutting down, or validation slots busy", body = Problem, content_type = "application/problem+json")))]
+        (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit_batch(
     State(s): State<Arc<AppState>>,
-    ApiJson(req): ApiJson<BatchRequest>,
+    headers: HeaderMap,
+    ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
-    let Ok(permit) = s.eval_permits.clone().try_acquire_owned() else {
-        s.metrics.record_busy_rejection();
-        return Err(busy());
-    };
-    let st = s.clone();
-    let batch = s
-        .pool
-        .run(Some(permit), move || {
-            prepare_batch(&req, &st.catalog, &st.limits)
-        })
-        .await
-        .map_err(|e| ApiError::internal(format!("validation failed unexpectedly: {e:?}")))??;
-    #[allow(clippy::result_large_err)]
-    let work = move |ctl: &crate::jobs::Ctl| -> Result<JobResult, Problem> {
-        to_json(&run_batch(&batch, ctl))
-    };
-    enqueue(&s, work)
+    submit_kind(s, JobKind::Batch, &headers, body).await
 }

@@ -15,6 +15,7 @@ use crate::api::error::{ApiError, Problem};
 use crate::api::extract::{RawBody, decode_text, parse_json};
 use crate::api::service::StoredPhotometry;
 use crate::api::store::content_id;
+use crate::persist::BlobKind;
 use crate::photometry::{self, ParseOptions};
 
 /// Options of a raw-text upload.
@@ -114,6 +115,7 @@ pub async fn upload(
         return Ok(answer(StatusCode::OK, &found.summary));
     }
     let id2 = id.clone();
+    let blob = crate::api::durable::photometry_blob(&text, &opts);
     let parsed = s
         .pool
         .run(None, move || {
@@ -126,6 +128,7 @@ pub async fn upload(
         .map_err(|e| ApiError::internal(format!("the photometry reader failed: {e:?}")))?;
     match parsed {
         Ok((p, sm)) => {
+            persist(&s, BlobKind::Photometry, &id, blob).await?;
             let ins = s.catalog.photometry.insert(id, size, || StoredPhotometry {
                 photometry: Arc::new(p),
                 summary: sm,
@@ -142,6 +145,26 @@ pub async fn upload(
             report_errors(&f.report, ""),
         )
         .kind("invalid-photometry")),
+    }
+}
+
+/// Writes an upload to the durable store before it is acknowledged (503 when it cannot be).
+pub(crate) async fn persist(
+    s: &Arc<AppState>,
+    kind: BlobKind,
+    id: &str,
+    blob: Vec<u8>,
+) -> Result<(), ApiError> {
+    if s.catalog.durable.is_none() {
+        return Ok(());
+    }
+    let (st, id) = (s.clone(), id.to_string());
+    match tokio::task::spawn_blocking(move || st.catalog.persist(kind, &id, &blob)).await {
+        Ok(Ok(())) => Ok(()),
+        r => {
+            tracing::error!(result = ?r.map(|_| ()), "could not store an upload");
+            Err(crate::api::routes::jobs::store_unavailable())
+        }
     }
 }
 
@@ -163,9 +186,11 @@ pub async fn get_one(
     State(s): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Json<PhotometrySummary>, ApiError> {
-    s.catalog
-        .photometry
-        .get(&id)
+    let (st, id2) = (s.clone(), id.clone());
+    tokio::task::spawn_blocking(move || st.catalog.photometry_entry(&id2))
+        .await
+        .ok()
+        .flatten()
         .map(|p| Json(p.summary.clone()))
         .ok_or_else(|| {
             ApiError::not_found(

@@ -15,6 +15,7 @@ use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::{RawBody, decode_text};
 use crate::api::service::StoredSurface;
 use crate::api::store::content_id;
+use crate::persist::BlobKind;
 use crate::surface;
 
 /// The built-in tables.
@@ -48,7 +49,12 @@ pub async fn get_one(
     if let Some(t) = surface::builtin(&name) {
         return Ok(Json(table(&t, None)));
     }
-    if let Some(u) = s.catalog.surfaces.get(&name) {
+    let (st, n2) = (s.clone(), name.clone());
+    let found = tokio::task::spawn_blocking(move || st.catalog.surface_entry(&n2))
+        .await
+        .ok()
+        .flatten();
+    if let Some(u) = found {
         return Ok(Json(table(&u.table, Some(name))));
     }
     Err(ApiError::not_found(
@@ -93,6 +99,7 @@ pub async fn upload(
         return Ok(answer(StatusCode::OK, table(&u.table, Some(id))));
     }
     let text = decode_text(&bytes);
+    let blob = bytes.to_vec();
     let parsed = s
         .pool
         .run(None, move || surface::parse(&text))
@@ -100,6 +107,7 @@ pub async fn upload(
         .map_err(|e| ApiError::internal(format!("the r-table reader failed: {e:?}")))?;
     match parsed {
         Ok(t) => {
+            super::photometry::persist(&s, BlobKind::Surface, &id, blob).await?;
             let ins = s
                 .catalog
                 .surfaces

@@ -26,7 +26,7 @@ pub struct Health {
 #[derive(Serialize, Deserialize, ToSchema)]
 #[schema(example = json!({"status": "ready", "pool_threads": 2, "jobs_active": 0, "job_queue_len": 64}))]
 pub struct Readiness {
-    /// `ready`, or `shutting-down` (then the status code is 503).
+    /// `ready`, `shutting-down` or `store-unavailable` (then the status code is 503).
     pub status: String,
     /// Threads of the calculation pool.
     pub pool_threads: usize,
@@ -46,16 +46,30 @@ pub async fn healthz() -> Json<Health> {
     })
 }
 
-/// Readiness probe: 503 once shutdown has begun.
+/// Readiness probe: 503 once shutdown has begun or when the store does not answer.
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
         (status = 200, description = "Accepting work", body = Readiness),
-        (status = 503, description = "Shutting down", body = Readiness)))]
+        (status = 503, description = "Shutting down, or the store does not answer", body = Readiness)))]
 pub async fn readyz(State(s): State<Arc<AppState>>) -> Response {
     let c = s.jobs.store.counts();
-    let ready = s.ready.load(Ordering::SeqCst);
+    let store_ok = match s.catalog.durable.clone() {
+        Some(d) => matches!(
+            tokio::task::spawn_blocking(move || d.ping()).await,
+            Ok(Ok(()))
+        ),
+        None => true,
+    };
+    let ready = s.ready.load(Ordering::SeqCst) && store_ok;
     let body = Readiness {
-        status: if ready { "ready" } else { "shutting-down" }.into(),
+        status: if !store_ok {
+            "store-unavailable"
+        } else if ready {
+            "ready"
+        } else {
+            "shutting-down"
+        }
+        .into(),
         pool_threads: s.pool.threads(),
         jobs_active: c.queued + c.running,
         job_queue_len: s.limits.job_queue_len,

@@ -1,7 +1,7 @@
 # roadlux: a static musl binary on an empty base image.
 #
 #   docker build -t roadlux .
-#   docker run --rm -p 127.0.0.1:8080:8080 roadlux
+#   docker run --rm -p 127.0.0.1:8080:8080 -v roadlux-data:/data roadlux
 #
 # Stage 1 builds the binary; the runtime stage holds nothing but that binary (no shell, no
 # libc), runs as an unprivileged user and uses the binary itself as its health check.
@@ -16,12 +16,17 @@ RUN apt-get update \
     && rustup target add x86_64-unknown-linux-musl
 COPY . .
 RUN cargo build --release --locked --target x86_64-unknown-linux-musl --bin roadlux \
-    && install -D -m 0755 target/x86_64-unknown-linux-musl/release/roadlux /out/roadlux
+    && install -D -m 0755 target/x86_64-unknown-linux-musl/release/roadlux /out/roadlux \
+    && install -d -m 0700 -o 65534 -g 65534 /out/data
 
 FROM scratch
 COPY --from=build /out/roadlux /roadlux
+# the durable store (SQLite); a new volume takes this directory's owner (the user below)
+COPY --from=build --chown=65534:65534 /out/data /data
 ENV ROADLUX_ADDR=0.0.0.0:8080 \
-    ROADLUX_LOG_FORMAT=json
+    ROADLUX_LOG_FORMAT=json \
+    ROADLUX_DATA_DIR=/data
+VOLUME ["/data"]
 EXPOSE 8080
 USER 65534:65534
 HEALTHCHECK --interval=30s --timeout=5s --start-period=5s --retries=3 CMD ["/roadlux", "healthcheck"]

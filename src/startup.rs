@@ -140,7 +140,11 @@ pub async fn shutdown_signal() {
 
 /// Binds `addr`, prints the actual address (port 0 picks one) on stdout, serves until a signal.
 pub async fn run(config: ServeConfig) -> Result<(), String> {
-    let durable = config.store.open()?;
+    // Opening may block on the network (PostgreSQL): off the runtime's threads.
+    let store = config.store.clone();
+    let durable = tokio::task::spawn_blocking(move || store.open())
+        .await
+        .map_err(|e| e.to_string())??;
     let mut state = AppState::with_store(config.limits.clone(), durable)?;
     state.allowed_hosts = config.host_allow_list();
     let state = Arc::new(state);

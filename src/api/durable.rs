@@ -48,8 +48,23 @@ impl Recorder<crate::api::JobResult, Problem> for DurableRecorder {
     ) {
         let err = error.and_then(|p| serde_json::to_vec(&p).ok());
         let res = result.as_deref().map(str::as_bytes);
-        if let Err(e) = self.0.finish_job(id, status, at, res, err.as_deref()) {
-            tracing::error!(job = %id, error = %e, "could not record the job's end");
+        // The store may be away for a while (a database restart): retry with back-off,
+        // 0.25 s doubling to 8 s, about two minutes in all; then the job runs again at the
+        // next start of a process on this store.
+        let mut wait = std::time::Duration::from_millis(250);
+        for attempt in 1.. {
+            match self.0.finish_job(id, status, at, res, err.as_deref()) {
+                Ok(()) => return,
+                Err(e) if attempt >= 20 => {
+                    tracing::error!(job = %id, error = %e, "could not record the job's end");
+                    return;
+                }
+                Err(e) => {
+                    tracing::warn!(job = %id, error = %e, attempt, "recording the job's end; retrying");
+                    std::thread::sleep(wait);
+                    wait = (wait * 2).min(std::time::Duration::from_secs(8));
+                }
+            }
         }
     }
 }
@@ -93,36 +108,50 @@ impl Catalog {
     /// An uploaded photometry file: from the in-process LRU, else read back from the durable
     /// store (and cached). Blocking: call on a pool or blocking thread.
     pub fn photometry_entry(&self, id: &str) -> Option<Arc<StoredPhotometry>> {
+        self.photometry_lookup(id).ok().flatten()
+    }
+
+    /// As [`Catalog::photometry_entry`], telling a store that does not answer from an
+    /// unknown id.
+    pub fn photometry_lookup(&self, id: &str) -> Result<Option<Arc<StoredPhotometry>>, StoreError> {
         if let Some(p) = self.photometry.get(id) {
-            return Some(p);
+            return Ok(Some(p));
         }
-        let blob = self
-            .durable
-            .as_ref()?
-            .get_blob(BlobKind::Photometry, id)
-            .ok()??;
-        let (p, size) = read_photometry(id, &blob)?;
-        Some(self.photometry.insert(id.to_string(), size, || p).value)
+        let Some(d) = self.durable.as_ref() else {
+            return Ok(None);
+        };
+        let Some(blob) = d.get_blob(BlobKind::Photometry, id)? else {
+            return Ok(None);
+        };
+        Ok(read_photometry(id, &blob)
+            .map(|(p, size)| self.photometry.insert(id.to_string(), size, || p).value))
     }
 
     /// An uploaded r-table, as [`Catalog::photometry_entry`].
     pub fn surface_entry(&self, id: &str) -> Option<Arc<StoredSurface>> {
+        self.surface_lookup(id).ok().flatten()
+    }
+
+    /// As [`Catalog::photometry_lookup`], for r-tables.
+    pub fn surface_lookup(&self, id: &str) -> Result<Option<Arc<StoredSurface>>, StoreError> {
         if let Some(s) = self.surfaces.get(id) {
-            return Some(s);
+            return Ok(Some(s));
         }
-        let blob = self
-            .durable
-            .as_ref()?
-            .get_blob(BlobKind::Surface, id)
-            .ok()??;
-        let t = surface::parse(&crate::api::extract::decode_text(&blob)).ok()?;
-        Some(
-            self.surfaces
-                .insert(id.to_string(), blob.len(), || StoredSurface {
-                    table: Arc::new(t),
-                })
-                .value,
-        )
+        let Some(d) = self.durable.as_ref() else {
+            return Ok(None);
+        };
+        let Some(blob) = d.get_blob(BlobKind::Surface, id)? else {
+            return Ok(None);
+        };
+        Ok(surface::parse(&crate::api::extract::decode_text(&blob))
+            .ok()
+            .map(|t| {
+                self.surfaces
+                    .insert(id.to_string(), blob.len(), || StoredSurface {
+                        table: Arc::new(t),
+                    })
+                    .value
+            }))
     }
 
     /// Writes an upload to the durable store (nothing without one). Blocking.
@@ -149,6 +178,8 @@ impl Catalog {
 pub struct Recording<'a> {
     pub catalog: &'a Catalog,
     pub seen: Mutex<Vec<(BlobKind, String)>>,
+    /// Set when the store did not answer a look-up (then "unknown id" is not the answer).
+    pub store_failed: std::sync::atomic::AtomicBool,
 }
 
 impl<'a> Recording<'a> {
@@ -156,6 +187,7 @@ impl<'a> Recording<'a> {
         Recording {
             catalog,
             seen: Mutex::new(Vec::new()),
+            store_failed: std::sync::atomic::AtomicBool::new(false),
         }
     }
 
@@ -166,6 +198,19 @@ impl<'a> Recording<'a> {
         }
     }
 
+    fn failed<T>(&self, r: Result<Option<T>, StoreError>) -> Option<T> {
+        r.unwrap_or_else(|e| {
+            tracing::warn!(error = %e, "the store did not answer a look-up");
+            self.store_failed
+                .store(true, std::sync::atomic::Ordering::Relaxed);
+            None
+        })
+    }
+
+    pub fn store_failed(&self) -> bool {
+        self.store_failed.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
     pub fn into_refs(self) -> Vec<(BlobKind, String)> {
         self.seen.into_inner().unwrap_or_else(|p| p.into_inner())
     }
@@ -173,16 +218,18 @@ impl<'a> Recording<'a> {
 
 impl Resolver for Recording<'_> {
     fn photometry(&self, id: &str) -> Option<Arc<Photometry>> {
-        let p = self.catalog.photometry(id)?;
+        let p = self.failed(self.catalog.photometry_lookup(id))?;
         self.note(BlobKind::Photometry, id);
-        Some(p)
+        Some(p.photometry.clone())
     }
 
     fn surface(&self, name: &str) -> Option<Surface> {
-        if surface::builtin(name).is_none() && self.catalog.surface_entry(name).is_some() {
-            self.note(BlobKind::Surface, name);
+        if let Some(t) = surface::builtin(name) {
+            return Some(Surface::Table(t));
         }
-        self.catalog.surface(name)
+        let s = self.failed(self.catalog.surface_lookup(name))?;
+        self.note(BlobKind::Surface, name);
+        Some(Surface::Table(s.table.clone()))
     }
 }
 

@@ -6,10 +6,12 @@
 //! - `memory` (`ROADLUX_STORE=memory`): nothing is written; the in-process stores
 //!   (`api::store::LruStore`, `jobs::JobStore`) are all there is, and a restart forgets;
 //! - `sqlite` (the default): one SQLite file in `ROADLUX_DATA_DIR`, written through by those
-//!   in-process stores, read back at start-up and on a cache miss.
+//!   in-process stores, read back at start-up and on a cache miss;
+//! - `postgres` (`ROADLUX_DATABASE_URL=postgres://…`): the same tables in PostgreSQL.
 //!
 //! Every method is synchronous (SQLite is); callers on tokio use `spawn_blocking`.
 
+pub mod postgres;
 pub mod sqlite;
 
 use std::path::PathBuf;
@@ -139,7 +141,7 @@ pub trait Durable: Send + Sync {
     fn load_jobs(&self) -> Result<Vec<JobRecord>, StoreError>;
     /// Cheap check that the store answers (`/readyz`).
     fn ping(&self) -> Result<(), StoreError>;
-    /// Backend name for logs and `/readyz`.
+    /// Backend name for logs.
     fn name(&self) -> &'static str;
 }
 
@@ -164,6 +166,9 @@ pub struct StoreConfig {
     /// Directory of the SQLite store (created if missing).
     #[arg(long, env = "ROADLUX_DATA_DIR", default_value = DEFAULT_DATA_DIR)]
     pub data_dir: PathBuf,
+    /// PostgreSQL instead of SQLite: `postgres://USER:PASSWORD@HOST:PORT/DB` (no TLS).
+    #[arg(long, env = "ROADLUX_DATABASE_URL", hide_env_values = true)]
+    pub database_url: Option<String>,
 }
 
 impl Default for StoreConfig {
@@ -171,6 +176,7 @@ impl Default for StoreConfig {
         StoreConfig {
             kind: StoreKind::Sqlite,
             data_dir: PathBuf::from(DEFAULT_DATA_DIR),
+            database_url: None,
         }
     }
 }
@@ -178,6 +184,12 @@ impl Default for StoreConfig {
 impl StoreConfig {
     /// Opens the configured store (running migrations); `None` for `memory`.
     pub fn open(&self) -> Result<Option<Arc<dyn Durable>>, String> {
+        if let Some(url) = self.database_url.as_deref().filter(|u| !u.is_empty()) {
+            let config = postgres::parse_url(url)?;
+            let s = postgres::Postgres::open(config)
+                .map_err(|e| format!("cannot open the PostgreSQL store: {e}"))?;
+            return Ok(Some(Arc::new(s)));
+        }
         match self.kind {
             StoreKind::Memory => Ok(None),
             StoreKind::Sqlite => {

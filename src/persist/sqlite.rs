@@ -56,7 +56,7 @@ fn err(e: rusqlite::Error) -> StoreError {
     StoreError(format!("sqlite: {e}"))
 }
 
-fn status_str(s: JobStatus) -> &'static str {
+pub(crate) fn status_str(s: JobStatus) -> &'static str {
     match s {
         JobStatus::Queued => "queued",
         JobStatus::Running => "running",
@@ -66,7 +66,7 @@ fn status_str(s: JobStatus) -> &'static str {
     }
 }
 
-fn parse_status(s: &str) -> Option<JobStatus> {
+pub(crate) fn parse_status(s: &str) -> Option<JobStatus> {
     Some(match s {
         "queued" => JobStatus::Queued,
         "running" => JobStatus::Running,
@@ -77,7 +77,7 @@ fn parse_status(s: &str) -> Option<JobStatus> {
     })
 }
 
-fn blob_kind(s: &str) -> Option<BlobKind> {
+pub(crate) fn blob_kind(s: &str) -> Option<BlobKind> {
     match s {
         "photometry" => Some(BlobKind::Photometry),
         "surface" => Some(BlobKind::Surface),

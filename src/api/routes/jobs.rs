@@ -91,9 +91,19 @@ pub fn prepare_job(
     req: JobRequest,
 ) -> Result<(Work, Vec<(BlobKind, String)>), ApiError> {
     let rec = Recording::new(&s.catalog);
+    let work = prepare_work(s, req, &rec);
+    if rec.store_failed() {
+        return Err(store_unavailable());
+    }
+    Ok((work?, rec.into_refs()))
+}
+
+// The work's error is stored as the job's problem document; its size does not matter here.
+#[allow(clippy::result_large_err)]
+fn prepare_work(s: &Arc<AppState>, req: JobRequest, rec: &Recording) -> Result<Work, ApiError> {
     let work: Work = match req {
         JobRequest::Evaluate(req) => {
-            let prepared = service::prepare(&req, &rec, &s.limits).map_err(|errors| {
+            let prepared = service::prepare(&req, rec, &s.limits).map_err(|errors| {
                 s.metrics.record_evaluation(EvalOutcome::Invalid);
                 ApiError::invalid("The scheme is not valid", errors)
             })?;
@@ -101,15 +111,15 @@ pub fn prepare_job(
             Box::new(move |ctl: &Ctl| evaluate_work(&st, &prepared, ctl))
         }
         JobRequest::Optimise(req) => {
-            let plan = prepare_optimise(&req, &rec, &s.limits)?;
+            let plan = prepare_optimise(&req, rec, &s.limits)?;
             Box::new(move |ctl: &Ctl| to_json(&run_optimise(&plan, ctl)))
         }
         JobRequest::Batch(req) => {
-            let batch = prepare_batch(&req, &rec, &s.limits)?;
+            let batch = prepare_batch(&req, rec, &s.limits)?;
             Box::new(move |ctl: &Ctl| to_json(&run_batch(&batch, ctl)))
         }
     };
-    Ok((work, rec.into_refs()))
+    Ok(work)
 }
 
 // The error is stored as the job's problem document; its size does not matter here.

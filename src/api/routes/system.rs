@@ -26,7 +26,7 @@ pub struct Health {
 #[derive(Serialize, Deserialize, ToSchema)]
 #[schema(example = json!({"status": "ready", "pool_threads": 2, "jobs_active": 0, "job_queue_len": 64}))]
 pub struct Readiness {
-    /// `ready`, `shutting-down` or `store-unavailable` (then the status code is 503).
+    /// `ready`, or `shutting-down` (then the status code is 503).
     pub status: String,
     /// Threads of the calculation pool.
     pub pool_threads: usize,
@@ -50,26 +50,22 @@ pub async fn healthz() -> Json<Health> {
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
         (status = 200, description = "Accepting work", body = Readiness),
-        (status = 503, description = "Shutting down, or the store does not answer", body = Readiness)))]
+        (status = 503, description = "Shutting down (Readiness), or the store does not answer (problem+json `store-unavailable`)", body = Readiness)))]
 pub async fn readyz(State(s): State<Arc<AppState>>) -> Response {
     let c = s.jobs.store.counts();
-    let store_ok = match s.catalog.durable.clone() {
-        Some(d) => matches!(
-            tokio::task::spawn_blocking(move || d.ping()).await,
-            Ok(Ok(()))
-        ),
-        None => true,
-    };
-    let ready = s.ready.load(Ordering::SeqCst) && store_ok;
-    let body = Readiness {
-        status: if !store_ok {
-            "store-unavailable"
-        } else if ready {
-            "ready"
-        } else {
-            "shutting-down"
+    if let Some(d) = s.catalog.durable.clone() {
+        let name = d.name();
+        let ping = tokio::task::spawn_blocking(move || d.ping()).await;
+        if !matches!(ping, Ok(Ok(()))) {
+            let mut e = crate::api::routes::jobs::store_unavailable();
+            e.problem.detail =
+                format!("the {name} store does not answer; no work is accepted until it does");
+            return e.into_response();
         }
-        .into(),
+    }
+    let ready = s.ready.load(Ordering::SeqCst);
+    let body = Readiness {
+        status: if ready { "ready" } else { "shutting-down" }.into(),
         pool_threads: s.pool.threads(),
         jobs_active: c.queued + c.running,
         job_queue_len: s.limits.job_queue_len,

@@ -140,6 +140,8 @@ pub async fn shutdown_signal() {
 
 /// Binds `addr`, prints the actual address (port 0 picks one) on stdout, serves until a signal.
 pub async fn run(config: ServeConfig) -> Result<(), String> {
+    // Bad limits are refused before the store is opened (or a data directory made).
+    config.limits.check()?;
     // Opening may block on the network (PostgreSQL): off the runtime's threads.
     let store = config.store.clone();
     let durable = tokio::task::spawn_blocking(move || store.open())

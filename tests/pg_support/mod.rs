@@ -77,12 +77,11 @@ impl Cluster {
     }
 }
 
-impl Drop for Pg {
+impl Drop for Cluster {
+    // Also when a test panics half-way through its set-up: no cluster outlives its test.
     fn drop(&mut self) {
-        if let Some(c) = &self.cluster {
-            c.stop();
-            let _ = std::fs::remove_dir_all(&c.dir);
-        }
+        self.stop();
+        let _ = std::fs::remove_dir_all(&self.dir);
     }
 }
 
@@ -158,8 +157,7 @@ fn throwaway(bin: PathBuf, tag: &str) -> Option<Cluster> {
     };
     let d = c.dir.to_str()?;
     if !run(&c, "initdb", &["-D", d, "-A", "trust", "-U", "postgres"]) || !c.start() {
-        let _ = std::fs::remove_dir_all(&c.dir);
-        return None;
+        return None; // dropping `c` stops and removes it
     }
     Some(c)
 }
@@ -212,7 +210,7 @@ pub fn database(tag: &str) -> Option<Pg> {
             cluster: Some(c),
         }),
         Err(e) => {
-            c.stop();
+            drop(c);
             skip(&format!("the throwaway cluster did not answer: {e}"))
         }
     }

@@ -12,6 +12,7 @@ pub mod config;
 pub mod fit;
 pub mod jobs;
 pub mod optimise;
+pub mod persist;
 pub mod photometry;
 pub mod radiance;
 pub mod scheme;

@@ -46,13 +46,23 @@ pub async fn healthz() -> Json<Health> {
     })
 }
 
-/// Readiness probe: 503 once shutdown has begun.
+/// Readiness probe: 503 once shutdown has begun or when the store does not answer.
 #[utoipa::path(get, path = "/readyz", tag = "system",
     responses(
         (status = 200, description = "Accepting work", body = Readiness),
-        (status = 503, description = "Shutting down", body = Readiness)))]
+        (status = 503, description = "Shutting down (Readiness), or the store does not answer (problem+json `store-unavailable`)", body = Readiness)))]
 pub async fn readyz(State(s): State<Arc<AppState>>) -> Response {
     let c = s.jobs.store.counts();
+    if let Some(d) = s.catalog.durable.clone() {
+        let name = d.name();
+        let ping = tokio::task::spawn_blocking(move || d.ping()).await;
+        if !matches!(ping, Ok(Ok(()))) {
+            let mut e = crate::api::routes::jobs::store_unavailable();
+            e.problem.detail =
+                format!("the {name} store does not answer; no work is accepted until it does");
+            return e.into_response();
+        }
+    }
     let ready = s.ready.load(Ordering::SeqCst);
     let body = Readiness {
         status: if ready { "ready" } else { "shutting-down" }.into(),

@@ -406,3 +406,81 @@ async fn foreign_host_headers_are_refused_on_loopback() {
         .unwrap();
     assert_eq!(r.status(), 200);
 }
+
+/// Statuses the committed OpenAPI document lists for `method path`.
+fn documented(method: &str, path: &str) -> BTreeSet<String> {
+    let text = std::fs::read_to_string(repo_file("openapi/openapi.json")).unwrap();
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    doc["paths"][path][method]["responses"]
+        .as_object()
+        .unwrap_or_else(|| panic!("{method} {path} not in the document"))
+        .keys()
+        .cloned()
+        .collect()
+}
+
+#[tokio::test]
+async fn bad_query_parameters_are_documented_422s_naming_the_parameter() {
+    let s = Server::start();
+    for q in [
+        "tilt_angle=null",
+        "tilt_angle=inf",
+        "tilt_angle=1e308",
+        "colour=red",
+    ] {
+        let r = s
+            .post(&format!("/v1/photometry?{q}"))
+            .header("content-type", "text/plain")
+            .body("IESNA:LM-63-2002\n")
+            .send()
+            .await
+            .unwrap();
+        let p = problem(r, 422).await;
+        let name = q.split('=').next().unwrap();
+        assert_eq!(error_paths(&p), [name], "{q}: {p}");
+    }
+    assert!(documented("post", "/v1/photometry").contains("422"));
+    let id = "00000000-0000-0000-0000-000000000000";
+    for q in ["limit=0", "limit=1001", "offset=-1", "x-unknown=42"] {
+        let r = s.get(&format!("/v1/jobs/{id}?{q}")).send().await.unwrap();
+        let p = problem(r, 422).await;
+        assert_eq!(error_paths(&p), [q.split('=').next().unwrap()], "{q}: {p}");
+    }
+    assert!(documented("get", "/v1/jobs/{id}").contains("422"));
+    still_serves(&s).await;
+}
+
+#[test]
+fn layer_statuses_and_bounds_are_in_the_document() {
+    for (m, p) in [
+        ("get", "/healthz"),
+        ("get", "/v1/jobs/{id}"),
+        ("post", "/v1/evaluate"),
+    ] {
+        let d = documented(m, p);
+        assert!(d.contains("408") && d.contains("421"), "{m} {p}: {d:?}");
+    }
+    for (m, p) in [("post", "/v1/evaluate"), ("post", "/v1/jobs/batch")] {
+        let d = documented(m, p);
+        assert!(d.contains("413") && d.contains("415"), "{m} {p}: {d:?}");
+    }
+    let text = std::fs::read_to_string(repo_file("openapi/openapi.json")).unwrap();
+    let doc: Value = serde_json::from_str(&text).unwrap();
+    let row = &doc["components"]["schemas"]["RowDto"]["properties"];
+    let bound = |f: &str, b: &str| row[f][b].as_f64();
+    assert_eq!(bound("flux_factor", "maximum"), Some(100.0));
+    assert_eq!(bound("maintenance_factor", "minimum"), Some(0.01));
+    assert_eq!(bound("power_w", "maximum"), Some(100_000.0));
+    assert_eq!(bound("x_offset", "minimum"), Some(-100_000.0));
+    let params = doc["paths"]["/v1/jobs/{id}"]["get"]["parameters"]
+        .as_array()
+        .unwrap();
+    let limit = params.iter().find(|p| p["name"] == "limit").unwrap();
+    assert_eq!(
+        (
+            limit["schema"]["minimum"].as_f64(),
+            limit["schema"]["maximum"].as_f64()
+        ),
+        (Some(1.0), Some(1000.0))
+    );
+}

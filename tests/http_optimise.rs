@@ -254,10 +254,25 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
     let items = json!({"items": [
         {"name": "main street", "kind": "evaluate", "scheme": good},
         {"name": "bad width", "kind": "evaluate", "scheme": bad_width},
-        {"name": "wrong type", "kind": "evaluate", "scheme": {"profile": "road"}},
         {"name": "district optimisation", "kind": "optimise", "optimise": small},
         {"kind": "evaluate"}
     ]});
+    // An item that does not match the item schema (a wrong type, an unknown property) makes
+    // the body invalid against its schema: the whole batch is refused, naming the item.
+    for (bad, path) in [
+        (
+            json!({"kind": "evaluate", "scheme": {"profile": "road"}}),
+            "items[1].scheme.profile",
+        ),
+        (json!({"kind": "evaluate", "schemes": {}}), "items[1]"),
+    ] {
+        let body = json!({"items": [items["items"][0].clone(), bad]});
+        let r = s.post_json("/v1/jobs/batch", &body).send().await.unwrap();
+        assert_eq!(r.status(), 422);
+        let p: Value = r.json().await.unwrap();
+        let paths = error_paths(&p);
+        assert!(paths.iter().any(|q| q.starts_with(path)), "{path}: {p}");
+    }
     let id = submit(&s, "/v1/jobs/batch", &items).await;
     let done = wait_job(&s, &id, Duration::from_secs(60), |st| {
         st == "done" || st == "failed"
@@ -266,10 +281,10 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
     assert_eq!(done["status"], "done", "{done}");
     let r = &done["result"];
     assert_eq!(r["kind"], "batch");
-    assert_eq!((r["total"].as_u64(), r["ok"].as_u64()), (Some(5), Some(2)));
+    assert_eq!((r["total"].as_u64(), r["ok"].as_u64()), (Some(4), Some(2)));
     let it = r["items"].as_array().unwrap();
     let status: Vec<&str> = it.iter().map(|i| i["status"].as_str().unwrap()).collect();
-    assert_eq!(status, ["ok", "invalid", "invalid", "ok", "invalid"]);
+    assert_eq!(status, ["ok", "invalid", "ok", "invalid"]);
     for (i, x) in it.iter().enumerate() {
         assert_eq!(x["index"], i);
     }
@@ -290,9 +305,8 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
         error_paths(&it[1]["problem"]),
         ["items[1].scheme.profile[1].width"]
     );
-    assert_eq!(error_paths(&it[2]["problem"]), ["items[2].scheme.profile"]);
-    assert_eq!(error_paths(&it[4]["problem"]), ["items[4].scheme"]);
-    let o = &it[3]["result"];
+    assert_eq!(error_paths(&it[3]["problem"]), ["items[3].scheme"]);
+    let o = &it[2]["result"];
     assert_eq!(
         (o["kind"].as_str(), o["total"].as_u64()),
         (Some("optimise"), Some(4))
@@ -314,7 +328,7 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
         (pi[0]["index"].as_u64(), pi[1]["index"].as_u64()),
         (Some(1), Some(2))
     );
-    assert_eq!(page["result"]["page"]["total"], 5);
+    assert_eq!(page["result"]["page"]["total"], 4);
     let p = problem(
         s.get(&format!("/v1/jobs/{id}?limit=0"))
             .send()

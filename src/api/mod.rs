@@ -5,6 +5,7 @@ pub mod cli;
 pub mod dto;
 pub mod error;
 pub mod extract;
+pub mod finite;
 pub mod hygiene;
 pub mod metrics;
 pub mod middleware;
@@ -115,12 +116,15 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
 
 /// The OpenAPI document (also committed as openapi/openapi.json).
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    api_router().split_for_parts().1
+    let mut doc = api_router().split_for_parts().1;
+    openapi::add_layer_responses(&mut doc);
+    doc
 }
 
 /// The complete router (API + /openapi.json + /docs), without the outer layers.
 pub fn router(state: Arc<AppState>) -> Router {
-    let (r, doc) = api_router().split_for_parts();
+    let (r, mut doc) = api_router().split_for_parts();
+    openapi::add_layer_responses(&mut doc);
     r.merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
         .with_state(state)
 }

@@ -32,3 +32,71 @@ pub struct BaseDoc;
 pub fn base() -> utoipa::openapi::OpenApi {
     BaseDoc::openapi()
 }
+
+use utoipa::openapi::path::Operation;
+use utoipa::openapi::{ContentBuilder, Ref, RefOr, ResponseBuilder};
+
+/// Answers that layers (not handlers) can give, added to every operation that can get them
+/// so that the document lists every status a route can return:
+/// 408 (request time limit, `TimeoutLayer`) and 421 (Host allow-list) on every route, 400 and
+/// 413 on every route with a body, 415 on the routes whose body must be JSON.
+pub fn add_layer_responses(doc: &mut utoipa::openapi::OpenApi) {
+    for item in doc.paths.paths.values_mut() {
+        let ops = [
+            item.get.as_mut(),
+            item.put.as_mut(),
+            item.post.as_mut(),
+            item.delete.as_mut(),
+            item.patch.as_mut(),
+        ];
+        for op in ops.into_iter().flatten() {
+            add_to(op);
+        }
+    }
+}
+
+fn add_to(op: &mut Operation) {
+    let has_body = op.request_body.is_some();
+    let json_only = op.request_body.as_ref().is_some_and(|b| match b {
+        RefOr::T(b) => !b.content.is_empty() && b.content.keys().all(|k| k == "application/json"),
+        RefOr::Ref(_) => false,
+    });
+    let mut add = |code: &str, text: &str| {
+        op.responses
+            .responses
+            .entry(code.to_string())
+            .or_insert_with(|| problem_response(text));
+    };
+    add(
+        "408",
+        "Over the request time limit (ROADLUX_REQUEST_TIMEOUT_S)",
+    );
+    add(
+        "421",
+        "The Host header names no host this service answers for (ROADLUX_ALLOWED_HOSTS)",
+    );
+    if has_body {
+        add("400", "Malformed body");
+        add("413", "Body over the limit (ROADLUX_MAX_BODY_BYTES)");
+    }
+    if json_only {
+        add(
+            "415",
+            "Body is not JSON (Content-Type must be application/json)",
+        );
+    }
+}
+
+fn problem_response(description: &str) -> RefOr<utoipa::openapi::Response> {
+    RefOr::T(
+        ResponseBuilder::new()
+            .description(description)
+            .content(
+                super::error::PROBLEM_JSON,
+                ContentBuilder::new()
+                    .schema(Some(Ref::from_schema_name("Problem")))
+                    .build(),
+            )
+            .build(),
+    )
+}

@@ -87,6 +87,13 @@ pub fn run_optimise(plan: &Plan, ctl: &Ctl) -> OptimiseResultDto {
     outcome_dto(&o, plan.request.ranking.rank_by)
 }
 
+/// An item's result as JSON, or the 422 problem when it would hold a non-finite number.
+fn checked_value<T: serde::Serialize>(v: &T) -> Result<serde_json::Value, Box<Problem>> {
+    crate::api::finite::check(v).map_err(|n| crate::api::finite::problem(&n).problem)?;
+    serde_json::to_value(v)
+        .map_err(|e| ApiError::internal(format!("could not serialise: {e}")).problem)
+}
+
 enum ItemWork {
     Evaluate(Box<Prepared>),
     Optimise(Box<Plan>),
@@ -111,6 +118,28 @@ fn prefixed(mut es: Vec<FieldError>, prefix: &str) -> Vec<FieldError> {
 
 fn invalid_item(es: Vec<FieldError>) -> ItemWork {
     ItemWork::Invalid(ApiError::invalid("The batch item is not valid", es).problem)
+}
+
+/// Every item in its documented shape (`BatchItemDto`), or 422 naming each item that is not
+/// (unknown or mistyped properties): the schema of the body forbids them, so the whole batch is
+/// refused, as any other body that does not match its schema. Only the values inside a
+/// well-formed item are validated item by item.
+fn parse_items(req: &BatchRequest) -> Result<Vec<BatchItemDto>, ApiError> {
+    let mut items = Vec::with_capacity(req.items.len());
+    let mut errors = Vec::new();
+    for (i, v) in req.items.iter().enumerate() {
+        // Through the bytes, for the JSON paths of serde_path_to_error.
+        let bytes = serde_json::to_vec(v).unwrap_or_default();
+        match parse_json::<BatchItemDto>(&bytes) {
+            Ok(it) => items.push(it),
+            Err(e) => errors.extend(prefixed(e.problem.errors, &format!("items[{i}]."))),
+        }
+    }
+    if errors.is_empty() {
+        Ok(items)
+    } else {
+        Err(ApiError::invalid("The batch is not valid", errors))
+    }
 }
 
 /// Validates every item on its own (a malformed item becomes that item's problem); refuses
@@ -142,28 +171,12 @@ pub fn prepare_batch(
             format!("at most {} items", limits.max_batch_items),
         )]));
     }
-    let prepared: Vec<(Option<String>, ItemKindDto, ItemWork)> = req
-        .items
-        .par_iter()
+    let items = parse_items(req)?;
+    let prepared: Vec<(Option<String>, ItemKindDto, ItemWork)> = items
+        .into_par_iter()
         .enumerate()
-        .map(|(i, v)| {
+        .map(|(i, item)| {
             let prefix = format!("items[{i}].");
-            let bytes = serde_json::to_vec(v).unwrap_or_default();
-            let item: BatchItemDto = match parse_json(&bytes) {
-                Ok(it) => it,
-                Err(e) => {
-                    let kind = match v.get("kind").and_then(|k| k.as_str()) {
-                        Some("optimise") => ItemKindDto::Optimise,
-                        _ => ItemKindDto::Evaluate,
-                    };
-                    let name = v.get("name").and_then(|n| n.as_str()).map(String::from);
-                    return (
-                        name,
-                        kind,
-                        invalid_item(prefixed(e.problem.errors, &prefix)),
-                    );
-                }
-            };
             let work = match (item.kind, &item.scheme, &item.optimise) {
                 (ItemKindDto::Evaluate, Some(s), None) => match service::prepare(s, res, limits) {
                     Ok(mut p) => {
@@ -257,9 +270,16 @@ pub fn run_batch(b: &PreparedBatch, ctl: &Ctl) -> BatchResultDto {
                     ..base
                 },
                 ItemWork::Evaluate(p) => match service::run_with(p, &control) {
-                    Ok(r) => BatchItemResultDto {
-                        result: serde_json::to_value(&r).ok(),
-                        ..base
+                    Ok(r) => match checked_value(&r) {
+                        Ok(v) => BatchItemResultDto {
+                            result: Some(v),
+                            ..base
+                        },
+                        Err(p) => BatchItemResultDto {
+                            status: "invalid".into(),
+                            problem: Some(*p),
+                            ..base
+                        },
                     },
                     Err(EvalFailure::Cancelled) => BatchItemResultDto {
                         status: "cancelled".into(),
@@ -280,10 +300,17 @@ pub fn run_batch(b: &PreparedBatch, ctl: &Ctl) -> BatchResultDto {
                         Err(c) => (*c.partial, true),
                     };
                     let dto = outcome_dto(&o, plan.request.ranking.rank_by);
-                    BatchItemResultDto {
-                        status: if cancelled { "cancelled" } else { "ok" }.into(),
-                        result: serde_json::to_value(&dto).ok(),
-                        ..base
+                    match checked_value(&dto) {
+                        Ok(v) => BatchItemResultDto {
+                            status: if cancelled { "cancelled" } else { "ok" }.into(),
+                            result: Some(v),
+                            ..base
+                        },
+                        Err(p) => BatchItemResultDto {
+                            status: "invalid".into(),
+                            problem: Some(*p),
+                            ..base
+                        },
                     }
                 }
             };

@@ -163,6 +163,7 @@ pub struct StripDto {
     pub id: String,
     pub kind: StripKindDto,
     /// Width across the road, m (> 0, at most 1 000).
+    #[schema(exclusive_minimum = 0.0, maximum = 1000.0)]
     pub width: f64,
     /// Number of lanes (carriageways: ≥ 1; ignored for other strips).
     #[serde(default)]
@@ -182,6 +183,7 @@ pub struct StripDto {
     /// Measured Q0 of the actual surface, sr⁻¹ (0.001 … 10); the table is scaled by Q0 / Q0
     /// of the table.
     #[serde(default)]
+    #[schema(minimum = 0.001, maximum = 10.0)]
     pub q0: Option<f64>,
     /// Lighting class to check (`M3`, `C2`, `P4` …) in `standard`.
     #[serde(default)]
@@ -235,11 +237,14 @@ pub struct RowDto {
     pub y: f64,
     /// Position along the road of luminaire k = 0, m (default 0; within ±100 000 m).
     #[serde(default)]
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
     pub x_offset: f64,
     /// Spacing along the road, m (> 0, at most 100 000; luminaires in reach count against
     /// ROADLUX_MAX_LUMINAIRES).
+    #[schema(exclusive_minimum = 0.0, maximum = 100000.0)]
     pub spacing: f64,
     /// Light-centre height above the road, m (> 1.5, at most 1 000).
+    #[schema(exclusive_minimum = 1.5, maximum = 1000.0)]
     pub height: f64,
     /// Tilt in application, degrees, within ±90° (default 0): the luminaire turns about the
     /// horizontal axis perpendicular to its street side (the axis at C = street_side_c − 90°);
@@ -249,6 +254,7 @@ pub struct RowDto {
     /// Roll, degrees, within ±90° (default 0): after the tilt, the luminaire turns right-handed
     /// about its street-side axis; positive roll raises the C = street_side_c + 90° side.
     #[serde(default)]
+    #[schema(exclusive_minimum = -90.0, exclusive_maximum = 90.0)]
     pub roll: f64,
     /// Tilt during measurement, degrees (default: as stated in the photometry file).
     #[serde(default)]
@@ -267,12 +273,15 @@ pub struct RowDto {
     pub street_side_c: Option<f64>,
     /// Maintenance factor MF, 0.01 ≤ MF ≤ 1 (default 1).
     #[serde(default = "one")]
+    #[schema(minimum = 0.01, maximum = 1.0)]
     pub maintenance_factor: f64,
     /// Flux factor (dimming, lumen package): 0 (off) or 1e-6 … 100 (default 1).
     #[serde(default = "one")]
+    #[schema(minimum = 0.0, maximum = 100.0)]
     pub flux_factor: f64,
     /// System power per luminaire, W, 0 … 100 000 (default 0; used for energy indicators).
     #[serde(default)]
+    #[schema(minimum = 0.0, maximum = 100000.0)]
     pub power_w: f64,
     /// Only luminaires k = first..=last exist (default: the row runs on indefinitely).
     #[serde(default)]
@@ -348,10 +357,13 @@ pub struct ArrangementDto {
     pub photometry: PhotometryRefDto,
     /// Position along the road of luminaire k = 0, m (default 0).
     #[serde(default)]
+    #[schema(minimum = -100000.0, maximum = 100000.0)]
     pub x_offset: f64,
     /// Spacing along the road, m.
+    #[schema(exclusive_minimum = 0.0, maximum = 100000.0)]
     pub spacing: f64,
     /// Light-centre height, m.
+    #[schema(exclusive_minimum = 1.5, maximum = 1000.0)]
     pub height: f64,
     /// Tilt in application, degrees (default 0); positive raises each row's street side
     /// (each row tilts towards its own carriageway).
@@ -359,6 +371,7 @@ pub struct ArrangementDto {
     pub tilt: f64,
     /// Roll about each row's street-side axis, degrees (default 0).
     #[serde(default)]
+    #[schema(exclusive_minimum = -90.0, exclusive_maximum = 90.0)]
     pub roll: f64,
     #[serde(default)]
     pub tilt_during_measurement: Option<f64>,
@@ -369,10 +382,13 @@ pub struct ArrangementDto {
     #[serde(default)]
     pub street_side_c: Option<f64>,
     #[serde(default = "one")]
+    #[schema(minimum = 0.01, maximum = 1.0)]
     pub maintenance_factor: f64,
     #[serde(default = "one")]
+    #[schema(minimum = 0.0, maximum = 100.0)]
     pub flux_factor: f64,
     #[serde(default)]
+    #[schema(minimum = 0.0, maximum = 100000.0)]
     pub power_w: f64,
 }
 

@@ -11,6 +11,7 @@ use crate::api::dto::result::EvaluationResult;
 use crate::api::dto::scheme::SchemeRequest;
 use crate::api::error::{ApiError, Problem};
 use crate::api::extract::ApiJson;
+use crate::api::finite;
 use crate::api::metrics::EvalOutcome;
 use crate::api::service::{self, EvalFailure};
 use crate::jobs::{CancelOnDrop, Ctl, PoolError};
@@ -53,8 +54,13 @@ pub async fn evaluate(
                 Err(EvalFailure::Cancelled) => EvalOutcome::Cancelled,
             };
             st.metrics.record_evaluation(outcome);
-            // Serialise on the pool too: large grids make this measurable work.
-            r.map(|v| serde_json::to_vec(&v))
+            // Check and serialise on the pool too: large grids make this measurable work.
+            r.map(|v| match finite::check(&v) {
+                Ok(()) => serde_json::to_vec(&v).map_err(|e| {
+                    ApiError::internal(format!("could not serialise the result: {e}"))
+                }),
+                Err(n) => Err(finite::problem(&n)),
+            })
         })
         .await;
     match out {
@@ -66,9 +72,7 @@ pub async fn evaluate(
             );
             Ok(res)
         }
-        Ok(Ok(Err(e))) => Err(ApiError::internal(format!(
-            "could not serialise the result: {e}"
-        ))),
+        Ok(Ok(Err(e))) => Err(e),
         Ok(Err(EvalFailure::Invalid(errors))) => {
             Err(ApiError::invalid("The scheme is not valid", errors))
         }

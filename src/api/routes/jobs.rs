@@ -66,9 +66,7 @@ pub async fn submit(
         match r {
             Ok(v) => {
                 st.metrics.record_evaluation(EvalOutcome::Ok);
-                serde_json::to_value(&v).map(Arc::new).map_err(|e| {
-                    *ApiError::internal(format!("could not serialise the result: {e}")).problem
-                })
+                crate::api::routes::optimise::to_json(&v)
             }
             Err(EvalFailure::Cancelled) => {
                 st.metrics.record_evaluation(EvalOutcome::Cancelled);
@@ -270,11 +268,12 @@ fn lookup(
 /// results come whole (an optimisation returns at most `top_k` ≤ 100 plus 200 front options).
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "Job id from POST /v1/jobs, /v1/jobs/optimise or /v1/jobs/batch"),
-        ("offset" = Option<usize>, Query, description = "Batch results: first item returned (default 0)"),
-        ("limit" = Option<usize>, Query, description = "Batch results: items returned, 1 … 1000 (default 100)")),
+        ("offset" = Option<u64>, Query, description = "Batch results: first item returned (default 0)", minimum = 0),
+        ("limit" = Option<u64>, Query, description = "Batch results: items returned, 1 … 1000 (default 100)", minimum = 1, maximum = 1000)),
     responses(
         (status = 200, description = "The job", body = JobDto),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad `offset` or `limit`, or an unknown query parameter (each named in `errors`)", body = Problem, content_type = "application/problem+json"),
         (status = 410, description = "Finished longer ago than the retention time", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_one(
     State(s): State<Arc<AppState>>,

@@ -16,9 +16,12 @@ use crate::api::routes::evaluate::busy;
 use crate::api::routes::jobs::enqueue;
 use crate::api::{AppState, JobResult};
 
+/// A job's result as JSON, or its problem: 422 when the result would hold a non-finite
+/// number (never stored as `null`), 500 when it cannot be serialised.
 // The error is stored as the job's problem document; its size does not matter here.
 #[allow(clippy::result_large_err)]
-fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
+pub(crate) fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
+    crate::api::finite::check(v).map_err(|n| *crate::api::finite::problem(&n).problem)?;
     serde_json::to_value(v)
         .map(Arc::new)
         .map_err(|e| *ApiError::internal(format!("could not serialise the result: {e}")).problem)

@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use axum::Json;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
@@ -11,7 +11,7 @@ use utoipa::{IntoParams, ToSchema};
 
 use crate::api::AppState;
 use crate::api::dto::photometry::{PhotometrySummary, report_errors, summary};
-use crate::api::error::{ApiError, Problem};
+use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::{RawBody, decode_text, parse_json};
 use crate::api::service::StoredPhotometry;
 use crate::api::store::content_id;
@@ -21,8 +21,9 @@ use crate::photometry::{self, ParseOptions};
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct UploadQuery {
-    /// Lamp tilt angle in application, degrees, at which an IES TILT table's multiplying
-    /// factor is applied (default: no factor applied).
+    /// Lamp tilt angle in application, degrees (-360 … 360), at which an IES TILT table's
+    /// multiplying factor is applied (default: no factor applied).
+    #[param(minimum = -360.0, maximum = 360.0)]
     pub tilt_angle: Option<f64>,
 }
 
@@ -35,8 +36,9 @@ pub struct PhotometryUpload {
     /// Contents of the tilt file named by `TILT=<file>` in an IES file.
     #[serde(default)]
     pub tilt_data: Option<String>,
-    /// Lamp tilt angle in application, degrees (see the query parameter).
+    /// Lamp tilt angle in application, degrees, -360 … 360 (see the query parameter).
     #[serde(default)]
+    #[schema(minimum = -360.0, maximum = 360.0)]
     pub tilt_angle: Option<f64>,
 }
 
@@ -58,20 +60,31 @@ pub struct PhotometryUpload {
         (status = 201, description = "Stored", body = PhotometrySummary,
             headers(("Location" = String, description = "/v1/photometry/{id}"))),
         (status = 200, description = "Already stored (same content)", body = PhotometrySummary),
+        (status = 400, description = "Malformed JSON (JSON form)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "The file was rejected; `errors` lists each problem with its line", body = Problem, content_type = "application/problem+json")))]
+        (status = 422, description = "The file was rejected (`errors` lists each problem with its line), or a bad query parameter", body = Problem, content_type = "application/problem+json")))]
 pub async fn upload(
     State(s): State<Arc<AppState>>,
-    Query(q): Query<UploadQuery>,
+    RawQuery(raw): RawQuery,
     headers: HeaderMap,
     RawBody(bytes): RawBody,
 ) -> Result<Response, ApiError> {
+    let q = parse_query(raw.as_deref())?;
     let is_json = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
         .is_some_and(|v| v.to_ascii_lowercase().contains("json"));
     let (text, opts, id) = if is_json {
         let u: PhotometryUpload = parse_json(&bytes)?;
+        if let Some(a) = u.tilt_angle.filter(|a| !(-360.0..=360.0).contains(a)) {
+            return Err(ApiError::invalid(
+                "The upload is not valid",
+                vec![FieldError::new(
+                    "tilt_angle",
+                    format!("must be a number of degrees in -360 … 360, got {a}"),
+                )],
+            ));
+        }
         let mut key = u.text.as_bytes().to_vec();
         if u.tilt_data.is_some() || u.tilt_angle.is_some() {
             key.extend_from_slice(
@@ -126,6 +139,18 @@ pub async fn upload(
         .map_err(|e| ApiError::internal(format!("the photometry reader failed: {e:?}")))?;
     match parsed {
         Ok((p, sm)) => {
+            if let Err(n) = crate::api::finite::check(&sm) {
+                return Err(ApiError::invalid(
+                    "The photometry file was rejected",
+                    vec![FieldError::new(
+                        "body",
+                        format!(
+                            "the summary value {n}: the intensities are too large for a finite flux"
+                        ),
+                    )],
+                )
+                .kind("invalid-photometry"));
+            }
             let ins = s.catalog.photometry.insert(id, size, || StoredPhotometry {
                 photometry: Arc::new(p),
                 summary: sm,
@@ -143,6 +168,42 @@ pub async fn upload(
         )
         .kind("invalid-photometry")),
     }
+}
+
+/// The upload's query: `tilt_angle`, a finite number of degrees; anything else is a 422
+/// naming the parameter (an unknown parameter is refused rather than silently ignored).
+fn parse_query(raw: Option<&str>) -> Result<UploadQuery, ApiError> {
+    let mut q = UploadQuery { tilt_angle: None };
+    let mut errors = Vec::new();
+    for pair in raw.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+        let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+        match k {
+            "tilt_angle" => match v.parse::<f64>() {
+                Ok(a) if a.is_finite() && (-360.0..=360.0).contains(&a) => q.tilt_angle = Some(a),
+                _ => errors.push(FieldError::new(
+                    "tilt_angle",
+                    format!(
+                        "must be a number of degrees in -360 … 360, got \"{}\"",
+                        short(v)
+                    ),
+                )),
+            },
+            _ => errors.push(FieldError::new(
+                short(k),
+                "unknown query parameter (only tilt_angle)",
+            )),
+        }
+    }
+    if errors.is_empty() {
+        Ok(q)
+    } else {
+        Err(ApiError::invalid("Bad query parameters", errors))
+    }
+}
+
+/// At most 64 characters of a client's text, for an error message.
+fn short(s: &str) -> String {
+    s.chars().take(64).collect()
 }
 
 fn answer(code: StatusCode, sm: &PhotometrySummary) -> Response {

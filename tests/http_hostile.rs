@@ -484,3 +484,88 @@ fn layer_statuses_and_bounds_are_in_the_document() {
         (Some(1.0), Some(1000.0))
     );
 }
+
+#[tokio::test]
+async fn uploads_share_the_evaluation_slots() {
+    let s = Server::start_with(&[
+        ("ROADLUX_MAX_CONCURRENT_EVALUATIONS", "1"),
+        ("ROADLUX_MAX_POINTS", "100000000"),
+        ("ROADLUX_MAX_CONTRIBUTIONS", "100000000000"),
+    ]);
+    // One long evaluation holds the only slot ...
+    let heavy = http_support::heavy_scheme(20_000, 40);
+    let req = s.post_json("/v1/evaluate", &heavy).send();
+    let running = tokio::spawn(req);
+    let t0 = std::time::Instant::now();
+    while s.metric(r#"roadlux_pool_busy{pool="sync"}"#).await != Some(1.0) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "the evaluation never started"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    // ... so both uploads are turned away with 503 + Retry-After instead of queueing.
+    for path in ["/v1/surfaces", "/v1/photometry"] {
+        let r = s
+            .post(path)
+            .header("content-type", "text/plain")
+            .body("not a file")
+            .send()
+            .await
+            .unwrap();
+        assert!(r.headers().contains_key("retry-after"), "{path}");
+        problem(r, 503).await;
+        assert!(documented("post", path).contains("503"), "{path}");
+    }
+    // Client gone: the evaluation is cancelled, the slot comes back, the upload is parsed.
+    running.abort();
+    assert!(
+        http_support::wait_pool_idle(&s, Duration::from_secs(5))
+            .await
+            .is_some()
+    );
+    let r = s
+        .post("/v1/surfaces")
+        .header("content-type", "text/plain")
+        .body("not a file")
+        .send()
+        .await
+        .unwrap();
+    problem(r, 422).await;
+}
+
+#[tokio::test]
+async fn photometry_store_counts_parsed_bytes_and_metrics_show_the_budgets() {
+    let s = Server::start_with(&[("ROADLUX_PHOTOMETRY_STORE_BYTES", "50000000")]);
+    let text =
+        std::fs::read_to_string(repo_file("examples/photometry/street-lantern.ldt")).unwrap();
+    let r = s
+        .post("/v1/photometry")
+        .header("content-type", "text/plain")
+        .body(text.clone())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let held = s
+        .metric(r#"roadlux_store_bytes{store="photometry"}"#)
+        .await
+        .unwrap();
+    // The parsed table (C planes × γ angles of f64, plus the axes) is what is held: a file of
+    // C planes × γ angles holds at least 8 bytes per intensity, whatever its text size.
+    let v: Value = r.json().await.unwrap();
+    let n = |k: &str| v[k].as_array().unwrap().len() as f64;
+    let cells = n("c_planes") * n("gamma_angles");
+    assert!(cells > 100.0, "{v}");
+    assert!(held >= cells * 8.0, "held {held} < {cells} cells × 8 bytes");
+    assert_eq!(
+        s.metric(r#"roadlux_store_budget_bytes{store="photometry"}"#)
+            .await,
+        Some(50_000_000.0)
+    );
+    assert_eq!(
+        s.metric(r#"roadlux_store_budget_bytes{store="surface"}"#)
+            .await,
+        Some(16.0 * 1024.0 * 1024.0)
+    );
+}

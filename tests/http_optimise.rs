@@ -265,6 +265,11 @@ async fn batch_with_malformed_items_returns_every_other_result_in_order() {
             "items[1].scheme.profile",
         ),
         (json!({"kind": "evaluate", "schemes": {}}), "items[1]"),
+        (
+            json!({"kind": "evaluate", "scheme": {"profile": [], "rows": [],
+                   "rules": {"two_way_observers": {}}}}),
+            "items[1]",
+        ),
     ] {
         let body = json!({"items": [items["items"][0].clone(), bad]});
         let r = s.post_json("/v1/jobs/batch", &body).send().await.unwrap();

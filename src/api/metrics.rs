@@ -55,7 +55,10 @@ pub struct JobGauges {
     pub pool_busy_jobs: u64,
     pub photometry_entries: u64,
     pub photometry_bytes: u64,
+    pub photometry_budget_bytes: u64,
     pub surface_entries: u64,
+    pub surface_bytes: u64,
+    pub surface_budget_bytes: u64,
 }
 
 impl Metrics {
@@ -198,13 +201,26 @@ impl Metrics {
             "roadlux_store_entries{{store=\"surface\"}} {}",
             jobs.surface_entries
         );
-        out.push_str("# HELP roadlux_store_bytes Source bytes held by the photometry store.\n");
-        out.push_str("# TYPE roadlux_store_bytes gauge\n");
-        let _ = writeln!(
-            out,
-            "roadlux_store_bytes{{store=\"photometry\"}} {}",
-            jobs.photometry_bytes
+        out.push_str(
+            "# HELP roadlux_store_bytes Bytes held by the store (photometry: parsed tables; surface: source bytes).\n",
         );
+        out.push_str("# TYPE roadlux_store_bytes gauge\n");
+        out.push_str("# HELP roadlux_store_budget_bytes Byte budget of the store (then least recently used entries are evicted).\n");
+        out.push_str("# TYPE roadlux_store_budget_bytes gauge\n");
+        for (store, held, budget) in [
+            (
+                "photometry",
+                jobs.photometry_bytes,
+                jobs.photometry_budget_bytes,
+            ),
+            ("surface", jobs.surface_bytes, jobs.surface_budget_bytes),
+        ] {
+            let _ = writeln!(out, "roadlux_store_bytes{{store=\"{store}\"}} {held}");
+            let _ = writeln!(
+                out,
+                "roadlux_store_budget_bytes{{store=\"{store}\"}} {budget}"
+            );
+        }
         out
     }
 }
@@ -233,7 +249,10 @@ mod tests {
             pool_busy_jobs: 0,
             photometry_entries: 0,
             photometry_bytes: 0,
+            photometry_budget_bytes: 0,
             surface_entries: 0,
+            surface_bytes: 0,
+            surface_budget_bytes: 0,
         };
         let t = m.render(&g);
         // 3 ms lies above 2.5 ms and below 5 ms.

@@ -89,7 +89,10 @@ impl AppState {
             pool_busy_jobs: self.job_pool.busy() as u64,
             photometry_entries: self.catalog.photometry.len() as u64,
             photometry_bytes: self.catalog.photometry.bytes() as u64,
+            photometry_budget_bytes: self.catalog.photometry.max_bytes() as u64,
             surface_entries: self.catalog.surfaces.len() as u64,
+            surface_bytes: self.catalog.surfaces.bytes() as u64,
+            surface_budget_bytes: self.catalog.surfaces.max_bytes() as u64,
         }
     }
 }

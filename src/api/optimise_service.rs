@@ -132,6 +132,11 @@ fn parse_items(req: &BatchRequest) -> Result<Vec<BatchItemDto>, ApiError> {
         let bytes = serde_json::to_vec(v).unwrap_or_default();
         match parse_json::<BatchItemDto>(&bytes) {
             Ok(it) => items.push(it),
+            // serde_json classes some shape errors (an object where an enum string belongs)
+            // as syntax errors without a path: the item is then named as a whole.
+            Err(e) if e.problem.errors.is_empty() => {
+                errors.push(FieldError::new(format!("items[{i}]"), e.problem.detail))
+            }
             Err(e) => errors.extend(prefixed(e.problem.errors, &format!("items[{i}]."))),
         }
     }

@@ -378,7 +378,35 @@ pub struct Photometry {
     pub meta: Metadata,
 }
 
+impl IntensityTable {
+    /// Bytes the table holds on the heap: its axes, values and look-up reciprocals (what a
+    /// store of parsed files must count, not the size of the source text).
+    pub fn heap_bytes(&self) -> usize {
+        let floats = self.c.capacity()
+            + self.gamma.capacity()
+            + self.cd.capacity()
+            + self.c_inv_gap.capacity()
+            + self.gamma_inv_gap.capacity();
+        floats * std::mem::size_of::<f64>()
+    }
+}
+
 impl Photometry {
+    /// Bytes held by this photometry: the struct, its table and its metadata text.
+    pub fn heap_bytes(&self) -> usize {
+        let m = &self.meta;
+        let keywords: usize = m
+            .keywords
+            .iter()
+            .map(|(k, v)| k.capacity() + v.capacity() + std::mem::size_of::<(String, String)>())
+            .sum();
+        std::mem::size_of::<Self>()
+            + self.table.heap_bytes()
+            + m.manufacturer.capacity()
+            + m.luminaire.capacity()
+            + keywords
+    }
+
     /// An analytic photometry (no file): `f(C°, γ°) -> cd` sampled on a 1° × 0.5° grid.
     pub fn analytic(name: &str, f: impl Fn(f64, f64) -> f64) -> Self {
         Self {

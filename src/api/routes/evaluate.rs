@@ -95,6 +95,15 @@ pub async fn evaluate(
     }
 }
 
+/// A slot for an upload's parsing on the pool: uploads share the evaluation slots (and run
+/// under the same request time limit), so many large uploads cannot starve evaluations.
+pub fn upload_permit(s: &AppState) -> Result<tokio::sync::OwnedSemaphorePermit, ApiError> {
+    s.eval_permits.clone().try_acquire_owned().map_err(|_| {
+        s.metrics.record_busy_rejection();
+        busy()
+    })
+}
+
 pub fn busy() -> ApiError {
     ApiError::new(
         StatusCode::SERVICE_UNAVAILABLE,

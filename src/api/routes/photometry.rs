@@ -13,6 +13,7 @@ use crate::api::AppState;
 use crate::api::dto::photometry::{PhotometrySummary, report_errors, summary};
 use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::{RawBody, decode_text, parse_json};
+use crate::api::routes::evaluate::upload_permit;
 use crate::api::service::StoredPhotometry;
 use crate::api::store::content_id;
 use crate::photometry::{self, ParseOptions};
@@ -49,7 +50,7 @@ pub struct PhotometryUpload {
 /// bytes (plus tilt options when given), so uploading the same file again returns the same id
 /// (200 instead of 201) and stores it once.
 ///
-/// The store is bounded: at most 256 files and 64 MiB of source text by default
+/// The store is bounded: at most 256 files and 64 MiB of parsed tables by default
 /// (`ROADLUX_PHOTOMETRY_STORE_MAX`, `ROADLUX_PHOTOMETRY_STORE_BYTES`); the least recently used
 /// file is evicted first, after which its id answers 404 and must be uploaded again.
 #[utoipa::path(post, path = "/v1/photometry", tag = "photometry", params(UploadQuery),
@@ -62,6 +63,7 @@ pub struct PhotometryUpload {
         (status = 200, description = "Already stored (same content)", body = PhotometrySummary),
         (status = 400, description = "Malformed JSON (JSON form)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "All evaluation slots busy (uploads share them with POST /v1/evaluate); retry after Retry-After seconds", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "The file was rejected (`errors` lists each problem with its line), or a bad query parameter", body = Problem, content_type = "application/problem+json")))]
 pub async fn upload(
     State(s): State<Arc<AppState>>,
@@ -113,15 +115,7 @@ pub async fn upload(
     };
     let size = text.len();
     if !s.catalog.photometry.fits(size) {
-        return Err(ApiError::new(
-            StatusCode::PAYLOAD_TOO_LARGE,
-            "body-too-large",
-            "Photometry file too large for the store",
-            format!(
-                "the file has {size} bytes; the photometry store holds at most {} bytes",
-                s.catalog.photometry.max_bytes()
-            ),
-        ));
+        return Err(too_large_for_store(size, s.catalog.photometry.max_bytes()));
     }
     if let Some(found) = s.catalog.photometry.get(&id) {
         return Ok(answer(StatusCode::OK, &found.summary));
@@ -129,7 +123,7 @@ pub async fn upload(
     let id2 = id.clone();
     let parsed = s
         .pool
-        .run(None, move || {
+        .run(Some(upload_permit(&s)?), move || {
             photometry::parse(&text, &opts).map(|p| {
                 let sm = summary(id2, &p.photometry, &p.report);
                 (p.photometry, sm)
@@ -151,7 +145,13 @@ pub async fn upload(
                 )
                 .kind("invalid-photometry"));
             }
-            let ins = s.catalog.photometry.insert(id, size, || StoredPhotometry {
+            // The store counts what it holds: the parsed table (often many times the source
+            // text), plus the summary's text.
+            let held = p.heap_bytes() + 256 * sm.warnings.len() + 1024;
+            if !s.catalog.photometry.fits(held) {
+                return Err(too_large_for_store(held, s.catalog.photometry.max_bytes()));
+            }
+            let ins = s.catalog.photometry.insert(id, held, || StoredPhotometry {
                 photometry: Arc::new(p),
                 summary: sm,
             });
@@ -204,6 +204,15 @@ fn parse_query(raw: Option<&str>) -> Result<UploadQuery, ApiError> {
 /// At most 64 characters of a client's text, for an error message.
 fn short(s: &str) -> String {
     s.chars().take(64).collect()
+}
+
+fn too_large_for_store(bytes: usize, max: usize) -> ApiError {
+    ApiError::new(
+        StatusCode::PAYLOAD_TOO_LARGE,
+        "body-too-large",
+        "Photometry file too large for the store",
+        format!("the file needs {bytes} bytes; the photometry store holds at most {max} bytes"),
+    )
 }
 
 fn answer(code: StatusCode, sm: &PhotometrySummary) -> Response {

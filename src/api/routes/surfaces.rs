@@ -13,6 +13,7 @@ use crate::api::AppState;
 use crate::api::dto::surface::{SurfaceSummary, SurfaceTable, summary, table};
 use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::{RawBody, decode_text};
+use crate::api::routes::evaluate::upload_permit;
 use crate::api::service::StoredSurface;
 use crate::api::store::content_id;
 use crate::surface;
@@ -71,6 +72,7 @@ pub async fn get_one(
             headers(("Location" = String, description = "/v1/surfaces/{id}"))),
         (status = 200, description = "Already stored (same content)", body = SurfaceTable),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "All evaluation slots busy (uploads share them with POST /v1/evaluate); retry after Retry-After seconds", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Not a readable r-table (with the line)", body = Problem, content_type = "application/problem+json")))]
 pub async fn upload(
     State(s): State<Arc<AppState>>,
@@ -95,7 +97,7 @@ pub async fn upload(
     let text = decode_text(&bytes);
     let parsed = s
         .pool
-        .run(None, move || surface::parse(&text))
+        .run(Some(upload_permit(&s)?), move || surface::parse(&text))
         .await
         .map_err(|e| ApiError::internal(format!("the r-table reader failed: {e:?}")))?;
     match parsed {

@@ -54,12 +54,25 @@ done
 [ -n "$URL" ] || { echo "schemathesis.sh: the server did not start" >&2; cat "$OUT/server.log" >&2; exit 2; }
 echo "schemathesis.sh: roadlux at $URL"
 
-rc=0
-timeout $((MAX_TIME + 120)) "$VENV/bin/schemathesis" --no-color \
-  --config-file .ci/schemathesis.toml run openapi/openapi.json \
-  --url "$URL" --checks all --max-time "$MAX_TIME" --workers 2 \
-  --request-timeout 20 --generation-database none \
-  >"$OUT/report.txt" 2>&1 || rc=$?
+run_st() {
+  rc=0
+  timeout $((MAX_TIME + 120)) "$VENV/bin/schemathesis" --no-color \
+    --config-file .ci/schemathesis.toml run openapi/openapi.json \
+    --url "$URL" --checks all --max-time "$MAX_TIME" --workers 2 \
+    --request-timeout 20 --generation-database none \
+    >"$OUT/report.txt" 2>&1 || rc=$?
+}
+run_st
+# Schemathesis 4.32 on CPython 3.11 sometimes stops a phase with an internal "Runtime Error"
+# (hypothesis' lambda-source AST parsing, "AST constructor recursion depth mismatch"): a fault
+# of the tool, not an answer of the server. Such a run, with no failed check, is run once more;
+# a failed check is never retried.
+if [ "$rc" != 0 ] && ! grep -q '^Failures:' "$OUT/report.txt" \
+   && grep -q 'AST constructor recursion depth mismatch' "$OUT/report.txt"; then
+  echo "schemathesis.sh: internal Schemathesis error, no failed check; running once more"
+  cp "$OUT/report.txt" "$OUT/report-1.txt"
+  run_st
+fi
 tail -n 60 "$OUT/report.txt"
 
 cases="$(sed -n 's/^ *\([0-9][0-9]*\) generated.*/\1/p' "$OUT/report.txt" | tail -n 1)"

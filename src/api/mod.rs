@@ -6,6 +6,7 @@ pub mod dto;
 pub mod durable;
 pub mod error;
 pub mod extract;
+pub mod finite;
 pub mod hygiene;
 pub mod metrics;
 pub mod middleware;
@@ -106,8 +107,11 @@ impl AppState {
             pool_busy_jobs: self.job_pool.busy() as u64,
             photometry_entries: self.catalog.photometry.len() as u64,
             photometry_bytes: self.catalog.photometry.bytes() as u64,
+            photometry_budget_bytes: self.catalog.photometry.max_bytes() as u64,
             surface_entries: self.catalog.surfaces.len() as u64,
             job_result_bytes: self.jobs.store.bytes() as u64,
+            surface_bytes: self.catalog.surfaces.bytes() as u64,
+            surface_budget_bytes: self.catalog.surfaces.max_bytes() as u64,
         }
     }
 }
@@ -134,12 +138,15 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
 
 /// The OpenAPI document (also committed as openapi/openapi.json).
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    api_router().split_for_parts().1
+    let mut doc = api_router().split_for_parts().1;
+    openapi::add_layer_responses(&mut doc);
+    doc
 }
 
 /// The complete router (API + /openapi.json + /docs + the playground page at /), without the outer layers.
 pub fn router(state: Arc<AppState>) -> Router {
-    let (r, doc) = api_router().split_for_parts();
+    let (r, mut doc) = api_router().split_for_parts();
+    openapi::add_layer_responses(&mut doc);
     r.merge(SwaggerUi::new("/docs").url("/openapi.json", doc))
         .merge(playground::router())
         .with_state(state)

@@ -77,6 +77,8 @@ pub type Work = Box<dyn FnOnce(&Ctl) -> Result<JobResult, Problem> + Send>;
 // The error is stored as the job's problem document; its size does not matter here.
 #[allow(clippy::result_large_err)]
 pub(crate) fn to_json<T: serde::Serialize>(v: &T) -> Result<JobResult, Problem> {
+    // 422 when the result would hold a non-finite number (never stored as `null`)
+    crate::api::finite::check(v).map_err(|n| *crate::api::finite::problem(&n).problem)?;
     serde_json::to_string(v)
         .map(Arc::from)
         .map_err(|e| *ApiError::internal(format!("could not serialise the result: {e}")).problem)
@@ -473,11 +475,12 @@ fn lookup(
 /// results come whole (an optimisation returns at most `top_k` ≤ 100 plus 200 front options).
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "Job id from POST /v1/jobs, /v1/jobs/optimise or /v1/jobs/batch"),
-        ("offset" = Option<usize>, Query, description = "Batch results: first item returned (default 0)"),
-        ("limit" = Option<usize>, Query, description = "Batch results: items returned, 1 … 1000 (default 100)")),
+        ("offset" = Option<u64>, Query, description = "Batch results: first item returned (default 0)", minimum = 0),
+        ("limit" = Option<u64>, Query, description = "Batch results: items returned, 1 … 1000 (default 100)", minimum = 1, maximum = 1000)),
     responses(
         (status = 200, description = "The job", body = JobDto),
         (status = 404, description = "No such job", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Bad `offset` or `limit`, or an unknown query parameter (each named in `errors`)", body = Problem, content_type = "application/problem+json"),
         (status = 410, description = "Finished longer ago than the retention time", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_one(
     State(s): State<Arc<AppState>>,

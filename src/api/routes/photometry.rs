@@ -3,7 +3,7 @@
 use std::sync::Arc;
 
 use axum::Json;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
@@ -11,8 +11,9 @@ use utoipa::{IntoParams, ToSchema};
 
 use crate::api::AppState;
 use crate::api::dto::photometry::{PhotometrySummary, report_errors, summary};
-use crate::api::error::{ApiError, Problem};
+use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::{RawBody, decode_text, parse_json};
+use crate::api::routes::evaluate::upload_permit;
 use crate::api::service::StoredPhotometry;
 use crate::api::store::content_id;
 use crate::persist::BlobKind;
@@ -22,8 +23,9 @@ use crate::photometry::{self, ParseOptions};
 #[derive(Debug, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct UploadQuery {
-    /// Lamp tilt angle in application, degrees, at which an IES TILT table's multiplying
-    /// factor is applied (default: no factor applied).
+    /// Lamp tilt angle in application, degrees (-360 … 360), at which an IES TILT table's
+    /// multiplying factor is applied (default: no factor applied).
+    #[param(minimum = -360.0, maximum = 360.0)]
     pub tilt_angle: Option<f64>,
 }
 
@@ -36,8 +38,9 @@ pub struct PhotometryUpload {
     /// Contents of the tilt file named by `TILT=<file>` in an IES file.
     #[serde(default)]
     pub tilt_data: Option<String>,
-    /// Lamp tilt angle in application, degrees (see the query parameter).
+    /// Lamp tilt angle in application, degrees, -360 … 360 (see the query parameter).
     #[serde(default)]
+    #[schema(minimum = -360.0, maximum = 360.0)]
     pub tilt_angle: Option<f64>,
 }
 
@@ -48,7 +51,7 @@ pub struct PhotometryUpload {
 /// bytes (plus tilt options when given), so uploading the same file again returns the same id
 /// (200 instead of 201) and stores it once.
 ///
-/// The store is bounded: at most 256 files and 64 MiB of source text by default
+/// The store is bounded: at most 256 files and 64 MiB of parsed tables by default
 /// (`ROADLUX_PHOTOMETRY_STORE_MAX`, `ROADLUX_PHOTOMETRY_STORE_BYTES`); the least recently used
 /// file is evicted first, after which its id answers 404 and must be uploaded again.
 #[utoipa::path(post, path = "/v1/photometry", tag = "photometry", params(UploadQuery),
@@ -59,20 +62,32 @@ pub struct PhotometryUpload {
         (status = 201, description = "Stored", body = PhotometrySummary,
             headers(("Location" = String, description = "/v1/photometry/{id}"))),
         (status = 200, description = "Already stored (same content)", body = PhotometrySummary),
+        (status = 400, description = "Malformed JSON (JSON form)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "The file was rejected; `errors` lists each problem with its line", body = Problem, content_type = "application/problem+json")))]
+        (status = 503, description = "All evaluation slots busy (uploads share them with POST /v1/evaluate); retry after Retry-After seconds", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The file was rejected (`errors` lists each problem with its line), or a bad query parameter", body = Problem, content_type = "application/problem+json")))]
 pub async fn upload(
     State(s): State<Arc<AppState>>,
-    Query(q): Query<UploadQuery>,
+    RawQuery(raw): RawQuery,
     headers: HeaderMap,
     RawBody(bytes): RawBody,
 ) -> Result<Response, ApiError> {
+    let q = parse_query(raw.as_deref())?;
     let is_json = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
         .is_some_and(|v| v.to_ascii_lowercase().contains("json"));
     let (text, opts, id) = if is_json {
         let u: PhotometryUpload = parse_json(&bytes)?;
+        if let Some(a) = u.tilt_angle.filter(|a| !(-360.0..=360.0).contains(a)) {
+            return Err(ApiError::invalid(
+                "The upload is not valid",
+                vec![FieldError::new(
+                    "tilt_angle",
+                    format!("must be a number of degrees in -360 … 360, got {a}"),
+                )],
+            ));
+        }
         let mut key = u.text.as_bytes().to_vec();
         if u.tilt_data.is_some() || u.tilt_angle.is_some() {
             key.extend_from_slice(
@@ -102,15 +117,7 @@ pub async fn upload(
     let size = text.len();
     let one_line = newlines_stripped(&text);
     if !s.catalog.photometry.fits(size) {
-        return Err(ApiError::new(
-            StatusCode::PAYLOAD_TOO_LARGE,
-            "body-too-large",
-            "Photometry file too large for the store",
-            format!(
-                "the file has {size} bytes; the photometry store holds at most {} bytes",
-                s.catalog.photometry.max_bytes()
-            ),
-        ));
+        return Err(too_large_for_store(size, s.catalog.photometry.max_bytes()));
     }
     if let Some(found) = s.catalog.photometry.get(&id) {
         return Ok(answer(StatusCode::OK, &found.summary));
@@ -119,7 +126,7 @@ pub async fn upload(
     let blob = crate::api::durable::photometry_blob(&text, &opts);
     let parsed = s
         .pool
-        .run(None, move || {
+        .run(Some(upload_permit(&s)?), move || {
             photometry::parse(&text, &opts).map(|p| {
                 let sm = summary(id2, &p.photometry, &p.report);
                 (p.photometry, sm)
@@ -129,8 +136,26 @@ pub async fn upload(
         .map_err(|e| ApiError::internal(format!("the photometry reader failed: {e:?}")))?;
     match parsed {
         Ok((p, sm)) => {
+            if let Err(n) = crate::api::finite::check(&sm) {
+                return Err(ApiError::invalid(
+                    "The photometry file was rejected",
+                    vec![FieldError::new(
+                        "body",
+                        format!(
+                            "the summary value {n}: the intensities are too large for a finite flux"
+                        ),
+                    )],
+                )
+                .kind("invalid-photometry"));
+            }
+            // The store counts what it holds: the parsed table (often many times the source
+            // text), plus the summary's text.
+            let held = p.heap_bytes() + 256 * sm.warnings.len() + 1024;
+            if !s.catalog.photometry.fits(held) {
+                return Err(too_large_for_store(held, s.catalog.photometry.max_bytes()));
+            }
             persist(&s, BlobKind::Photometry, &id, blob).await?;
-            let ins = s.catalog.photometry.insert(id, size, || StoredPhotometry {
+            let ins = s.catalog.photometry.insert(id, held, || StoredPhotometry {
                 photometry: Arc::new(p),
                 summary: sm,
             });
@@ -187,6 +212,51 @@ pub(crate) async fn persist(
             Err(crate::api::routes::jobs::store_unavailable())
         }
     }
+}
+
+/// The upload's query: `tilt_angle`, a finite number of degrees; anything else is a 422
+/// naming the parameter (an unknown parameter is refused rather than silently ignored).
+fn parse_query(raw: Option<&str>) -> Result<UploadQuery, ApiError> {
+    let mut q = UploadQuery { tilt_angle: None };
+    let mut errors = Vec::new();
+    for pair in raw.unwrap_or("").split('&').filter(|p| !p.is_empty()) {
+        let (k, v) = pair.split_once('=').unwrap_or((pair, ""));
+        match k {
+            "tilt_angle" => match v.parse::<f64>() {
+                Ok(a) if a.is_finite() && (-360.0..=360.0).contains(&a) => q.tilt_angle = Some(a),
+                _ => errors.push(FieldError::new(
+                    "tilt_angle",
+                    format!(
+                        "must be a number of degrees in -360 … 360, got \"{}\"",
+                        short(v)
+                    ),
+                )),
+            },
+            _ => errors.push(FieldError::new(
+                short(k),
+                "unknown query parameter (only tilt_angle)",
+            )),
+        }
+    }
+    if errors.is_empty() {
+        Ok(q)
+    } else {
+        Err(ApiError::invalid("Bad query parameters", errors))
+    }
+}
+
+/// At most 64 characters of a client's text, for an error message.
+fn short(s: &str) -> String {
+    s.chars().take(64).collect()
+}
+
+fn too_large_for_store(bytes: usize, max: usize) -> ApiError {
+    ApiError::new(
+        StatusCode::PAYLOAD_TOO_LARGE,
+        "body-too-large",
+        "Photometry file too large for the store",
+        format!("the file needs {bytes} bytes; the photometry store holds at most {max} bytes"),
+    )
 }
 
 fn answer(code: StatusCode, sm: &PhotometrySummary) -> Response {

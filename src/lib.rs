@@ -13,6 +13,7 @@ pub mod jobs;
 pub mod optimise;
 pub mod photometry;
 pub mod radiance;
+pub mod render;
 pub mod scheme;
 pub mod startup;
 pub mod surface;

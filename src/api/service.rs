@@ -172,14 +172,60 @@ pub fn run(p: &Prepared, ctl: &Ctl) -> Result<EvaluationResult, EvalFailure> {
 
 /// [`run`] with an engine control of the caller's (a batch item: cancel flag only).
 pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult, EvalFailure> {
+    let parts = compute(p, control)?;
+    Ok(to_result(p, &parts))
+}
+
+/// The engine's answer to one scheme, before it becomes a DTO: the evaluation, the compliance
+/// of every classed area and the EN 13201-5 indicators. The result DTO, the pictures, the CSV
+/// and the report are all made from these same structs.
+pub struct Parts {
+    pub ev: calc::Evaluation,
+    /// Compliance per classed area, or why it was not checked.
+    pub compliance: Result<Vec<compliance::AreaCompliance>, Vec<compliance::Problem>>,
+    /// EN 13201-5 indicators, or why they were not formed.
+    pub energy: Result<compliance::EnergyReport, Vec<String>>,
+}
+
+/// Evaluation, compliance and energy of a prepared scheme.
+pub fn compute(p: &Prepared, control: &Control<'_>) -> Result<Parts, EvalFailure> {
     let ev = calc::evaluate(&p.scheme, control).map_err(|_| EvalFailure::Cancelled)?;
-    let mut out = result::from_evaluation(p.name.clone(), &p.scheme, &ev, p.include_grids);
-    let opts = p.assess_options();
-    match compliance::assess(&p.scheme, &ev, &opts) {
+    let compliance = compliance::assess(&p.scheme, &ev, &p.assess_options());
+    // EN 13201-5 indicators (STANDARDS §7) from the rows' power and the strips' maintained Ē.
+    let mut input = compliance::energy::installation_from_scheme(&p.scheme, &ev);
+    input.poles_per_spacing = input.luminaires_per_spacing / p.energy.luminaires_per_pole;
+    let energy_input = compliance::EnergyInput {
+        arrangements: vec![input],
+        profile: p.energy.profile.clone(),
+    };
+    let energy = match compliance::energy(&energy_input) {
+        Ok(report) if !energy_finite(&report) => Err(vec![
+            "energy indicators not formed: the maintained illuminance is 0 (every row off, \
+             flux_factor 0), so D_P = P/(Ē·A) and D_E are not defined"
+                .into(),
+        ]),
+        Ok(report) => Ok(report),
+        Err(e) => Err(e
+            .problems
+            .iter()
+            .map(|pr| format!("energy indicators not formed: {}: {}", pr.path, pr.message))
+            .collect()),
+    };
+    Ok(Parts {
+        ev,
+        compliance,
+        energy,
+    })
+}
+
+/// The result DTO of [`compute`]'s parts.
+pub fn to_result(p: &Prepared, parts: &Parts) -> EvaluationResult {
+    let mut out = result::from_evaluation(p.name.clone(), &p.scheme, &parts.ev, p.include_grids);
+    match &parts.compliance {
         Ok(list) => {
             for a in list {
                 if let Some(area) = out.areas.get_mut(a.strip) {
-                    area.compliance = Some(compliance_dto(&a));
+                    area.compliance = Some(compliance_dto(a));
                 }
             }
         }
@@ -190,30 +236,11 @@ pub fn run_with(p: &Prepared, control: &Control<'_>) -> Result<EvaluationResult,
             }
         }
     }
-    // EN 13201-5 indicators (STANDARDS §7) from the rows' power and the strips' maintained Ē.
-    let mut input = compliance::energy::installation_from_scheme(&p.scheme, &ev);
-    input.poles_per_spacing = input.luminaires_per_spacing / p.energy.luminaires_per_pole;
-    let energy_input = compliance::EnergyInput {
-        arrangements: vec![input],
-        profile: p.energy.profile.clone(),
-    };
-    match compliance::energy(&energy_input) {
-        Ok(report) if !energy_finite(&report) => out.warnings.push(
-            "energy indicators not formed: the maintained illuminance is 0 (every row off, \
-             flux_factor 0), so D_P = P/(Ē·A) and D_E are not defined"
-                .into(),
-        ),
-        Ok(report) => out.energy = EnergyDto::from_report(&report, p.energy.luminaires_per_pole),
-        Err(e) => {
-            for pr in e.problems {
-                out.warnings.push(format!(
-                    "energy indicators not formed: {}: {}",
-                    pr.path, pr.message
-                ));
-            }
-        }
+    match &parts.energy {
+        Ok(report) => out.energy = EnergyDto::from_report(report, p.energy.luminaires_per_pole),
+        Err(ws) => out.warnings.extend(ws.iter().cloned()),
     }
-    Ok(out)
+    out
 }
 
 /// Whether every EN 13201-5 indicator of `r` is a finite number (D_P and D_E divide by Ē·A).

@@ -1,4 +1,5 @@
-//! The `roadlux` command: `serve` (the default), `evaluate`, `export-radiance`, `photometry`,
+//! The `roadlux` command: `serve` (the default), `evaluate`, `export-radiance`, `report`,
+//! `picture`, `photometry`,
 //! `healthcheck`, `openapi`.
 
 use std::io::{Read, Write};
@@ -58,6 +59,46 @@ enum Command {
         #[command(flatten)]
         limits: roadlux::config::Limits,
     },
+    /// Write the report of a scheme JSON file (same as POST /v1/report) as PDF or HTML.
+    Report {
+        /// Scheme JSON file (`-` for standard input).
+        scheme: String,
+        /// Output file: `.pdf` or `.html`.
+        #[arg(short = 'o', long = "output")]
+        output: String,
+        #[command(flatten)]
+        limits: roadlux::config::Limits,
+    },
+    /// Draw one picture of a scheme JSON file: a plan (`.svg`, `.png`), its grid (`.csv`), or
+    /// the observer's view (`--quantity view`, `.png` or `.hdr`), as /v1/pictures does.
+    Picture {
+        /// Scheme JSON file (`-` for standard input).
+        scheme: String,
+        /// Strip id.
+        #[arg(long)]
+        area: String,
+        /// luminance, eh, ehs, esc_pos_x, esc_neg_x, ev_pos_x, ev_neg_x, or view.
+        #[arg(long)]
+        quantity: Option<String>,
+        /// Observer index (default: lowest Uo).
+        #[arg(long)]
+        observer: Option<String>,
+        /// viridis or classic.
+        #[arg(long)]
+        colormap: Option<String>,
+        /// Observer view width and height, pixels; horizontal field of view, degrees.
+        #[arg(long)]
+        width: Option<String>,
+        #[arg(long)]
+        height: Option<String>,
+        #[arg(long)]
+        fov_deg: Option<String>,
+        /// Output file: `.svg`, `.png`, `.csv` or `.hdr`.
+        #[arg(short = 'o', long = "output")]
+        output: String,
+        #[command(flatten)]
+        limits: roadlux::config::Limits,
+    },
     /// Parse an IES or LDT file and print its summary and validation report as JSON.
     Photometry {
         /// IES LM-63 or EULUMDAT file.
@@ -88,6 +129,34 @@ fn main() -> ExitCode {
             dir,
             limits,
         }) => print_result(roadlux::api::cli::export_radiance(&scheme, &dir, &limits)),
+        Some(Command::Report {
+            scheme,
+            output,
+            limits,
+        }) => print_result(roadlux::api::cli::report(&scheme, &output, &limits)),
+        Some(Command::Picture {
+            scheme,
+            area,
+            quantity,
+            observer,
+            colormap,
+            width,
+            height,
+            fov_deg,
+            output,
+            limits,
+        }) => {
+            let args = roadlux::api::cli::PictureArgs {
+                area: &area,
+                quantity: quantity.as_deref(),
+                observer: observer.as_deref(),
+                colormap: colormap.as_deref(),
+                width: width.as_deref(),
+                height: height.as_deref(),
+                fov_deg: fov_deg.as_deref(),
+            };
+            print_result(roadlux::api::cli::picture(&scheme, &output, &args, &limits))
+        }
         Some(Command::Photometry { file }) => print_result(roadlux::api::cli::photometry(&file)),
         Some(Command::Healthcheck { addr }) => healthcheck(addr),
         Some(Command::Openapi) => match roadlux::api::openapi().to_pretty_json() {

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-const ENGINE: [&str; 7] = [
+const ENGINE: [&str; 8] = [
     "photometry",
     "surface",
     "scheme",
@@ -12,6 +12,7 @@ const ENGINE: [&str; 7] = [
     "compliance",
     "optimise",
     "radiance",
+    "render",
 ];
 /// Engine modules that are one file at the top of `src`.
 const ENGINE_FILES: [&str; 1] = ["axis.rs"];

@@ -106,3 +106,112 @@ pub fn photometry(path: &str) -> Result<String, String> {
         })),
     }
 }
+
+fn picture_problem(f: crate::api::pictures::PictureFailure) -> String {
+    use crate::api::pictures::PictureFailure;
+    match f {
+        PictureFailure::Invalid(errors) => {
+            problem_text(ApiError::invalid("The request is not valid", errors))
+        }
+        PictureFailure::Cancelled => "cancelled".into(),
+        PictureFailure::Internal(m) => format!("internal error: {m}"),
+    }
+}
+
+fn format_of(out: &str) -> Option<crate::api::pictures::Format> {
+    use crate::api::pictures::Format;
+    let ext = std::path::Path::new(out)
+        .extension()?
+        .to_str()?
+        .to_ascii_lowercase();
+    Some(match ext.as_str() {
+        "svg" => Format::Svg,
+        "png" => Format::Png,
+        "hdr" | "pic" => Format::Hdr,
+        "csv" => Format::Csv,
+        "html" | "htm" => Format::Html,
+        "pdf" => Format::Pdf,
+        _ => return None,
+    })
+}
+
+/// `roadlux report SCHEME -o report.pdf|report.html`: the report of POST /v1/report.
+pub fn report(path: &str, out: &str, limits: &Limits) -> Result<String, String> {
+    use crate::api::pictures::{self, Format};
+    limits.check()?;
+    let format = match format_of(out) {
+        Some(f @ (Format::Pdf | Format::Html)) => f,
+        _ => return Err(format!("{out}: the report is written as .pdf or .html")),
+    };
+    let bytes = read_input(path)?;
+    let req: SchemeRequest = parse_json(&bytes).map_err(problem_text)?;
+    let catalog = Catalog::new(limits);
+    let ctl = Ctl::new();
+    let (p, parts) = pictures::evaluated(&req, &catalog, limits, &ctl).map_err(picture_problem)?;
+    let body = pictures::report(&p, &parts, format, &ctl).map_err(picture_problem)?;
+    std::fs::write(out, &body).map_err(|e| format!("cannot write {out}: {e}"))?;
+    Ok(format!(
+        "{{\"written\": {:?}, \"bytes\": {}}}",
+        out,
+        body.len()
+    ))
+}
+
+/// What `roadlux picture` draws.
+pub struct PictureArgs<'a> {
+    pub area: &'a str,
+    pub quantity: Option<&'a str>,
+    pub observer: Option<&'a str>,
+    pub colormap: Option<&'a str>,
+    pub width: Option<&'a str>,
+    pub height: Option<&'a str>,
+    pub fov_deg: Option<&'a str>,
+}
+
+/// `roadlux picture SCHEME --area A --quantity Q -o out.svg|.png|.hdr|.csv`: the plan
+/// picture (svg, png), the grid's CSV, or with `--quantity view` (or `.hdr`) the observer's
+/// view (png, hdr), as the /v1/pictures routes draw them.
+pub fn picture(
+    path: &str,
+    out: &str,
+    a: &PictureArgs<'_>,
+    limits: &Limits,
+) -> Result<String, String> {
+    use crate::api::pictures::{self, Format};
+    limits.check()?;
+    let format = format_of(out).ok_or_else(|| format!("{out}: write .svg, .png, .hdr or .csv"))?;
+    let bytes = read_input(path)?;
+    let req: SchemeRequest = parse_json(&bytes).map_err(problem_text)?;
+    let catalog = Catalog::new(limits);
+    let ctl = Ctl::new();
+    let view = a.quantity == Some("view") || format == Format::Hdr;
+    let body = if view {
+        if !matches!(format, Format::Png | Format::Hdr) {
+            return Err(format!(
+                "{out}: the observer's view is written as .png or .hdr"
+            ));
+        }
+        let spec = pictures::view_spec(Some(a.area), a.observer, a.width, a.height, a.fov_deg)
+            .map_err(picture_problem)?;
+        let (p, parts) =
+            pictures::evaluated(&req, &catalog, limits, &ctl).map_err(picture_problem)?;
+        pictures::observer_view(&p, &parts, &spec, format, &ctl).map_err(picture_problem)?
+    } else {
+        let spec = pictures::plan_spec(Some(a.area), a.quantity, a.observer, a.colormap)
+            .map_err(picture_problem)?;
+        let (p, parts) =
+            pictures::evaluated(&req, &catalog, limits, &ctl).map_err(picture_problem)?;
+        match format {
+            Format::Svg | Format::Png => pictures::plan(&p, &parts, &spec, format),
+            Format::Csv => pictures::csv(&p, &parts, Some(&spec)),
+            _ => return Err(format!("{out}: a plan is written as .svg, .png or .csv")),
+        }
+        .map_err(picture_problem)?
+    };
+    std::fs::write(out, &body).map_err(|e| format!("cannot write {out}: {e}"))?;
+    Ok(format!(
+        "{{\"written\": {:?}, \"bytes\": {}}}",
+        out,
+        body.len()
+    ))
+}

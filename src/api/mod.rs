@@ -10,6 +10,7 @@ pub mod metrics;
 pub mod middleware;
 pub mod openapi;
 pub mod optimise_service;
+pub mod pictures;
 pub mod routes;
 pub mod service;
 pub mod store;
@@ -111,6 +112,7 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
         .routes(routes!(routes::jobs::get_one, routes::jobs::cancel))
         .routes(routes!(routes::classes::list))
         .routes(routes!(routes::classes::get_one))
+        .merge(routes::pictures::router())
 }
 
 /// The OpenAPI document (also committed as openapi/openapi.json).

@@ -287,6 +287,31 @@ pub fn select<'a>(
     })
 }
 
+/// Points of the grid `spec` asks for, predicted from the scheme before any evaluation
+/// (N × points across: luminance points of the lanes, or the strip's illuminance points,
+/// STANDARDS.md §4.2); refused over [`crate::render::MAX_PLAN_POINTS`] naming `area`.
+pub fn check_size(scheme: &Scheme, spec: &PlanSpec) -> Result<(), PlanError> {
+    let strip = strip_index(scheme, &spec.area)?;
+    let st = &scheme.strips[strip];
+    let across = if spec.quantity == Quantity::Luminance {
+        crate::calc::luminance_points_across(st, &scheme.rules).len()
+    } else {
+        crate::scheme::illuminance_n_across(st.width(), &scheme.rules)
+    };
+    let pts = scheme.field.n.saturating_mul(across);
+    if pts > crate::render::MAX_PLAN_POINTS {
+        return Err(PlanError::new(
+            "area",
+            format!(
+                "the grid of `{}` has {pts} points, more than the {} a picture draws",
+                st.id,
+                crate::render::MAX_PLAN_POINTS
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Three significant digits at least, two decimals at most below 100.
 pub fn fmt_sig(v: f64) -> String {
     if v.abs() >= 100.0 {
@@ -529,7 +554,7 @@ fn label_line(
 ) {
     let len_px = contour::length(line) * l.s;
     let w = 7.0 * label.len() as f64 + 6.0;
-    if len_px < w * 1.5 {
+    if len_px < w * 2.5 {
         return;
     }
     for frac in [0.5, 0.3, 0.7, 0.15, 0.85] {
@@ -761,14 +786,14 @@ fn arrows(o: &mut String, l: &Layout) {
         n(y - 44.0),
         n(x + 4.0),
     );
-    text(o, x + 50.0, y + 4.0, 11.0, "start", "x (along the road)");
+    text(o, x + 50.0, y + 4.0, 11.0, "start", "x");
     text(o, x + 8.0, y - 38.0, 11.0, "start", "y");
 }
 
 fn legend(o: &mut String, l: &Layout, scale: &Scale, g: &Grid, q: Quantity) {
     let x0 = l.left;
     let w = (l.plan_w() * 0.6).clamp(280.0, 520.0);
-    let y = l.top + l.plan_h() + 62.0;
+    let y = l.top + l.plan_h() + 76.0;
     let h = 14.0;
     o.push_str("<g id=\"legend\" shape-rendering=\"crispEdges\">");
     let steps = 120;

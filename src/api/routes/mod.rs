@@ -6,5 +6,6 @@ pub mod export;
 pub mod jobs;
 pub mod optimise;
 pub mod photometry;
+pub mod pictures;
 pub mod surfaces;
 pub mod system;

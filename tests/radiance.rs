@@ -1678,3 +1678,124 @@ fn veiling_luminance_and_ti_match_the_engine() {
         }
     }
 }
+
+// ---------------------------------------------------------------- observer view vs rpict
+
+/// The observer view against `rpict -ab 0` of the exported scene with the same view: per
+/// pixel on the carriageway inside the calculation field. The engine's luminance windows are
+/// widened to 30 H both ways and the scene exported without windows, so both sum the same
+/// luminaires (a physical scene); the road material is the engine's r-table (`plasdata`).
+/// Measured on the two-lane example at 320 × 180, 12°: 1 695 field pixels, relative difference
+/// median 0.13 %, 99th percentile 0.34 %, max 0.39 % (the 0.01 m light spheres against the
+/// engine's point sources, and `plasdata` interpolation). Limits: median 0.3 %, p99 0.6 %,
+/// max 1 %.
+#[test]
+#[ignore = "needs Radiance (rpict); run by .ci/radiance.sh"]
+fn rpict_observer_view_matches_the_engine_per_pixel() {
+    use roadlux::api::dto::scheme::SchemeRequest;
+    use roadlux::api::service::{self, Catalog};
+    use roadlux::calc::Control;
+    use roadlux::config::Limits;
+    use roadlux::render::{hdr, view};
+
+    let path = format!(
+        "{}/examples/two-lane-m-class.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap();
+    json["rules"] = serde_json::json!({"window_towards": 30.0, "window_beyond": 30.0});
+    let req: SchemeRequest = serde_json::from_value(json).unwrap();
+    let limits = Limits::default();
+    let p = service::prepare(&req, &Catalog::new(&limits), &limits).unwrap();
+    let parts = service::compute(&p, &Control::none()).unwrap_or_else(|_| panic!());
+    let spec = view::ViewSpec {
+        area: "road".into(),
+        observer: Some(0),
+        width: 320,
+        height: 180,
+        fov_deg: 12.0,
+    };
+    let v = view::observer_view(&p.scheme, &parts.ev, &spec, &Control::none())
+        .unwrap()
+        .unwrap();
+    let (_, _, cam) = view::camera(&p.scheme, &parts.ev, &spec).unwrap();
+
+    let opts = roadlux::radiance::ExportOptions {
+        engine_windows: false,
+        ..roadlux::radiance::ExportOptions::default()
+    };
+    let files = roadlux::radiance::export(&p.scheme, &opts).unwrap();
+    let bin = radiance_bin();
+    let dir = scratch("observer-view");
+    for (f, b) in &files {
+        let q = dir.join(f);
+        std::fs::create_dir_all(q.parent().unwrap()).unwrap();
+        std::fs::write(&q, b).unwrap();
+    }
+    let sh = format!(
+        "oconv road.rad luminaires/all.rad > all.oct && rpict -ab 0 -av 0 0 0 -dj 0 -ds 0 -dt 0 \
+         -dc 1 -dr 0 -lr 1 -pj 0 -ps 1 -pt 0 -pa 0 -x {} -y {} {} all.oct > view.hdr",
+        spec.width,
+        spec.height,
+        cam.radiance_view(&spec)
+    );
+    let out = Command::new("sh")
+        .args(["-c", &sh])
+        .current_dir(&dir)
+        .env(
+            "PATH",
+            format!(
+                "{}:{}",
+                bin.display(),
+                std::env::var("PATH").unwrap_or_default()
+            ),
+        )
+        .env("RAYPATH", format!(".:{}", raypath(&bin)))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "rpict failed in {}: {}",
+        dir.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let pic = hdr::read(&std::fs::read(dir.join("view.hdr")).unwrap()).unwrap();
+    assert_eq!((pic.width, pic.height), (spec.width, spec.height));
+    let f = &p.scheme.field;
+    let mut rel = Vec::new();
+    for j in 0..spec.height {
+        for i in 0..spec.width {
+            let k = j * spec.width + i;
+            if !v.on_road[k] {
+                continue;
+            }
+            let Some((x, y)) = cam.road_point(cam.ray(i, j, spec.width, spec.height)) else {
+                continue;
+            };
+            // inside the field and not on a lane's edge pixel
+            if x < f.x0 || x > f.x1() || !(2.2..=8.8).contains(&y) {
+                continue;
+            }
+            let e = v.luminance[k];
+            let r = pic.luminance(i, j);
+            rel.push((r - e).abs() / e.max(1e-9));
+        }
+    }
+    assert!(rel.len() > 300, "{} field pixels", rel.len());
+    rel.sort_by(f64::total_cmp);
+    let med = rel[rel.len() / 2];
+    let p99 = rel[rel.len() * 99 / 100];
+    let max = rel[rel.len() - 1];
+    println!(
+        "observer view vs rpict: {} field pixels, median {:.4} %, p99 {:.4} %, max {:.4} %",
+        rel.len(),
+        med * 100.0,
+        p99 * 100.0,
+        max * 100.0
+    );
+    assert!(med < 0.003, "median {med}");
+    assert!(p99 < 0.006, "p99 {p99}");
+    assert!(max < 0.01, "max {max}");
+    cleanup(&dir);
+}

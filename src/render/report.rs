@@ -301,10 +301,6 @@ fn area(
         };
         match view::observer_view(r.scheme, r.ev, &spec, control) {
             Ok(Some(v)) => {
-                b.push(Block::Para(
-                    "The observer's view (engine luminance at each pixel's road point, α = 1°):"
-                        .into(),
-                ));
                 b.push(picture(view::svg(&v)));
             }
             Ok(None) => return None,

@@ -91,10 +91,11 @@ pub fn levels_between(lo: f64, hi: f64, target: f64) -> (Vec<f64>, f64) {
     let mut k = (lo / step).floor() as i64 + 1;
     loop {
         let x = k as f64 * step;
-        if x >= hi || v.len() > 64 {
+        let eps = 1e-9 * step;
+        if x >= hi - eps || v.len() > 64 {
             break;
         }
-        if x > lo {
+        if x > lo + eps {
             v.push(x);
         }
         k += 1;

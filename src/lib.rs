@@ -15,6 +15,7 @@ pub mod optimise;
 pub mod persist;
 pub mod photometry;
 pub mod radiance;
+pub mod render;
 pub mod scheme;
 pub mod startup;
 pub mod surface;

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-const ENGINE: [&str; 8] = [
+const ENGINE: [&str; 9] = [
     "photometry",
     "surface",
     "scheme",
@@ -13,6 +13,7 @@ const ENGINE: [&str; 8] = [
     "optimise",
     "radiance",
     "fit",
+    "render",
 ];
 /// Engine modules that are one file at the top of `src`.
 const ENGINE_FILES: [&str; 1] = ["axis.rs"];

@@ -12,6 +12,7 @@ pub mod metrics;
 pub mod middleware;
 pub mod openapi;
 pub mod optimise_service;
+pub mod pictures;
 pub mod playground;
 pub mod routes;
 pub mod service;
@@ -134,6 +135,7 @@ fn api_router() -> OpenApiRouter<Arc<AppState>> {
         .routes(routes!(routes::jobs::get_one, routes::jobs::cancel))
         .routes(routes!(routes::classes::list))
         .routes(routes!(routes::classes::get_one))
+        .merge(routes::pictures::router())
 }
 
 /// The OpenAPI document (also committed as openapi/openapi.json).

@@ -248,7 +248,7 @@ async fn idempotency_key_gives_a_retry_the_same_job() {
             .send()
             .await
             .unwrap();
-        let p = problem(r, 400).await;
+        let p = problem(r, 422).await;
         assert_eq!(p["type"], "urn:roadlux:problem:bad-idempotency-key");
     }
 }

@@ -37,7 +37,7 @@ use crate::persist::{BlobKind, JobKind, NewJob};
 /// for as long as the job is kept; the same key with another request is 422
 /// `idempotency-key-reused`.
 #[utoipa::path(post, path = "/v1/jobs", tag = "jobs",
-    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job")),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job. 1–255 visible ASCII characters (422 otherwise)", pattern = r"^[!-~]{1,255}$")),
     request_body = SchemeRequest,
     responses(
         (status = 202, description = "Accepted (or the job this Idempotency-Key already made)", body = JobAccepted,
@@ -163,7 +163,7 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
         && v.as_bytes().iter().all(|b| (0x21..=0x7e).contains(b));
     if !ok {
         return Err(ApiError::new(
-            StatusCode::BAD_REQUEST,
+            StatusCode::UNPROCESSABLE_ENTITY,
             "bad-idempotency-key",
             "Bad Idempotency-Key",
             format!("the Idempotency-Key header must be 1–{MAX_IDEMPOTENCY_KEY} visible ASCII characters"),

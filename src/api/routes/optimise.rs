@@ -34,7 +34,7 @@ use serde_json::value::RawValue;
 /// the options found so far. Queue and run-time limits, durability and `Idempotency-Key` as for
 /// POST /v1/jobs.
 #[utoipa::path(post, path = "/v1/jobs/optimise", tag = "jobs",
-    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job")),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job. 1–255 visible ASCII characters (422 otherwise)", pattern = r"^[!-~]{1,255}$")),
     request_body = OptimiseRequest,
     responses(
         (status = 202, description = "Accepted", body = JobAccepted,
@@ -62,7 +62,7 @@ pub async fn submit_optimise(
 /// (`ROADLUX_MAX_OPTIMISE_COMBINATIONS`), else 422 naming `items`. Progress = items done / items.
 /// GET /v1/jobs/{id}?offset=&limit= pages the items of the result.
 #[utoipa::path(post, path = "/v1/jobs/batch", tag = "jobs",
-    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job")),
+    params(("Idempotency-Key" = Option<String>, Header, description = "Makes retries safe: the same key and request give the same job. 1–255 visible ASCII characters (422 otherwise)", pattern = r"^[!-~]{1,255}$")),
     request_body = BatchRequest,
     responses(
         (status = 202, description = "Accepted", body = JobAccepted,

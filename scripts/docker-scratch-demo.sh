@@ -18,9 +18,18 @@ fi
 CTX="$(mktemp -d)"
 trap 'rm -rf "$CTX"; docker rm -f roadlux-demo >/dev/null 2>&1 || true' EXIT
 cp "$BIN" "$CTX/roadlux"
+mkdir -m 0700 "$CTX/data"
 # The runtime stage of ./Dockerfile, verbatim from its FROM scratch line on, with the binary
-# copied from the build context instead of the builder stage.
-sed -n '/^FROM scratch/,$p' Dockerfile | sed 's#^COPY --from=build /out/roadlux /roadlux#COPY roadlux /roadlux#' > "$CTX/Dockerfile"
+# and the empty data directory copied from the build context instead of the builder stage.
+sed -n '/^FROM scratch/,$p' Dockerfile \
+    | sed -e 's#^COPY --from=build /out/roadlux /roadlux#COPY roadlux /roadlux#' \
+          -e 's#^COPY --from=build \(--chown=[0-9:]* \)\{0,1\}/out/data /data#COPY \1data /data#' \
+    > "$CTX/Dockerfile"
+if grep -q -- '--from=build' "$CTX/Dockerfile"; then
+    echo "docker-scratch-demo.sh: the runtime stage copies something else from the builder:" >&2
+    grep -- '--from=build' "$CTX/Dockerfile" >&2
+    exit 1
+fi
 docker build -q -t roadlux:scratch "$CTX"
 docker run -d --name roadlux-demo -p 127.0.0.1:18090:8080 roadlux:scratch >/dev/null
 for _ in $(seq 50); do

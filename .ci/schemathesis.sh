@@ -54,29 +54,50 @@ done
 [ -n "$URL" ] || { echo "schemathesis.sh: the server did not start" >&2; cat "$OUT/server.log" >&2; exit 2; }
 echo "schemathesis.sh: roadlux at $URL"
 
-run_st() {
-  rc=0
-  timeout $((MAX_TIME + 120)) "$VENV/bin/schemathesis" --no-color \
+# Two passes: every operation but the batch with every check, then the batch without
+# negative_data_rejection. A batch validates its items one by one by design (an item whose
+# values are out of bounds is that item's problem, and the batch is still accepted), which the
+# per-operation setting in .ci/schemathesis.toml does not switch off in every phase.
+run_st() {  # report, max time, selection and check options...
+  local report=$1 max=$2
+  shift 2
+  local r=0
+  timeout $((max + 120)) "$VENV/bin/schemathesis" --no-color \
     --config-file .ci/schemathesis.toml run openapi/openapi.json \
-    --url "$URL" --checks all --max-time "$MAX_TIME" --workers 2 \
-    --request-timeout 20 --generation-database none \
-    >"$OUT/report.txt" 2>&1 || rc=$?
+    --url "$URL" --checks all --max-time "$max" --workers 2 \
+    --request-timeout 20 --generation-database none "$@" \
+    >"$report" 2>&1 || r=$?
+  return $r
 }
-run_st
 # Schemathesis 4.32 on CPython 3.11 sometimes stops a phase with an internal "Runtime Error"
 # (hypothesis' lambda-source AST parsing, "AST constructor recursion depth mismatch"): a fault
 # of the tool, not an answer of the server. Such a run, with no failed check, is run once more;
 # a failed check is never retried.
-if [ "$rc" != 0 ] && ! grep -q '^Failures:' "$OUT/report.txt" \
-   && grep -q 'AST constructor recursion depth mismatch' "$OUT/report.txt"; then
-  echo "schemathesis.sh: internal Schemathesis error, no failed check; running once more"
-  cp "$OUT/report.txt" "$OUT/report-1.txt"
-  run_st
-fi
+run_pass() {  # report, max time, options...
+  local report=$1
+  local r=0
+  run_st "$@" || r=$?
+  if [ "$r" != 0 ] && ! grep -q '^Failures:' "$report" \
+     && grep -q 'AST constructor recursion depth mismatch' "$report"; then
+    echo "schemathesis.sh: internal Schemathesis error, no failed check; running once more"
+    cp "$report" "$report.1"
+    r=0
+    run_st "$@" || r=$?
+  fi
+  return $r
+}
+rc=0
+run_pass "$OUT/report.txt" $((MAX_TIME - 40)) --exclude-operation-id submit_batch || rc=$?
+rc_batch=0
+run_pass "$OUT/report-batch.txt" 40 --include-operation-id submit_batch \
+  --exclude-checks negative_data_rejection || rc_batch=$?
+tail -n 60 "$OUT/report-batch.txt"
+[ "$rc" = 0 ] && rc=$rc_batch
 tail -n 60 "$OUT/report.txt"
 
-cases="$(sed -n 's/^ *\([0-9][0-9]*\) generated.*/\1/p' "$OUT/report.txt" | tail -n 1)"
-cases="${cases:-0}"
+count() { sed -n 's/^ *\([0-9][0-9]*\) generated.*/\1/p' "$1" | tail -n 1; }
+c1="$(count "$OUT/report.txt")"; c2="$(count "$OUT/report-batch.txt")"
+cases=$(( ${c1:-0} + ${c2:-0} ))
 alive=0
 curl -sf "$URL/healthz" >/dev/null 2>&1 && alive=1
 echo "schemathesis.sh: $cases test cases generated, exit $rc, server alive after the run: $alive"

@@ -54,12 +54,15 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
         Err(e) => {
             let path = json_path(e.path());
             let inner = e.into_inner();
+            // A syntax error of a body that is valid JSON comes from a field's own deserializer
+            // (a value of the wrong shape inside it): a 422 naming the field, never a 400.
+            let valid_json = serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok();
             return Err(match inner.classify() {
-                Category::Data => ApiError::invalid(
+                Category::Syntax | Category::Eof | Category::Io if !valid_json => malformed(&inner),
+                _ => ApiError::invalid(
                     "The request body has a field of the wrong type or a missing field",
                     vec![FieldError::new(path, strip_position(&inner.to_string()))],
                 ),
-                Category::Syntax | Category::Eof | Category::Io => malformed(&inner),
             });
         }
     };

@@ -87,7 +87,7 @@ pub fn photometry_blob(text: &str, opts: &ParseOptions) -> Vec<u8> {
     .unwrap_or_default()
 }
 
-fn read_photometry(id: &str, blob: &[u8]) -> Option<(StoredPhotometry, usize)> {
+fn read_photometry(id: &str, blob: &[u8]) -> Option<StoredPhotometry> {
     let b: PhotometryBlob = serde_json::from_slice(blob).ok()?;
     let opts = ParseOptions {
         tilt_data: b.tilt_data,
@@ -95,13 +95,10 @@ fn read_photometry(id: &str, blob: &[u8]) -> Option<(StoredPhotometry, usize)> {
     };
     let p = photometry::parse(&b.text, &opts).ok()?;
     let sm = summary(id.to_string(), &p.photometry, &p.report);
-    Some((
-        StoredPhotometry {
-            photometry: Arc::new(p.photometry),
-            summary: sm,
-        },
-        b.text.len(),
-    ))
+    Some(StoredPhotometry {
+        photometry: Arc::new(p.photometry),
+        summary: sm,
+    })
 }
 
 impl Catalog {
@@ -123,8 +120,10 @@ impl Catalog {
         let Some(blob) = d.get_blob(BlobKind::Photometry, id)? else {
             return Ok(None);
         };
-        Ok(read_photometry(id, &blob)
-            .map(|(p, size)| self.photometry.insert(id.to_string(), size, || p).value))
+        Ok(read_photometry(id, &blob).map(|p| {
+            let held = p.held_bytes();
+            self.photometry.insert(id.to_string(), held, || p).value
+        }))
     }
 
     /// An uploaded r-table, as [`Catalog::photometry_entry`].

@@ -25,6 +25,15 @@ pub struct StoredPhotometry {
     pub summary: PhotometrySummary,
 }
 
+impl StoredPhotometry {
+    /// Bytes the photometry store counts for this entry: the parsed table it holds (often
+    /// many times the source text) plus the summary's text. The one rule for a fresh upload
+    /// and for an entry read back from the durable store.
+    pub fn held_bytes(&self) -> usize {
+        self.photometry.heap_bytes() + 256 * self.summary.warnings.len() + 1024
+    }
+}
+
 pub struct StoredSurface {
     pub table: Arc<RTable>,
 }

@@ -148,17 +148,16 @@ pub async fn upload(
                 )
                 .kind("invalid-photometry"));
             }
-            // The store counts what it holds: the parsed table (often many times the source
-            // text), plus the summary's text.
-            let held = p.heap_bytes() + 256 * sm.warnings.len() + 1024;
+            let entry = StoredPhotometry {
+                photometry: Arc::new(p),
+                summary: sm,
+            };
+            let held = entry.held_bytes();
             if !s.catalog.photometry.fits(held) {
                 return Err(too_large_for_store(held, s.catalog.photometry.max_bytes()));
             }
             persist(&s, BlobKind::Photometry, &id, blob).await?;
-            let ins = s.catalog.photometry.insert(id, held, || StoredPhotometry {
-                photometry: Arc::new(p),
-                summary: sm,
-            });
+            let ins = s.catalog.photometry.insert(id, held, || entry);
             let code = if ins.created {
                 StatusCode::CREATED
             } else {

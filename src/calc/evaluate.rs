@@ -481,7 +481,8 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
     let rows = scheme
         .rows
         .iter()
-        .map(|r| RowUsed {
+        .map(|r| (r, Aim::of_row(r)))
+        .map(|(r, aim)| RowUsed {
             origin: r.origin.clone(),
             y_m: r.spec.y_m,
             x_offset_m: r.spec.x_offset_m,
@@ -491,8 +492,8 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             street_side_c_deg: r.street_side_c_deg,
             tilt_delta_deg: r.tilt_delta_deg,
             roll_deg: r.roll_deg,
-            tilt_axis_azimuth_deg: Aim::of_row(r).tilt_axis_azimuth_deg(),
-            street_side_azimuth_deg: Aim::of_row(r).street_side_azimuth_deg(),
+            tilt_axis_azimuth_deg: aim.tilt_axis_azimuth_deg(),
+            street_side_azimuth_deg: aim.street_side_azimuth_deg(),
             flux_factor: r.spec.flux_factor,
             maintenance_factor: r.spec.maintenance_factor,
             power_w: r.spec.power_w,

@@ -187,8 +187,9 @@ impl Aim {
         (self.rotation_deg + (self.street_side_c_deg - 90.0)).rem_euclid(360.0)
     }
     /// Azimuth (degrees from +x, in [0°, 360°)) of the tilt axis, seen from above: the
-    /// horizontal direction at C = c_street − 90°. Right-handed tilt about it raises the
-    /// street side.
+    /// horizontal direction at C = c_street − 90°, which is the street-aligned C0 (so the
+    /// same angle as [`Aim::street_aligned_rotation_deg`]). Right-handed tilt about it raises
+    /// the street side.
     pub fn tilt_axis_azimuth_deg(&self) -> f64 {
         self.street_aligned_rotation_deg()
     }

@@ -375,29 +375,12 @@ impl Scheme {
             );
             return Err(errors);
         }
-        let mut rows: Vec<Row> = Vec::new();
-        for (i, r) in spec.rows.iter().enumerate() {
-            let p = format!("rows[{i}]");
-            if let Some(row) = check_row(r, &p, total_width, &mut errors, &mut warnings) {
-                rows.push(row);
-            }
-        }
-        for (i, a) in spec.arrangements.iter().enumerate() {
-            let p = format!("arrangements[{i}]");
-            for r in expand(a, &strips, &strip_index, &p, &mut errors) {
-                if let Some(row) = check_row(&r, &p, total_width, &mut errors, &mut warnings) {
-                    rows.push(row);
-                }
-            }
-        }
-        warnings.extend(rows.iter().filter_map(|r| street_side_away(r, &strips)));
-        if spec.rows.is_empty() && spec.arrangements.is_empty() {
-            err(
-                &mut errors,
-                "rows".into(),
-                "at least one luminaire row (or arrangement) is needed",
-            );
-        }
+        let rows = check_rows(
+            &spec,
+            (&strips, &strip_index, total_width),
+            &mut errors,
+            &mut warnings,
+        );
 
         // ---- rules
         let mut field = Field {
@@ -618,6 +601,41 @@ fn ceil_fast(v: f64) -> f64 {
     }
     let t = v as i64 as f64;
     if t < v { t + 1.0 } else { t }
+}
+
+/// The rows stage of validation: explicit rows, then the rows each arrangement expands to,
+/// each checked (position, attitude, factors, orientation), with the warning for an explicit
+/// rotation that turns a street side away from the road.
+fn check_rows(
+    spec: &SchemeSpec,
+    (strips, strip_index, total_width): (&[Strip], &HashMap<&str, usize>, f64),
+    errors: &mut Vec<SchemeError>,
+    warnings: &mut Vec<String>,
+) -> Vec<Row> {
+    let mut rows: Vec<Row> = Vec::new();
+    for (i, r) in spec.rows.iter().enumerate() {
+        let p = format!("rows[{i}]");
+        if let Some(row) = check_row(r, &p, total_width, errors, warnings) {
+            rows.push(row);
+        }
+    }
+    for (i, a) in spec.arrangements.iter().enumerate() {
+        let p = format!("arrangements[{i}]");
+        for r in expand(a, strips, strip_index, &p, errors) {
+            if let Some(row) = check_row(&r, &p, total_width, errors, warnings) {
+                rows.push(row);
+            }
+        }
+    }
+    warnings.extend(rows.iter().filter_map(|r| street_side_away(r, strips)));
+    if spec.rows.is_empty() && spec.arrangements.is_empty() {
+        err(
+            errors,
+            "rows".into(),
+            "at least one luminaire row (or arrangement) is needed",
+        );
+    }
+    rows
 }
 
 fn check_row(

@@ -215,6 +215,9 @@ impl Scheme {
 
     /// Validate `spec`: every problem is listed (path + message). `resolve` turns a surface
     /// name into a [`Surface`] (the caller owns the catalogue of tables).
+    ///
+    /// Stages, in order: profile (strips), rows (explicit, then arrangements), rules, the
+    /// reference field, then the cost model — each a function of its own below.
     pub fn new_with(
         spec: SchemeSpec,
         limits: Limits,
@@ -224,155 +227,17 @@ impl Scheme {
         let mut warnings = Vec::new();
         let rules = spec.rules.clone();
 
-        // ---- profile
-        if spec.profile.is_empty() {
-            err(
-                &mut errors,
-                "profile".into(),
-                "at least one strip is needed",
-            );
-        }
-        if spec.profile.len() > limits.max_combinations {
-            // every strip is an area of its own: refuse before any per-strip work
-            err(
-                &mut errors,
-                "profile".into(),
-                format!(
-                    "{} strips exceed the limit of {} (area, observer) combinations \
-                     (ROADLUX_MAX_COMBINATIONS)",
-                    spec.profile.len(),
-                    limits.max_combinations
-                ),
-            );
+        let Some((strips, total_width)) = check_profile(&spec, &limits, resolve, &mut errors)
+        else {
             return Err(errors);
-        }
-        let mut strips = Vec::with_capacity(spec.profile.len());
-        let mut seen_ids: HashSet<&str> = HashSet::with_capacity(spec.profile.len());
-        let mut y = 0.0;
-        for (i, s) in spec.profile.iter().enumerate() {
-            let p = format!("profile[{i}]");
-            if s.id.trim().is_empty() {
-                err(&mut errors, format!("{p}.id"), "must not be empty");
-            } else if !seen_ids.insert(s.id.as_str()) {
-                err(
-                    &mut errors,
-                    format!("{p}.id"),
-                    format!("duplicate strip id \"{}\"", s.id),
-                );
-            }
-            let mut w_ok = finite(&mut errors, || format!("{p}.width"), s.width_m);
-            if w_ok && !(s.width_m > 0.0 && s.width_m <= MAX_WIDTH_M) {
-                err(
-                    &mut errors,
-                    format!("{p}.width"),
-                    format!("must lie in (0, {MAX_WIDTH_M}] m, got {}", s.width_m),
-                );
-                w_ok = false;
-            }
-            let mut surface = None;
-            if s.kind == StripKind::Carriageway {
-                if s.lanes == 0 {
-                    err(
-                        &mut errors,
-                        format!("{p}.lanes"),
-                        "a carriageway needs at least 1 lane",
-                    );
-                }
-                if let Traffic::PerLane(v) = &s.traffic
-                    && v.len() != s.lanes
-                {
-                    err(
-                        &mut errors,
-                        format!("{p}.traffic"),
-                        format!("{} lane directions given for {} lanes", v.len(), s.lanes),
-                    );
-                }
-                if matches!(s.surface, SurfaceRef::None) {
-                    err(
-                        &mut errors,
-                        format!("{p}.surface"),
-                        "a carriageway needs a road surface (r-table name or table)",
-                    );
-                }
-            }
-            let resolved = match &s.surface {
-                SurfaceRef::None => None,
-                SurfaceRef::Resolved { name, surface } => Some((name.clone(), surface.clone())),
-                SurfaceRef::Named(n) => match resolve(n) {
-                    Some(sf) => Some((n.clone(), sf)),
-                    None => {
-                        err(
-                            &mut errors,
-                            format!("{p}.surface"),
-                            format!("unknown surface \"{n}\""),
-                        );
-                        None
-                    }
-                },
-            };
-            if let Some((name, sf)) = resolved {
-                let sf = match (s.q0, &sf) {
-                    (None, _) => Some(sf),
-                    (Some(q0), _) if !(q0.is_finite() && (MIN_Q0..=MAX_Q0).contains(&q0)) => {
-                        err(
-                            &mut errors,
-                            format!("{p}.q0"),
-                            format!("must lie in {MIN_Q0} … {MAX_Q0} sr⁻¹, got {q0}"),
-                        );
-                        None
-                    }
-                    // STANDARDS.md §8.1: r_used = r_table × Q0_actual / Q0_standard
-                    (Some(q0), Surface::Table(t)) => match t.scaled_to_q0(q0) {
-                        Ok(t) => Some(Surface::Table(std::sync::Arc::new(t))),
-                        Err(e) => {
-                            err(&mut errors, format!("{p}.q0"), e.0);
-                            None
-                        }
-                    },
-                    (Some(q0), Surface::Lambertian { .. }) => Some(Surface::Lambertian { q: q0 }),
-                };
-                if let Some(sf) = sf {
-                    surface = Some((name, sf));
-                }
-            }
-            let w = if w_ok { s.width_m } else { 0.0 };
-            strips.push(Strip {
-                id: s.id.clone(),
-                kind: s.kind,
-                y0: y,
-                y1: y + w,
-                lanes: s.lanes,
-                traffic: s.traffic.clone(),
-                surface,
-                class: s.class.clone(),
-            });
-            y += w;
-        }
-        let total_width = y;
+        };
         let strip_index: HashMap<&str, usize> = strips
             .iter()
             .enumerate()
             .map(|(i, s)| (s.id.as_str(), i))
             .collect();
 
-        // ---- rows (explicit, then arrangements); each row has at least one luminaire in
-        // reach, so more rows than luminaires allowed are refused before any per-row work
-        let n_rows = spec.rows.len().saturating_add(spec.arrangements.len());
-        if n_rows > limits.max_luminaires {
-            let path = if spec.rows.len() >= spec.arrangements.len() {
-                "rows"
-            } else {
-                "arrangements"
-            };
-            err(
-                &mut errors,
-                path.into(),
-                format!(
-                    "{n_rows} rows and arrangements exceed the limit of {} luminaires \
-                     (ROADLUX_MAX_LUMINAIRES)",
-                    limits.max_luminaires
-                ),
-            );
+        if !check_row_count(&spec, &limits, &mut errors) {
             return Err(errors);
         }
         let rows = check_rows(
@@ -382,165 +247,11 @@ impl Scheme {
             &mut warnings,
         );
 
-        // ---- rules
-        let mut field = Field {
-            x0: 0.0,
-            length: 0.0,
-            n: 1,
-            d: 0.0,
-        };
-        let rp = "rules";
-        if !rows.is_empty() && rules.reference_row >= rows.len() {
-            err(
-                &mut errors,
-                format!("{rp}.reference_row"),
-                format!(
-                    "row {} does not exist ({} rows)",
-                    rules.reference_row,
-                    rows.len()
-                ),
-            );
-        }
-        if let Some(n) = rules.n
-            && n == 0
-        {
-            err(&mut errors, format!("{rp}.n"), "N must be ≥ 1");
-        }
-        if let Some(d) = rules.d_m
-            && !(d.is_finite() && d > 0.0)
-        {
-            err(
-                &mut errors,
-                format!("{rp}.d"),
-                format!("D must be > 0 m, got {d}"),
-            );
-        }
-        if let Some(l) = rules.field_length_m
-            && !(l.is_finite() && l > 0.0)
-        {
-            err(
-                &mut errors,
-                format!("{rp}.field_length"),
-                format!("must be > 0 m, got {l}"),
-            );
-        }
-        if rules.points_per_lane == 0 {
-            err(&mut errors, format!("{rp}.points_per_lane"), "must be ≥ 1");
-        }
-        if rules.illum_points_across == Some(0) {
-            err(
-                &mut errors,
-                format!("{rp}.illuminance_points_across"),
-                "must be ≥ 1",
-            );
-        }
-        if !positive(rules.illum_d_max_m) || !positive(rules.d_max_m) {
-            err(
-                &mut errors,
-                format!("{rp}.d_max"),
-                "grid spacings must be > 0 m",
-            );
-        }
-        if !positive(rules.eye_height_m) {
-            err(&mut errors, format!("{rp}.eye_height"), "must be > 0 m");
-        }
-        for (name, v, max) in [
-            (
-                "field_length",
-                rules.field_length_m.unwrap_or(1.0),
-                MAX_LENGTH_M,
-            ),
-            ("observer_distance", rules.observer_distance_m, MAX_LENGTH_M),
-            ("ti.max_distance", rules.ti.max_distance_m, MAX_LENGTH_M),
-            ("eye_height", rules.eye_height_m, MAX_HEIGHT_M),
-            ("window_towards", rules.window_towards_h, MAX_WINDOW_H),
-            ("window_beyond", rules.window_beyond_h, MAX_WINDOW_H),
-            ("illuminance_window", rules.illum_window_h, MAX_WINDOW_H),
-            ("eir_max_width", rules.eir_max_width_m, MAX_WIDTH_M),
-        ] {
-            if v.is_finite() && v > max {
-                err(
-                    &mut errors,
-                    format!("{rp}.{name}"),
-                    format!("must be at most {max}, got {v}"),
-                );
-            }
-        }
-        for (name, v) in [
-            ("window_towards", rules.window_towards_h),
-            ("window_beyond", rules.window_beyond_h),
-            ("illuminance_window", rules.illum_window_h),
-            ("eir_max_width", rules.eir_max_width_m),
-            ("ti.max_distance", rules.ti.max_distance_m),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                err(
-                    &mut errors,
-                    format!("{rp}.{name}"),
-                    format!("must be > 0, got {v}"),
-                );
-            }
-        }
-        if !(rules.ti.theta_min_deg >= 0.0
-            && rules.ti.theta_max_deg > rules.ti.theta_min_deg
-            && rules.ti.theta_max_deg <= 90.0)
-        {
-            err(
-                &mut errors,
-                format!("{rp}.ti.theta"),
-                "need 0 ≤ θ_min < θ_max ≤ 90°",
-            );
-        }
-        if rules.ti.positions == Some(0) {
-            err(&mut errors, format!("{rp}.ti.positions"), "must be ≥ 1");
-        }
-        if let Some(s) = rules.ti.step_m
-            && !(s.is_finite() && s > 0.0)
-        {
-            err(
-                &mut errors,
-                format!("{rp}.ti.step"),
-                format!("must be > 0 m, got {s}"),
-            );
-        }
-        for (id, obs) in &rules.observers {
-            match strip_index.get(id.as_str()).map(|&i| &strips[i]) {
-                None => err(
-                    &mut errors,
-                    format!("{rp}.observers.{id}"),
-                    format!("no strip with id \"{id}\""),
-                ),
-                Some(s) if s.kind != StripKind::Carriageway => err(
-                    &mut errors,
-                    format!("{rp}.observers.{id}"),
-                    "observers belong to a carriageway",
-                ),
-                _ => {}
-            }
-            for (k, o) in obs.iter().enumerate() {
-                if !(o.x.is_finite() && o.y.is_finite() && o.z.is_finite() && o.z > 0.0) {
-                    err(
-                        &mut errors,
-                        format!("{rp}.observers.{id}[{k}]"),
-                        "observer position must be finite with eye height > 0",
-                    );
-                }
-            }
-        }
-        if let Some(r) = rows.get(rules.reference_row) {
-            let length = rules.field_length_m.unwrap_or(r.spec.spacing_m);
-            if length.is_finite() && length > 0.0 {
-                let n = longitudinal_n(length, &rules).max(1);
-                field = Field {
-                    x0: r.spec.x_offset_m,
-                    length,
-                    n,
-                    d: length / n as f64,
-                };
-            }
-        }
+        check_rules(&rules, rows.len(), &mut errors);
+        check_observers(&rules, (&strips, &strip_index), &mut errors);
+        let field = reference_field(&rules, &rows);
 
-        // ---- cost model (before any work or allocation)
+        // cost model (before any work or allocation)
         if errors.is_empty() {
             budget::check(&strips, &rows, &rules, &field, &limits, &mut errors);
         }
@@ -601,6 +312,360 @@ fn ceil_fast(v: f64) -> f64 {
     }
     let t = v as i64 as f64;
     if t < v { t + 1.0 } else { t }
+}
+
+/// Profile stage: every strip's id, width, lanes, traffic and surface (with its Q0 scaling,
+/// STANDARDS.md §8.1). Returns the strips laid out across the road (y from 0) and the total
+/// width, or `None` when the strip count alone exceeds the limits (nothing else is checked).
+fn check_profile(
+    spec: &SchemeSpec,
+    limits: &Limits,
+    resolve: &dyn Fn(&str) -> Option<Surface>,
+    errors: &mut Vec<SchemeError>,
+) -> Option<(Vec<Strip>, f64)> {
+    if spec.profile.is_empty() {
+        err(errors, "profile".into(), "at least one strip is needed");
+    }
+    if spec.profile.len() > limits.max_combinations {
+        // every strip is an area of its own: refuse before any per-strip work
+        err(
+            errors,
+            "profile".into(),
+            format!(
+                "{} strips exceed the limit of {} (area, observer) combinations \
+                 (ROADLUX_MAX_COMBINATIONS)",
+                spec.profile.len(),
+                limits.max_combinations
+            ),
+        );
+        return None;
+    }
+    let mut strips = Vec::with_capacity(spec.profile.len());
+    let mut seen_ids: HashSet<&str> = HashSet::with_capacity(spec.profile.len());
+    let mut y = 0.0;
+    for (i, s) in spec.profile.iter().enumerate() {
+        let p = format!("profile[{i}]");
+        if s.id.trim().is_empty() {
+            err(errors, format!("{p}.id"), "must not be empty");
+        } else if !seen_ids.insert(s.id.as_str()) {
+            err(
+                errors,
+                format!("{p}.id"),
+                format!("duplicate strip id \"{}\"", s.id),
+            );
+        }
+        let mut w_ok = finite(errors, || format!("{p}.width"), s.width_m);
+        if w_ok && !(s.width_m > 0.0 && s.width_m <= MAX_WIDTH_M) {
+            err(
+                errors,
+                format!("{p}.width"),
+                format!("must lie in (0, {MAX_WIDTH_M}] m, got {}", s.width_m),
+            );
+            w_ok = false;
+        }
+        if s.kind == StripKind::Carriageway {
+            check_carriageway(s, &p, errors);
+        }
+        let surface = check_strip_surface(s, &p, resolve, errors);
+        let w = if w_ok { s.width_m } else { 0.0 };
+        strips.push(Strip {
+            id: s.id.clone(),
+            kind: s.kind,
+            y0: y,
+            y1: y + w,
+            lanes: s.lanes,
+            traffic: s.traffic.clone(),
+            surface,
+            class: s.class.clone(),
+        });
+        y += w;
+    }
+    Some((strips, y))
+}
+
+/// A carriageway strip's own rules: at least one lane, one traffic direction per lane, and a
+/// road surface.
+fn check_carriageway(s: &StripSpec, p: &str, errors: &mut Vec<SchemeError>) {
+    if s.lanes == 0 {
+        err(
+            errors,
+            format!("{p}.lanes"),
+            "a carriageway needs at least 1 lane",
+        );
+    }
+    if let Traffic::PerLane(v) = &s.traffic
+        && v.len() != s.lanes
+    {
+        err(
+            errors,
+            format!("{p}.traffic"),
+            format!("{} lane directions given for {} lanes", v.len(), s.lanes),
+        );
+    }
+    if matches!(s.surface, SurfaceRef::None) {
+        err(
+            errors,
+            format!("{p}.surface"),
+            "a carriageway needs a road surface (r-table name or table)",
+        );
+    }
+}
+
+/// The strip's road surface: the named table resolved through the caller's catalogue and
+/// scaled to the given Q0 (STANDARDS.md §8.1). `None` when absent or invalid (its error is
+/// listed).
+fn check_strip_surface(
+    s: &StripSpec,
+    p: &str,
+    resolve: &dyn Fn(&str) -> Option<Surface>,
+    errors: &mut Vec<SchemeError>,
+) -> Option<(String, Surface)> {
+    let resolved = match &s.surface {
+        SurfaceRef::None => None,
+        SurfaceRef::Resolved { name, surface } => Some((name.clone(), surface.clone())),
+        SurfaceRef::Named(n) => match resolve(n) {
+            Some(sf) => Some((n.clone(), sf)),
+            None => {
+                err(
+                    errors,
+                    format!("{p}.surface"),
+                    format!("unknown surface \"{n}\""),
+                );
+                None
+            }
+        },
+    };
+    let (name, sf) = resolved?;
+    let sf = match (s.q0, &sf) {
+        (None, _) => Some(sf),
+        (Some(q0), _) if !(q0.is_finite() && (MIN_Q0..=MAX_Q0).contains(&q0)) => {
+            err(
+                errors,
+                format!("{p}.q0"),
+                format!("must lie in {MIN_Q0} … {MAX_Q0} sr⁻¹, got {q0}"),
+            );
+            None
+        }
+        // STANDARDS.md §8.1: r_used = r_table × Q0_actual / Q0_standard
+        (Some(q0), Surface::Table(t)) => match t.scaled_to_q0(q0) {
+            Ok(t) => Some(Surface::Table(std::sync::Arc::new(t))),
+            Err(e) => {
+                err(errors, format!("{p}.q0"), e.0);
+                None
+            }
+        },
+        (Some(q0), Surface::Lambertian { .. }) => Some(Surface::Lambertian { q: q0 }),
+    };
+    sf.map(|sf| (name, sf))
+}
+
+/// Each row has at least one luminaire in reach, so more rows than luminaires allowed are
+/// refused before any per-row work. `false` = refused.
+fn check_row_count(spec: &SchemeSpec, limits: &Limits, errors: &mut Vec<SchemeError>) -> bool {
+    let n_rows = spec.rows.len().saturating_add(spec.arrangements.len());
+    if n_rows <= limits.max_luminaires {
+        return true;
+    }
+    let path = if spec.rows.len() >= spec.arrangements.len() {
+        "rows"
+    } else {
+        "arrangements"
+    };
+    err(
+        errors,
+        path.into(),
+        format!(
+            "{n_rows} rows and arrangements exceed the limit of {} luminaires \
+             (ROADLUX_MAX_LUMINAIRES)",
+            limits.max_luminaires
+        ),
+    );
+    false
+}
+
+/// Rules stage: reference row, grid counts and spacings, lengths and windows within their
+/// bounds, TI angles and positions (STANDARDS.md §3, §5).
+fn check_rules(rules: &Rules, n_rows: usize, errors: &mut Vec<SchemeError>) {
+    let rp = "rules";
+    if n_rows > 0 && rules.reference_row >= n_rows {
+        err(
+            errors,
+            format!("{rp}.reference_row"),
+            format!(
+                "row {} does not exist ({} rows)",
+                rules.reference_row, n_rows
+            ),
+        );
+    }
+    if let Some(n) = rules.n
+        && n == 0
+    {
+        err(errors, format!("{rp}.n"), "N must be ≥ 1");
+    }
+    if let Some(d) = rules.d_m
+        && !(d.is_finite() && d > 0.0)
+    {
+        err(
+            errors,
+            format!("{rp}.d"),
+            format!("D must be > 0 m, got {d}"),
+        );
+    }
+    if let Some(l) = rules.field_length_m
+        && !(l.is_finite() && l > 0.0)
+    {
+        err(
+            errors,
+            format!("{rp}.field_length"),
+            format!("must be > 0 m, got {l}"),
+        );
+    }
+    if rules.points_per_lane == 0 {
+        err(errors, format!("{rp}.points_per_lane"), "must be ≥ 1");
+    }
+    if rules.illum_points_across == Some(0) {
+        err(
+            errors,
+            format!("{rp}.illuminance_points_across"),
+            "must be ≥ 1",
+        );
+    }
+    if !positive(rules.illum_d_max_m) || !positive(rules.d_max_m) {
+        err(errors, format!("{rp}.d_max"), "grid spacings must be > 0 m");
+    }
+    if !positive(rules.eye_height_m) {
+        err(errors, format!("{rp}.eye_height"), "must be > 0 m");
+    }
+    check_rule_extents(rules, errors);
+    check_ti_rules(rules, errors);
+}
+
+/// Lengths, heights and windows: finite, positive where they must be, and within the bounds
+/// that keep the cost model meaningful.
+fn check_rule_extents(rules: &Rules, errors: &mut Vec<SchemeError>) {
+    let rp = "rules";
+    for (name, v, max) in [
+        (
+            "field_length",
+            rules.field_length_m.unwrap_or(1.0),
+            MAX_LENGTH_M,
+        ),
+        ("observer_distance", rules.observer_distance_m, MAX_LENGTH_M),
+        ("ti.max_distance", rules.ti.max_distance_m, MAX_LENGTH_M),
+        ("eye_height", rules.eye_height_m, MAX_HEIGHT_M),
+        ("window_towards", rules.window_towards_h, MAX_WINDOW_H),
+        ("window_beyond", rules.window_beyond_h, MAX_WINDOW_H),
+        ("illuminance_window", rules.illum_window_h, MAX_WINDOW_H),
+        ("eir_max_width", rules.eir_max_width_m, MAX_WIDTH_M),
+    ] {
+        if v.is_finite() && v > max {
+            err(
+                errors,
+                format!("{rp}.{name}"),
+                format!("must be at most {max}, got {v}"),
+            );
+        }
+    }
+    for (name, v) in [
+        ("window_towards", rules.window_towards_h),
+        ("window_beyond", rules.window_beyond_h),
+        ("illuminance_window", rules.illum_window_h),
+        ("eir_max_width", rules.eir_max_width_m),
+        ("ti.max_distance", rules.ti.max_distance_m),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            err(
+                errors,
+                format!("{rp}.{name}"),
+                format!("must be > 0, got {v}"),
+            );
+        }
+    }
+}
+
+/// TI rules (STANDARDS.md §5): the angle range of the veiling sweep, its positions and step.
+fn check_ti_rules(rules: &Rules, errors: &mut Vec<SchemeError>) {
+    let rp = "rules";
+    if !(rules.ti.theta_min_deg >= 0.0
+        && rules.ti.theta_max_deg > rules.ti.theta_min_deg
+        && rules.ti.theta_max_deg <= 90.0)
+    {
+        err(
+            errors,
+            format!("{rp}.ti.theta"),
+            "need 0 ≤ θ_min < θ_max ≤ 90°",
+        );
+    }
+    if rules.ti.positions == Some(0) {
+        err(errors, format!("{rp}.ti.positions"), "must be ≥ 1");
+    }
+    if let Some(s) = rules.ti.step_m
+        && !(s.is_finite() && s > 0.0)
+    {
+        err(
+            errors,
+            format!("{rp}.ti.step"),
+            format!("must be > 0 m, got {s}"),
+        );
+    }
+}
+
+/// Observers given explicitly: each belongs to an existing carriageway and stands at a finite
+/// position with its eye above the road.
+fn check_observers(
+    rules: &Rules,
+    (strips, strip_index): (&[Strip], &HashMap<&str, usize>),
+    errors: &mut Vec<SchemeError>,
+) {
+    let rp = "rules";
+    for (id, obs) in &rules.observers {
+        match strip_index.get(id.as_str()).map(|&i| &strips[i]) {
+            None => err(
+                errors,
+                format!("{rp}.observers.{id}"),
+                format!("no strip with id \"{id}\""),
+            ),
+            Some(s) if s.kind != StripKind::Carriageway => err(
+                errors,
+                format!("{rp}.observers.{id}"),
+                "observers belong to a carriageway",
+            ),
+            _ => {}
+        }
+        for (k, o) in obs.iter().enumerate() {
+            if !(o.x.is_finite() && o.y.is_finite() && o.z.is_finite() && o.z > 0.0) {
+                err(
+                    errors,
+                    format!("{rp}.observers.{id}[{k}]"),
+                    "observer position must be finite with eye height > 0",
+                );
+            }
+        }
+    }
+}
+
+/// The field of calculation: one spacing of the reference row, or the given field length,
+/// split into N points (STANDARDS.md §3.1). A degenerate field when the reference row is
+/// missing (its error is already listed).
+fn reference_field(rules: &Rules, rows: &[Row]) -> Field {
+    if let Some(r) = rows.get(rules.reference_row) {
+        let length = rules.field_length_m.unwrap_or(r.spec.spacing_m);
+        if length.is_finite() && length > 0.0 {
+            let n = longitudinal_n(length, rules).max(1);
+            return Field {
+                x0: r.spec.x_offset_m,
+                length,
+                n,
+                d: length / n as f64,
+            };
+        }
+    }
+    Field {
+        x0: 0.0,
+        length: 0.0,
+        n: 1,
+        d: 0.0,
+    }
 }
 
 /// The rows stage of validation: explicit rows, then the rows each arrangement expands to,

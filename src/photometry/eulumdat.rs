@@ -99,6 +99,30 @@ impl<'a> Fields<'a> {
     }
 }
 
+/// Fields 1–25 of the header (one per line), as read.
+struct Header {
+    company: String,
+    ityp: i64,
+    isym: i64,
+    sym: Symmetry,
+    mc: usize,
+    dc: f64,
+    ng: usize,
+    dg: f64,
+    /// Measurement report number, luminaire number, file name, date / user (fields 8, 10–12).
+    ids: [String; 4],
+    luminaire: String,
+    /// Luminaire length / diameter, width, height (mm).
+    size_mm: [f64; 3],
+    dff: f64,
+    lorl: f64,
+    conv: f64,
+    tilt: f64,
+}
+
+/// Reader stages in file order (module documentation, Layout): header fields 1–25, lamp sets
+/// and direct ratios, angle lists, intensities; then the table unfolded, the metadata and
+/// the declared ratios checked against the table.
 fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
     let f = Fields {
         lines: lex::split_lines(text),
@@ -106,6 +130,53 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
     if f.lines.iter().all(|l| l.text.trim().is_empty()) {
         return Err(Issue::new(None, "file", "the file is empty"));
     }
+    let h = read_header(&f, rep)?;
+    let (sets, idx) = read_lamp_sets(&f, rep)?;
+    let set1 = sets[0].clone();
+    let absolute = set1.count < 0;
+
+    let rest = &f.lines[idx.min(f.lines.len())..];
+    let end_line = f.lines.last().map_or(1, |l| l.no);
+    let mut cur = Cursor::new(lex::tokens(rest), end_line);
+    let (ca, ga) = read_angles(&mut cur, &h, idx)?;
+    let perm_g = check_angles(&ca, &ga, &h, rep)?;
+    let stored = stored_planes(&h, &ca)?;
+    let scale = set1.flux_lm.abs() / 1000.0 * h.conv;
+    let mut cd = read_intensities(&mut cur, &h, stored.len(), scale, rep)?;
+    let gamma = sort_gamma(&ga, perm_g.as_deref(), &mut cd, h.ng, rep);
+
+    let c: Vec<f64> = stored.iter().map(|x| x.0).collect();
+    if matches!(h.sym, Symmetry::None) && c[0] != 0.0 {
+        return Err(Issue::new(
+            Some(stored[0].1),
+            "C angle",
+            format!("with Isym 0 the C angles must start at 0°, found {}°", c[0]),
+        ));
+    }
+    let table = symmetry::unfold(h.sym, &c, gamma, &cd)
+        .map_err(|e| Issue::new(Some(4), "intensity table", e.0))?;
+    let sym = if table.c_angles().len() == 2 {
+        Symmetry::Rotational
+    } else {
+        h.sym
+    };
+    let (lorl, dff) = (h.lorl, h.dff);
+    let meta = metadata(h, sets, absolute);
+    let p = Photometry {
+        table,
+        format: SourceFormat::Eulumdat,
+        symmetry: sym,
+        meta,
+    };
+    if !absolute {
+        check_declared_ratios(&p, set1.flux_lm, lorl, dff, rep);
+    }
+    Ok(p)
+}
+
+/// Header fields 1–25 (module documentation, Layout), each checked where a wrong value would
+/// misread the rest: Isym 0–4, Mc and Ng within [`MAX_PLANES`], conversion factor > 0.
+fn read_header(f: &Fields<'_>, rep: &mut ValidationReport) -> Result<Header, Issue> {
     let company = f.text(0, "company")?.to_string();
     let ityp = f.int(1, "Ityp (type indicator)")?;
     if !(0..=3).contains(&ityp) {
@@ -117,24 +188,7 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             ),
         );
     }
-    let isym = f.int(2, "Isym (symmetry indicator)")?;
-    let sym = match isym {
-        0 => Symmetry::None,
-        1 => Symmetry::Rotational,
-        2 => Symmetry::C0C180,
-        3 => Symmetry::C90C270,
-        4 => Symmetry::Quadrant,
-        _ => {
-            return Err(Issue::new(
-                Some(3),
-                "Isym",
-                format!(
-                    "Isym must be 0 (no symmetry), 1 (rotational), 2 (C0–C180), 3 (C90–C270) or \
-                     4 (C0–C180 and C90–C270), found {isym}"
-                ),
-            ));
-        }
-    };
+    let (isym, sym) = read_isym(f)?;
     let mc = f.int(3, "Mc (number of C-planes)")?;
     if !(1..=MAX_PLANES).contains(&mc) {
         return Err(Issue::new(
@@ -173,6 +227,52 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
     }
     let dff = f.num_or_zero(21, "DFF (downward flux fraction, %)", rep)?;
     let lorl = f.num_or_zero(22, "LORL (light output ratio, %)", rep)?;
+    let conv = read_conversion_factor(f, rep)?;
+    let tilt = f.num_or_zero(24, "tilt of luminaire during measurement (°)", rep)?;
+    Ok(Header {
+        company,
+        ityp,
+        isym,
+        sym,
+        mc: mc as usize,
+        dc,
+        ng: ng as usize,
+        dg,
+        ids: [report_no, lum_no, file_name, date_user],
+        luminaire,
+        size_mm: [length, width, height],
+        dff,
+        lorl,
+        conv,
+        tilt,
+    })
+}
+
+/// Field 3, Isym: which C-planes the file stores (module documentation).
+fn read_isym(f: &Fields<'_>) -> Result<(i64, Symmetry), Issue> {
+    let isym = f.int(2, "Isym (symmetry indicator)")?;
+    let sym = match isym {
+        0 => Symmetry::None,
+        1 => Symmetry::Rotational,
+        2 => Symmetry::C0C180,
+        3 => Symmetry::C90C270,
+        4 => Symmetry::Quadrant,
+        _ => {
+            return Err(Issue::new(
+                Some(3),
+                "Isym",
+                format!(
+                    "Isym must be 0 (no symmetry), 1 (rotational), 2 (C0–C180), 3 (C90–C270) or \
+                     4 (C0–C180 and C90–C270), found {isym}"
+                ),
+            ));
+        }
+    };
+    Ok((isym, sym))
+}
+
+/// Field 24, the conversion factor for luminous intensities: > 0, applied (warning when ≠ 1).
+fn read_conversion_factor(f: &Fields<'_>, rep: &mut ValidationReport) -> Result<f64, Issue> {
     let conv = f.num(23, "conversion factor for luminous intensities")?;
     if conv <= 0.0 {
         return Err(Issue::new(
@@ -188,7 +288,16 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             format!("conversion factor {conv} applied to every intensity"),
         );
     }
-    let tilt = f.num_or_zero(24, "tilt of luminaire during measurement (°)", rep)?;
+    Ok(conv)
+}
+
+/// Field 26 and the lamp sets (six lines each), then the ten direct ratios. Returns the sets
+/// and the index of the line after the direct ratios. Set 1 scales the table (module
+/// documentation), so its flux must not be 0.
+fn read_lamp_sets(
+    f: &Fields<'_>,
+    rep: &mut ValidationReport,
+) -> Result<(Vec<LampSet>, usize), Issue> {
     let n_sets = f.int(25, "number of standard sets of lamps")?;
     if !(1..=1000).contains(&n_sets) {
         return Err(Issue::new(
@@ -200,23 +309,7 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
     let mut sets = Vec::with_capacity(n_sets as usize);
     let mut idx = 26;
     for k in 0..n_sets as usize {
-        let label = |s: &str| format!("lamp set {} {s}", k + 1);
-        let count = f.int(idx, &label("number of lamps"))?;
-        let lamp_type = f.text(idx + 1, &label("type of lamps"))?.to_string();
-        let flux = f.num(idx + 2, &label("total luminous flux (lm)"))?;
-        let cct = f.text(idx + 3, &label("colour temperature"))?.to_string();
-        let cri = f
-            .text(idx + 4, &label("colour rendering index"))?
-            .to_string();
-        let watts = f.num_or_zero(idx + 5, &label("wattage including ballast (W)"), rep)?;
-        sets.push(LampSet {
-            count,
-            lamp_type,
-            flux_lm: flux,
-            colour_temperature: cct,
-            colour_rendering: cri,
-            watts,
-        });
+        sets.push(read_lamp_set(f, idx, k, rep)?);
         idx += 6;
     }
     // ten direct ratios (utilisation factors); not used for road lighting
@@ -224,52 +317,79 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
         f.text(idx + k, "direct ratios")?;
     }
     idx += 10;
-    let set1 = sets[0].clone();
-    if set1.flux_lm == 0.0 {
+    if sets[0].flux_lm == 0.0 {
         return Err(Issue::new(
             Some(29),
             "lamp set 1 total luminous flux",
             format!(
                 "the luminous flux of lamp set 1 must be > 0 to turn cd/klm into cd, found {}",
-                set1.flux_lm
+                sets[0].flux_lm
             ),
         ));
     }
-    let absolute = set1.count < 0;
     if sets.len() > 1 {
-        let list: Vec<String> = sets
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                format!(
-                    "{}: {} × {} {} lm {} W",
-                    i + 1,
-                    s.count,
-                    s.lamp_type,
-                    s.flux_lm,
-                    s.watts
-                )
-            })
-            .collect();
-        rep.warn(
-            Some(26),
-            "lamp sets",
-            format!(
-                "{} lamp sets ({}); the intensities are scaled with set 1, the others are \
-                 treated as alternatives",
-                sets.len(),
-                list.join("; ")
-            ),
-        );
+        warn_alternative_sets(&sets, rep);
     }
+    Ok((sets, idx))
+}
 
-    let rest = &f.lines[idx.min(f.lines.len())..];
-    let end_line = f.lines.last().map_or(1, |l| l.no);
-    let mut cur = Cursor::new(lex::tokens(rest), end_line);
-    let (mc, ng) = (mc as usize, ng as usize);
+/// Lamp set `k` (0-based) starting at line index `idx`.
+fn read_lamp_set(
+    f: &Fields<'_>,
+    idx: usize,
+    k: usize,
+    rep: &mut ValidationReport,
+) -> Result<LampSet, Issue> {
+    let label = |s: &str| format!("lamp set {} {s}", k + 1);
+    Ok(LampSet {
+        count: f.int(idx, &label("number of lamps"))?,
+        lamp_type: f.text(idx + 1, &label("type of lamps"))?.to_string(),
+        flux_lm: f.num(idx + 2, &label("total luminous flux (lm)"))?,
+        colour_temperature: f.text(idx + 3, &label("colour temperature"))?.to_string(),
+        colour_rendering: f
+            .text(idx + 4, &label("colour rendering index"))?
+            .to_string(),
+        watts: f.num_or_zero(idx + 5, &label("wattage including ballast (W)"), rep)?,
+    })
+}
+
+/// More than one lamp set: set 1 scales, the others are alternatives (module documentation).
+fn warn_alternative_sets(sets: &[LampSet], rep: &mut ValidationReport) {
+    let list: Vec<String> = sets
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            format!(
+                "{}: {} × {} {} lm {} W",
+                i + 1,
+                s.count,
+                s.lamp_type,
+                s.flux_lm,
+                s.watts
+            )
+        })
+        .collect();
+    rep.warn(
+        Some(26),
+        "lamp sets",
+        format!(
+            "{} lamp sets ({}); the intensities are scaled with set 1, the others are \
+             treated as alternatives",
+            sets.len(),
+            list.join("; ")
+        ),
+    );
+}
+
+/// Angles as listed, each with its source line (degrees).
+type Angles = Vec<(f64, usize)>;
+
+/// The Mc C-angles and Ng γ-angles, after checking that enough numbers remain.
+fn read_angles(cur: &mut Cursor<'_>, h: &Header, idx: usize) -> Result<(Angles, Angles), Issue> {
+    let (mc, ng) = (h.mc, h.ng);
     if cur.remaining() < mc + ng {
         return Err(Issue::new(
-            Some(end_line),
+            Some(cur.end_line),
             "angles",
             format!(
                 "the file ends too early: {mc} C-angles and {ng} γ-angles expected after line \
@@ -286,20 +406,28 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
     for _ in 0..ng {
         ga.push(cur.num("γ angle")?);
     }
-    // γ may be listed out of order (sorted with its data below); the C list may not, because
-    // with Isym 2–4 it decides which planes the data belong to
-    let perm_g = lex::check_axis(&ga, "γ angle", 0.0, 180.0)?;
-    for (list, name) in [(&ca, "C angle")] {
-        if let Some(w) = list.windows(2).find(|w| w[1].0 <= w[0].0) {
-            return Err(Issue::new(
-                Some(w[1].1),
-                name,
-                format!(
-                    "{name}s must be strictly ascending; {}° follows {}°",
-                    w[1].0, w[0].0
-                ),
-            ));
-        }
+    Ok((ca, ga))
+}
+
+/// γ may be listed out of order (sorted with its data later: the permutation is returned);
+/// the C list may not, because with Isym 2–4 it decides which planes the data belong to.
+/// Both within range; Dc/Dg that disagree with the listed angles give a warning.
+fn check_angles(
+    ca: &[(f64, usize)],
+    ga: &[(f64, usize)],
+    h: &Header,
+    rep: &mut ValidationReport,
+) -> Result<Option<Vec<usize>>, Issue> {
+    let perm_g = lex::check_axis(ga, "γ angle", 0.0, 180.0)?;
+    if let Some(w) = ca.windows(2).find(|w| w[1].0 <= w[0].0) {
+        return Err(Issue::new(
+            Some(w[1].1),
+            "C angle",
+            format!(
+                "C angles must be strictly ascending; {}° follows {}°",
+                w[1].0, w[0].0
+            ),
+        ));
     }
     if let Some(&(v, l)) = ca.iter().find(|x| !(0.0..=360.0).contains(&x.0)) {
         return Err(Issue::new(
@@ -315,7 +443,7 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             format!("γ angle {v}° is outside 0°–180°"),
         ));
     }
-    for (list, d, name, line) in [(&ca, dc, "Dc", 5), (&ga, dg, "Dg", 7)] {
+    for (list, d, name, line) in [(ca, h.dc, "Dc", 5), (ga, h.dg, "Dg", 7)] {
         if d > 0.0
             && list
                 .iter()
@@ -329,11 +457,17 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             );
         }
     }
-    // which C-planes carry data
+    Ok(perm_g)
+}
+
+/// The C-planes that carry data for this Isym ([`symmetry::domain`]), checked against the
+/// count Isym and Mc imply.
+fn stored_planes(h: &Header, ca: &[(f64, usize)]) -> Result<Vec<(f64, usize)>, Issue> {
+    let (sym, isym, mc) = (h.sym, h.isym, h.mc);
     let (lo, hi) = symmetry::domain(sym);
     let stored: Vec<(f64, usize)> = match sym {
         Symmetry::Rotational => vec![(0.0, ca[0].1)],
-        Symmetry::None => ca.clone(),
+        Symmetry::None => ca.to_vec(),
         _ => ca
             .iter()
             .copied()
@@ -357,19 +491,32 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             ),
         ));
     }
-    let needed = expected * ng;
+    Ok(stored)
+}
+
+/// `planes` × Ng intensities in cd/klm, scaled to cd by `scale` (set 1's flux / 1000 × the
+/// conversion factor). Negative and non-finite values become 0 with one warning; surplus
+/// numbers are ignored with a warning. The count is checked before anything is allocated.
+fn read_intensities(
+    cur: &mut Cursor<'_>,
+    h: &Header,
+    planes: usize,
+    scale: f64,
+    rep: &mut ValidationReport,
+) -> Result<Vec<f64>, Issue> {
+    let (isym, mc, ng) = (h.isym, h.mc, h.ng);
+    let needed = planes * ng;
     if cur.remaining() < needed {
         return Err(Issue::new(
-            Some(end_line),
+            Some(cur.end_line),
             "intensities",
             format!(
-                "the file ends too early: Isym {isym} with Mc = {mc} and Ng = {ng} needs {expected} \
+                "the file ends too early: Isym {isym} with Mc = {mc} and Ng = {ng} needs {planes} \
                  × {ng} = {needed} intensities, found {}",
                 cur.remaining()
             ),
         ));
     }
-    let scale = set1.flux_lm.abs() / 1000.0 * conv;
     let mut cd = Vec::with_capacity(needed);
     let (mut n_bad, mut first_bad) = (0usize, None);
     for _ in 0..needed {
@@ -402,8 +549,20 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             ),
         );
     }
+    Ok(cd)
+}
+
+/// γ ascending, the intensities of every plane permuted with it (warning when they were
+/// not); a warning when γ stops short of 90°.
+fn sort_gamma(
+    ga: &[(f64, usize)],
+    perm_g: Option<&[usize]>,
+    cd: &mut [f64],
+    ng: usize,
+    rep: &mut ValidationReport,
+) -> Vec<f64> {
     let mut gamma: Vec<f64> = ga.iter().map(|x| x.0).collect();
-    if let Some(p) = &perm_g {
+    if let Some(p) = perm_g {
         rep.warn(
             Some(ga[0].1),
             "γ angle",
@@ -427,43 +586,35 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
             ),
         );
     }
-    let c: Vec<f64> = stored.iter().map(|x| x.0).collect();
-    if matches!(sym, Symmetry::None) && c[0] != 0.0 {
-        return Err(Issue::new(
-            Some(stored[0].1),
-            "C angle",
-            format!("with Isym 0 the C angles must start at 0°, found {}°", c[0]),
-        ));
-    }
-    let table = symmetry::unfold(sym, &c, gamma, &cd)
-        .map_err(|e| Issue::new(Some(4), "intensity table", e.0))?;
-    let sym = if table.c_angles().len() == 2 {
-        Symmetry::Rotational
-    } else {
-        sym
-    };
+    gamma
+}
 
+/// Metadata from the header and lamp set 1 (module documentation: negative count = absolute).
+fn metadata(h: Header, sets: Vec<LampSet>, absolute: bool) -> Metadata {
+    let set1 = &sets[0];
+    let [report_no, lum_no, file_name, date_user] = h.ids;
     let mut keywords = vec![
-        ("COMPANY".to_string(), company.clone()),
+        ("COMPANY".to_string(), h.company.clone()),
         ("REPORT".to_string(), report_no),
         ("LUMINAIRE_NUMBER".to_string(), lum_no),
         ("FILE_NAME".to_string(), file_name),
         ("DATE_USER".to_string(), date_user),
     ];
     keywords.retain(|(_, v)| !v.is_empty());
+    let [length, width, height] = h.size_mm;
     let dims = [
         length / 1000.0,
         if width == 0.0 { length } else { width } / 1000.0,
         height / 1000.0,
     ];
-    let meta = Metadata {
-        manufacturer: company,
-        luminaire,
+    Metadata {
+        manufacturer: h.company,
+        luminaire: h.luminaire,
         lamp_flux_lm: (!absolute).then_some(set1.flux_lm),
         input_watts: (set1.watts > 0.0).then_some(set1.watts),
         dimensions_m: Some(dims),
-        tilt_during_measurement_deg: tilt,
-        declared_lor: Some(lorl / 100.0),
+        tilt_during_measurement_deg: h.tilt,
+        declared_lor: Some(h.lorl / 100.0),
         keywords,
         ies_version: None,
         absolute_photometry: absolute,
@@ -473,41 +624,43 @@ fn read(text: &str, rep: &mut ValidationReport) -> Result<Photometry, Issue> {
         ballast_lamp_factor: None,
         lamp_sets: sets,
         tilt: None,
-        declared_dff: Some(dff / 100.0),
-        ldt_ityp: u8::try_from(ityp).ok(),
-    };
-    let p = Photometry {
-        table,
-        format: SourceFormat::Eulumdat,
-        symmetry: sym,
-        meta,
-    };
-    if !absolute {
-        let flux = super::derive::flux_between(&p.table, 0.0, 180.0);
-        let lor = flux / set1.flux_lm;
-        if lorl > 0.0 && (lor - lorl / 100.0).abs() > 0.02 * (lorl / 100.0) {
+        declared_dff: Some(h.dff / 100.0),
+        ldt_ityp: u8::try_from(h.ityp).ok(),
+    }
+}
+
+/// LORL (field 23) and DFF (field 22) against the table's own flux: warnings beyond 2 % of
+/// LORL and 2 percentage points of DFF.
+fn check_declared_ratios(
+    p: &Photometry,
+    lamp_flux: f64,
+    lorl: f64,
+    dff: f64,
+    rep: &mut ValidationReport,
+) {
+    let flux = super::derive::flux_between(&p.table, 0.0, 180.0);
+    let lor = flux / lamp_flux;
+    if lorl > 0.0 && (lor - lorl / 100.0).abs() > 0.02 * (lorl / 100.0) {
+        rep.warn(
+            Some(23),
+            "LORL",
+            format!(
+                "the intensity table integrates to {flux:.0} lm, LOR = {:.1} %, but LORL \
+                 says {lorl} %",
+                lor * 100.0
+            ),
+        );
+    }
+    if lorl > 0.0 && flux > 0.0 {
+        let down = super::derive::flux_between(&p.table, 0.0, 90.0) / flux * 100.0;
+        if dff > 0.0 && (down - dff).abs() > 2.0 {
             rep.warn(
-                Some(23),
-                "LORL",
+                Some(22),
+                "DFF",
                 format!(
-                    "the intensity table integrates to {flux:.0} lm, LOR = {:.1} %, but LORL \
-                     says {lorl} %",
-                    lor * 100.0
+                    "the table gives a downward flux fraction of {down:.1} %, DFF says {dff} %"
                 ),
             );
         }
-        if lorl > 0.0 && flux > 0.0 {
-            let down = super::derive::flux_between(&p.table, 0.0, 90.0) / flux * 100.0;
-            if dff > 0.0 && (down - dff).abs() > 2.0 {
-                rep.warn(
-                    Some(22),
-                    "DFF",
-                    format!(
-                        "the table gives a downward flux fraction of {down:.1} %, DFF says {dff} %"
-                    ),
-                );
-            }
-        }
     }
-    Ok(p)
 }

@@ -54,96 +54,13 @@ pub(crate) fn read_grid(text: &str, allow_negative: bool) -> Result<Grid, Surfac
             continue;
         }
         if let Some(c) = l.strip_prefix('#') {
-            if let Some((k, v)) = c.split_once(':') {
-                let v = v.trim();
-                match k.trim().to_ascii_lowercase().as_str() {
-                    "name" => meta.name = Some(v.to_string()),
-                    "provenance" => meta.provenance = Some(v.to_string()),
-                    "q0" => {
-                        let q = parse_number(v, ln, "q0")?;
-                        if q <= 0.0 {
-                            return Err(SurfaceParseError::new(
-                                ln,
-                                format!("q0 must be > 0 (sr⁻¹), found {q}"),
-                            ));
-                        }
-                        meta.q0 = Some(q);
-                    }
-                    "condition" => meta.condition = Some(parse_condition(v, ln)?),
-                    "system" => meta.system = Some(parse_system(v, ln)?),
-                    "alpha" => {
-                        let a = parse_number(v, ln, "alpha")?;
-                        if !(0.0..=90.0).contains(&a) {
-                            return Err(SurfaceParseError::new(
-                                ln,
-                                format!("alpha must be within [0°, 90°], found {a}"),
-                            ));
-                        }
-                        pending_alpha = Some((ln, a));
-                    }
-                    _ => {} // an ordinary comment
-                }
-            }
+            read_comment(c, ln, &mut meta, &mut pending_alpha)?;
             continue;
         }
         let cells: Vec<&str> = l.split(',').map(str::trim).collect();
-        let first_is_number = cells[0].parse::<f64>().is_ok();
-        if !first_is_number {
-            // A header line: label, then the β values.
-            if cells.len() < 2 {
-                return Err(SurfaceParseError::new(
-                    ln,
-                    format!(
-                        "expected a header `tan_gamma\\beta,<β values>`, found `{}`",
-                        shorten(l)
-                    ),
-                ));
-            }
-            if cells.len() - 1 > MAX_AXIS {
-                return Err(SurfaceParseError::new(
-                    ln,
-                    format!("too many β columns ({} > {MAX_AXIS})", cells.len() - 1),
-                ));
-            }
-            let mut beta = Vec::with_capacity(cells.len() - 1);
-            for (j, c) in cells[1..].iter().enumerate() {
-                beta.push(parse_number(c, ln, &format!("β column {}", j + 1))?);
-            }
-            if beta[0] < 0.0
-                || beta[beta.len() - 1] > 180.0
-                || beta.windows(2).any(|w| w[1] <= w[0])
-            {
-                return Err(SurfaceParseError::new(
-                    ln,
-                    "β values must be strictly ascending within [0°, 180°]",
-                ));
-            }
-            let alpha = match (pending_alpha.take(), planes.is_empty()) {
-                (Some((_, a)), _) => a,
-                (None, true) => 1.0,
-                (None, false) => {
-                    return Err(SurfaceParseError::new(
-                        ln,
-                        "a second table header needs an `# alpha: <degrees>` line before it",
-                    ));
-                }
-            };
-            if let Some(p) = planes.iter().find(|p| p.alpha == alpha) {
-                return Err(SurfaceParseError::new(
-                    ln,
-                    format!(
-                        "α = {alpha}° appears twice (first table at line {})",
-                        p.header_line
-                    ),
-                ));
-            }
-            planes.push(PlaneBuf {
-                alpha,
-                header_line: ln,
-                beta,
-                tan: Vec::new(),
-                values: Vec::new(),
-            });
+        if cells[0].parse::<f64>().is_err() {
+            let plane = read_header(&cells, l, ln, pending_alpha.take(), &planes)?;
+            planes.push(plane);
             continue;
         }
         let Some(p) = planes.last_mut() else {
@@ -152,49 +69,7 @@ pub(crate) fn read_grid(text: &str, allow_negative: bool) -> Result<Grid, Surfac
                 "a data row before the header `tan_gamma\\beta,<β values>`",
             ));
         };
-        if cells.len() != p.beta.len() + 1 {
-            return Err(SurfaceParseError::new(
-                ln,
-                format!(
-                    "the row has {} value(s) after tan ε, the header has {} β column(s)",
-                    cells.len() - 1,
-                    p.beta.len()
-                ),
-            ));
-        }
-        let t = parse_number(cells[0], ln, "tan ε")?;
-        if t < 0.0 {
-            return Err(SurfaceParseError::new(
-                ln,
-                format!("tan ε must be ≥ 0, found {t}"),
-            ));
-        }
-        if let Some(&(_, prev)) = p.tan.last()
-            && t <= prev
-        {
-            return Err(SurfaceParseError::new(
-                ln,
-                format!("tan ε must ascend: {t} follows {prev}"),
-            ));
-        }
-        if p.tan.len() >= MAX_AXIS {
-            return Err(SurfaceParseError::new(
-                ln,
-                format!("too many tan ε rows (> {MAX_AXIS})"),
-            ));
-        }
-        p.tan.push((ln, t));
-        for (j, c) in cells[1..].iter().enumerate() {
-            let what = || format!("tan ε {t}, β {}°", p.beta[j]);
-            let v = parse_number_with(c, ln, what)?;
-            if v < 0.0 && !allow_negative {
-                return Err(SurfaceParseError::new(
-                    ln,
-                    format!("{}: r × 10⁴ must be ≥ 0, found {v}", what()),
-                ));
-            }
-            p.values.push(v);
-        }
+        read_row(&cells, ln, p, allow_negative)?;
     }
 
     if let Some((ln, _)) = pending_alpha {
@@ -203,13 +78,185 @@ pub(crate) fn read_grid(text: &str, allow_negative: bool) -> Result<Grid, Surfac
             "an `# alpha:` line with no table after it",
         ));
     }
+    check_planes(&planes, last_line)?;
+    let first = &planes[0];
+    let tan = first.tan.iter().map(|x| x.1).collect();
+    let beta = first.beta.clone();
+    Ok(Grid {
+        tan,
+        beta,
+        planes: planes.into_iter().map(|p| (p.alpha, p.values)).collect(),
+        meta,
+    })
+}
+
+/// A `#` line: `# key: value` metadata (module documentation) or an ordinary comment. An
+/// `alpha` line is held until the header it announces.
+fn read_comment(
+    c: &str,
+    ln: usize,
+    meta: &mut Meta,
+    pending_alpha: &mut Option<(usize, f64)>,
+) -> Result<(), SurfaceParseError> {
+    let Some((k, v)) = c.split_once(':') else {
+        return Ok(());
+    };
+    let v = v.trim();
+    match k.trim().to_ascii_lowercase().as_str() {
+        "name" => meta.name = Some(v.to_string()),
+        "provenance" => meta.provenance = Some(v.to_string()),
+        "q0" => {
+            let q = parse_number(v, ln, "q0")?;
+            if q <= 0.0 {
+                return Err(SurfaceParseError::new(
+                    ln,
+                    format!("q0 must be > 0 (sr⁻¹), found {q}"),
+                ));
+            }
+            meta.q0 = Some(q);
+        }
+        "condition" => meta.condition = Some(parse_condition(v, ln)?),
+        "system" => meta.system = Some(parse_system(v, ln)?),
+        "alpha" => {
+            let a = parse_number(v, ln, "alpha")?;
+            if !(0.0..=90.0).contains(&a) {
+                return Err(SurfaceParseError::new(
+                    ln,
+                    format!("alpha must be within [0°, 90°], found {a}"),
+                ));
+            }
+            *pending_alpha = Some((ln, a));
+        }
+        _ => {} // an ordinary comment
+    }
+    Ok(())
+}
+
+/// A header line `tan_gamma\beta,<β values>` starts an α plane: β strictly ascending within
+/// [0°, 180°]; α from the `# alpha:` line before it (1° for a lone first table), not repeated.
+fn read_header(
+    cells: &[&str],
+    l: &str,
+    ln: usize,
+    alpha: Option<(usize, f64)>,
+    planes: &[PlaneBuf],
+) -> Result<PlaneBuf, SurfaceParseError> {
+    if cells.len() < 2 {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!(
+                "expected a header `tan_gamma\\beta,<β values>`, found `{}`",
+                shorten(l)
+            ),
+        ));
+    }
+    if cells.len() - 1 > MAX_AXIS {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!("too many β columns ({} > {MAX_AXIS})", cells.len() - 1),
+        ));
+    }
+    let mut beta = Vec::with_capacity(cells.len() - 1);
+    for (j, c) in cells[1..].iter().enumerate() {
+        beta.push(parse_number(c, ln, &format!("β column {}", j + 1))?);
+    }
+    if beta[0] < 0.0 || beta[beta.len() - 1] > 180.0 || beta.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(SurfaceParseError::new(
+            ln,
+            "β values must be strictly ascending within [0°, 180°]",
+        ));
+    }
+    let alpha = match (alpha, planes.is_empty()) {
+        (Some((_, a)), _) => a,
+        (None, true) => 1.0,
+        (None, false) => {
+            return Err(SurfaceParseError::new(
+                ln,
+                "a second table header needs an `# alpha: <degrees>` line before it",
+            ));
+        }
+    };
+    if let Some(p) = planes.iter().find(|p| p.alpha == alpha) {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!(
+                "α = {alpha}° appears twice (first table at line {})",
+                p.header_line
+            ),
+        ));
+    }
+    Ok(PlaneBuf {
+        alpha,
+        header_line: ln,
+        beta,
+        tan: Vec::new(),
+        values: Vec::new(),
+    })
+}
+
+/// A data row `tan ε, r × 10⁴ …` of the current plane: one value per β column, tan ε ≥ 0 and
+/// ascending, values ≥ 0 unless `allow_negative`.
+fn read_row(
+    cells: &[&str],
+    ln: usize,
+    p: &mut PlaneBuf,
+    allow_negative: bool,
+) -> Result<(), SurfaceParseError> {
+    if cells.len() != p.beta.len() + 1 {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!(
+                "the row has {} value(s) after tan ε, the header has {} β column(s)",
+                cells.len() - 1,
+                p.beta.len()
+            ),
+        ));
+    }
+    let t = parse_number(cells[0], ln, "tan ε")?;
+    if t < 0.0 {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!("tan ε must be ≥ 0, found {t}"),
+        ));
+    }
+    if let Some(&(_, prev)) = p.tan.last()
+        && t <= prev
+    {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!("tan ε must ascend: {t} follows {prev}"),
+        ));
+    }
+    if p.tan.len() >= MAX_AXIS {
+        return Err(SurfaceParseError::new(
+            ln,
+            format!("too many tan ε rows (> {MAX_AXIS})"),
+        ));
+    }
+    p.tan.push((ln, t));
+    for (j, c) in cells[1..].iter().enumerate() {
+        let what = || format!("tan ε {t}, β {}°", p.beta[j]);
+        let v = parse_number_with(c, ln, what)?;
+        if v < 0.0 && !allow_negative {
+            return Err(SurfaceParseError::new(
+                ln,
+                format!("{}: r × 10⁴ must be ≥ 0, found {v}", what()),
+            ));
+        }
+        p.values.push(v);
+    }
+    Ok(())
+}
+
+/// At least one plane; every plane has ≥ 2 tan ε rows and the same axes as the first.
+fn check_planes(planes: &[PlaneBuf], last_line: usize) -> Result<(), SurfaceParseError> {
     let Some(first) = planes.first() else {
         return Err(SurfaceParseError::new(
             last_line,
             "no table found: expected a header `tan_gamma\\beta,<β values>` and data rows",
         ));
     };
-    for p in &planes {
+    for p in planes {
         if p.tan.len() < 2 {
             return Err(SurfaceParseError::new(
                 p.header_line,
@@ -248,14 +295,7 @@ pub(crate) fn read_grid(text: &str, allow_negative: bool) -> Result<Grid, Surfac
             ));
         }
     }
-    let tan = first.tan.iter().map(|x| x.1).collect();
-    let beta = first.beta.clone();
-    Ok(Grid {
-        tan,
-        beta,
-        planes: planes.into_iter().map(|p| (p.alpha, p.values)).collect(),
-        meta,
-    })
+    Ok(())
 }
 
 fn parse_condition(v: &str, ln: usize) -> Result<Condition, SurfaceParseError> {

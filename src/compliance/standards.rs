@@ -747,16 +747,7 @@ impl Standard {
 /// Parses a criteria set in the line-based format described in the module docs.
 /// Problems name the line (`line 12: op: '>' is not one of '>=', '<='`); all are reported.
 pub fn parse_criteria_set(text: &str) -> Result<Standard, CriteriaError> {
-    let mut problems = Vec::new();
-    let mut id: Option<(String, usize)> = None;
-    let mut title: Option<(String, usize)> = None;
-    let mut sources = Vec::new();
-    let mut notes = Vec::new();
-    // class name → (index in `classes`, first line) to group rows and catch contradictions.
-    let mut classes: Vec<(ClassParts, usize, bool)> = Vec::new();
-    // Each parsed criterion row remembers its line so from_parts paths can be mapped back.
-    let mut lines_of: Vec<Vec<usize>> = Vec::new();
-
+    let mut r = CriteriaReader::default();
     for (idx, raw) in text.lines().enumerate() {
         let line_no = idx + 1;
         let line = raw.trim_end_matches('\r');
@@ -764,105 +755,103 @@ pub fn parse_criteria_set(text: &str) -> Result<Standard, CriteriaError> {
         if content.is_empty() || content.starts_with('#') {
             continue;
         }
-        let mut push = |message: String| {
-            problems.push(Problem {
+        let outcome = match content.strip_prefix('@') {
+            Some(rest) => r.directive(rest, line_no),
+            None => r.criterion_row(line, line_no),
+        };
+        if let Err(message) = outcome {
+            r.problems.push(Problem {
                 path: format!("line {line_no}"),
                 message,
-            })
-        };
-        if let Some(rest) = content.strip_prefix('@') {
-            let (key, value) = match rest.split_once('\t') {
-                Some((k, v)) => (k.trim(), v.trim()),
-                None => (rest.trim(), ""),
-            };
-            if value.is_empty() {
-                push(format!("directive '@{key}' needs a TAB and a value"));
-                continue;
-            }
-            match key {
-                "id" | "title" => {
-                    let slot = if key == "id" { &mut id } else { &mut title };
-                    if let Some((_, first)) = slot {
-                        push(format!("'@{key}' given twice (first on line {first})"));
-                    } else {
-                        *slot = Some((value.to_string(), line_no));
-                    }
-                }
-                "source" => sources.push(value.to_string()),
-                "note" => notes.push(value.to_string()),
-                other => push(format!(
-                    "unknown directive '@{other}' (known: @id, @title, @source, @note)"
-                )),
-            }
-            continue;
+            });
         }
+    }
+    r.finish(text.lines().count().max(1))
+}
+
+/// State of [`parse_criteria_set`] while it reads the lines.
+#[derive(Default)]
+struct CriteriaReader {
+    problems: Vec<Problem>,
+    id: Option<(String, usize)>,
+    title: Option<(String, usize)>,
+    sources: Vec<String>,
+    notes: Vec<String>,
+    /// (class, first line, declared "performance not determined"), grouping rows by class to
+    /// catch contradictions.
+    classes: Vec<(ClassParts, usize, bool)>,
+    /// The line of each criterion row, per class, so `from_parts` paths map back to lines.
+    lines_of: Vec<Vec<usize>>,
+}
+
+impl CriteriaReader {
+    /// `@key<TAB>value`: @id and @title once each, @source and @note repeatable.
+    fn directive(&mut self, rest: &str, line_no: usize) -> Result<(), String> {
+        let (key, value) = match rest.split_once('\t') {
+            Some((k, v)) => (k.trim(), v.trim()),
+            None => (rest.trim(), ""),
+        };
+        if value.is_empty() {
+            return Err(format!("directive '@{key}' needs a TAB and a value"));
+        }
+        match key {
+            "id" | "title" => {
+                let slot = if key == "id" {
+                    &mut self.id
+                } else {
+                    &mut self.title
+                };
+                if let Some((_, first)) = slot {
+                    return Err(format!("'@{key}' given twice (first on line {first})"));
+                }
+                *slot = Some((value.to_string(), line_no));
+            }
+            "source" => self.sources.push(value.to_string()),
+            "note" => self.notes.push(value.to_string()),
+            other => {
+                return Err(format!(
+                    "unknown directive '@{other}' (known: @id, @title, @source, @note)"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A TAB-separated criterion row (class, family, symbol, unit, op, value, confidence,
+    /// kind, note); symbol `-` declares the class "performance not determined".
+    fn criterion_row(&mut self, line: &str, line_no: usize) -> Result<(), String> {
         let fields: Vec<&str> = line.split('\t').map(str::trim).collect();
         if fields.len() < 8 || fields.len() > 9 {
-            push(format!(
+            return Err(format!(
                 "expected 9 TAB-separated fields (class, family, symbol, unit, op, value, \
                  confidence, kind, note), found {}",
                 fields.len()
             ));
-            continue;
         }
         let (class, family, symbol, unit, op, value, conf, kind) = (
             fields[0], fields[1], fields[2], fields[3], fields[4], fields[5], fields[6], fields[7],
         );
         let note = fields.get(8).copied().unwrap_or("");
-        let slot = match classes
-            .iter()
-            .position(|(c, _, _)| c.name.eq_ignore_ascii_case(class))
-        {
-            Some(i) => {
-                if !classes[i].0.family.eq(family) {
-                    push(format!(
-                        "class '{class}' has family '{family}' here but '{}' on line {}",
-                        classes[i].0.family, classes[i].1
-                    ));
-                    continue;
-                }
-                i
-            }
-            None => {
-                classes.push((
-                    ClassParts {
-                        name: class.to_string(),
-                        family: family.to_string(),
-                        criteria: Vec::new(),
-                        note: None,
-                    },
-                    line_no,
-                    false,
-                ));
-                lines_of.push(Vec::new());
-                classes.len() - 1
-            }
-        };
+        let slot = self.class_slot(class, family, line_no)?;
         if symbol == "-" {
-            if !classes[slot].0.criteria.is_empty() {
-                push(format!(
+            if !self.classes[slot].0.criteria.is_empty() {
+                return Err(format!(
                     "class '{class}' is declared 'performance not determined' but has criteria"
                 ));
-                continue;
             }
-            classes[slot].2 = true;
-            classes[slot].0.note = Some(note.to_string());
-            continue;
+            self.classes[slot].2 = true;
+            self.classes[slot].0.note = Some(note.to_string());
+            return Ok(());
         }
-        if classes[slot].2 {
-            push(format!(
+        if self.classes[slot].2 {
+            return Err(format!(
                 "class '{class}' was declared 'performance not determined' on an earlier line"
             ));
-            continue;
         }
-        let value_num = match value.parse::<f64>() {
-            Ok(v) => v,
-            Err(_) => {
-                push(format!("value: '{value}' is not a number"));
-                continue;
-            }
+        let Ok(value_num) = value.parse::<f64>() else {
+            return Err(format!("value: '{value}' is not a number"));
         };
-        classes[slot].0.criteria.push(CriterionParts {
+        self.classes[slot].0.criteria.push(CriterionParts {
             symbol: symbol.to_string(),
             unit: Some(unit.to_string()),
             op: op.to_string(),
@@ -871,55 +860,95 @@ pub fn parse_criteria_set(text: &str) -> Result<Standard, CriteriaError> {
             kind: Some(kind.to_string()),
             note: Some(note.to_string()),
         });
-        lines_of[slot].push(line_no);
+        self.lines_of[slot].push(line_no);
+        Ok(())
     }
-    if id.is_none() {
-        problems.push(Problem {
-            path: "line 1".into(),
-            message: "missing '@id' directive".into(),
-        });
+
+    /// The index of `class` (names compare case-insensitively), added on its first row; the
+    /// family must stay the same on every row.
+    fn class_slot(&mut self, class: &str, family: &str, line_no: usize) -> Result<usize, String> {
+        if let Some(i) = self
+            .classes
+            .iter()
+            .position(|(c, _, _)| c.name.eq_ignore_ascii_case(class))
+        {
+            if !self.classes[i].0.family.eq(family) {
+                return Err(format!(
+                    "class '{class}' has family '{family}' here but '{}' on line {}",
+                    self.classes[i].0.family, self.classes[i].1
+                ));
+            }
+            return Ok(i);
+        }
+        self.classes.push((
+            ClassParts {
+                name: class.to_string(),
+                family: family.to_string(),
+                criteria: Vec::new(),
+                note: None,
+            },
+            line_no,
+            false,
+        ));
+        self.lines_of.push(Vec::new());
+        Ok(self.classes.len() - 1)
     }
-    if title.is_none() {
-        problems.push(Problem {
-            path: "line 1".into(),
-            message: "missing '@title' directive".into(),
-        });
-    }
-    let first_lines: Vec<usize> = classes.iter().map(|(_, l, _)| *l).collect();
-    let id_line = id.as_ref().map_or(1, |(_, l)| *l);
-    let last_line = text.lines().count().max(1);
-    let title_line = title.as_ref().map_or(1, |(_, l)| *l);
-    let parts = CriteriaSetParts {
-        id: id.map(|(s, _)| s).unwrap_or_default(),
-        title: title.map(|(s, _)| s).unwrap_or_default(),
-        sources,
-        notes,
-        classes: classes.into_iter().map(|(c, _, _)| c).collect(),
-    };
-    let (id_missing, title_missing) = (parts.id.is_empty(), parts.title.is_empty());
-    let directive_line = |path: &str| match path {
-        "id" => Some(format!("line {id_line}, @id")),
-        "title" => Some(format!("line {title_line}, @title")),
-        "classes" => Some(format!("line {last_line}")),
-        _ => None,
-    };
-    match Standard::from_parts(parts) {
-        Ok(s) if problems.is_empty() => Ok(s),
-        Ok(_) => Err(CriteriaError { problems }),
-        Err(e) => {
-            for p in e.problems {
-                // Already reported as a missing directive.
-                if (p.path == "id" && id_missing) || (p.path == "title" && title_missing) {
-                    continue;
-                }
+
+    /// Missing directives, then the checks of [`Standard::from_parts`] with their paths mapped
+    /// back to lines; all problems sorted by line.
+    fn finish(self, last_line: usize) -> Result<Standard, CriteriaError> {
+        let CriteriaReader {
+            mut problems,
+            id,
+            title,
+            sources,
+            notes,
+            classes,
+            lines_of,
+        } = self;
+        for (given, key) in [(id.is_some(), "id"), (title.is_some(), "title")] {
+            if !given {
                 problems.push(Problem {
-                    path: directive_line(&p.path)
-                        .unwrap_or_else(|| map_path_to_line(&p.path, &first_lines, &lines_of)),
-                    message: p.message,
+                    path: "line 1".into(),
+                    message: format!("missing '@{key}' directive"),
                 });
             }
-            problems.sort_by_key(|p| line_key(&p.path));
-            Err(CriteriaError { problems })
+        }
+        let first_lines: Vec<usize> = classes.iter().map(|(_, l, _)| *l).collect();
+        let id_line = id.as_ref().map_or(1, |(_, l)| *l);
+        let title_line = title.as_ref().map_or(1, |(_, l)| *l);
+        let parts = CriteriaSetParts {
+            id: id.map(|(s, _)| s).unwrap_or_default(),
+            title: title.map(|(s, _)| s).unwrap_or_default(),
+            sources,
+            notes,
+            classes: classes.into_iter().map(|(c, _, _)| c).collect(),
+        };
+        let (id_missing, title_missing) = (parts.id.is_empty(), parts.title.is_empty());
+        let directive_line = |path: &str| match path {
+            "id" => Some(format!("line {id_line}, @id")),
+            "title" => Some(format!("line {title_line}, @title")),
+            "classes" => Some(format!("line {last_line}")),
+            _ => None,
+        };
+        match Standard::from_parts(parts) {
+            Ok(s) if problems.is_empty() => Ok(s),
+            Ok(_) => Err(CriteriaError { problems }),
+            Err(e) => {
+                for p in e.problems {
+                    // Already reported as a missing directive.
+                    if (p.path == "id" && id_missing) || (p.path == "title" && title_missing) {
+                        continue;
+                    }
+                    problems.push(Problem {
+                        path: directive_line(&p.path)
+                            .unwrap_or_else(|| map_path_to_line(&p.path, &first_lines, &lines_of)),
+                        message: p.message,
+                    });
+                }
+                problems.sort_by_key(|p| line_key(&p.path));
+                Err(CriteriaError { problems })
+            }
         }
     }
 }

@@ -129,48 +129,83 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
     let lines = lines(text);
     let last_line = lines.last().map(|l| l.0).unwrap_or(1);
     let mut c = Cursor::new(tokens(&lines, true), last_line);
-    let (ndim, nt) = c.count("the number of dimensions", 3)?;
     let mut notes = Vec::new();
-    let alpha = match ndim {
-        3 => Some(read_axis(&mut c, "α")?),
-        2 => {
-            notes.push("2-D Radiance data file (ε, β): taken as the α = 1° table".to_string());
-            None
-        }
-        _ => {
-            return Err(SurfaceParseError::new(
-                nt.line,
-                format!(
-                    "an r-table data file has 3 dimensions (α, ε, β) or 2 (ε, β), found {ndim}"
-                ),
-            ));
-        }
-    };
+    let alpha = read_alpha_axis(&mut c, &mut notes)?;
     let eps = read_axis(&mut c, "ε")?;
     let beta = read_axis(&mut c, "β")?;
+    let tan_axis = opts.eps_axis == EpsAxis::TanEps;
+    check_axes(alpha.as_ref(), &eps, &beta, tan_axis)?;
+    let tan = tan_values(&eps, tan_axis, &mut notes);
 
-    if let Some(a) = &alpha
-        && (a.values.iter().any(|v| !(0.0..=90.0).contains(v))
-            || a.values.windows(2).any(|w| w[1] <= w[0]))
+    let alphas = alpha
+        .as_ref()
+        .map(|a| a.values.clone())
+        .unwrap_or(vec![1.0]);
+    let data_line = c.line();
+    let mut planes = read_planes(&mut c, &alphas, &eps, &beta, tan_axis)?;
+    if planes.iter().all(|p| p.r.iter().all(|&v| v == 0.0)) {
+        return Err(SurfaceParseError::new(
+            data_line,
+            "every table value is 0: the file holds no r-table",
+        ));
+    }
+    let dropped = if opts.keep_padding_planes {
+        Vec::new()
+    } else {
+        drop_padding_planes(&mut planes, &mut notes)
+    };
+    let mut t = RTable::new(String::new(), tan, beta.values, planes)
+        .map_err(|e| SurfaceParseError::new(data_line, e.0))?;
+    t.dropped_padding_alpha = dropped;
+    t.notes = notes;
+    Ok(t)
+}
+
+/// The number of dimensions and, for a 3-D file, the α axis; a 2-D file (ε, β) is the
+/// α = 1° table (noted).
+fn read_alpha_axis(
+    c: &mut Cursor,
+    notes: &mut Vec<String>,
+) -> Result<Option<Axis>, SurfaceParseError> {
+    let (ndim, nt) = c.count("the number of dimensions", 3)?;
+    match ndim {
+        3 => Ok(Some(read_axis(c, "α")?)),
+        2 => {
+            notes.push("2-D Radiance data file (ε, β): taken as the α = 1° table".to_string());
+            Ok(None)
+        }
+        _ => Err(SurfaceParseError::new(
+            nt.line,
+            format!("an r-table data file has 3 dimensions (α, ε, β) or 2 (ε, β), found {ndim}"),
+        )),
+    }
+}
+
+/// Each axis strictly ascending within its range: α in [0°, 90°], ε in [0°, 90°) (or tan ε
+/// finite and ≥ 0) with at least 2 values, β in [0°, 180°].
+fn check_axes(
+    alpha: Option<&Axis>,
+    eps: &Axis,
+    beta: &Axis,
+    tan_axis: bool,
+) -> Result<(), SurfaceParseError> {
+    let ascending = |v: &[f64]| v.windows(2).all(|w| w[1] > w[0]);
+    if let Some(a) = alpha
+        && (a.values.iter().any(|v| !(0.0..=90.0).contains(v)) || !ascending(&a.values))
     {
         return Err(SurfaceParseError::new(
             a.line,
             "α values must be strictly ascending within [0°, 90°]",
         ));
     }
-    let tan_axis = opts.eps_axis == EpsAxis::TanEps;
     if tan_axis {
-        if eps.values.iter().any(|v| !(v.is_finite() && *v >= 0.0))
-            || eps.values.windows(2).any(|w| w[1] <= w[0])
-        {
+        if eps.values.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || !ascending(&eps.values) {
             return Err(SurfaceParseError::new(
                 eps.line,
                 "tan ε values must be finite, ≥ 0 and strictly ascending",
             ));
         }
-    } else if eps.values.iter().any(|v| !(0.0..90.0).contains(v))
-        || eps.values.windows(2).any(|w| w[1] <= w[0])
-    {
+    } else if eps.values.iter().any(|v| !(0.0..90.0).contains(v)) || !ascending(&eps.values) {
         return Err(SurfaceParseError::new(
             eps.line,
             "ε values must be strictly ascending within [0°, 90°)",
@@ -182,26 +217,32 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
             "an r-table needs at least 2 ε values",
         ));
     }
-    if beta.values.iter().any(|v| !(0.0..=180.0).contains(v))
-        || beta.values.windows(2).any(|w| w[1] <= w[0])
-    {
+    if beta.values.iter().any(|v| !(0.0..=180.0).contains(v)) || !ascending(&beta.values) {
         return Err(SurfaceParseError::new(
             beta.line,
             "β values must be strictly ascending within [0°, 180°]",
         ));
     }
-    let mut tan: Vec<f64> = eps
+    Ok(())
+}
+
+/// The tan ε axis: as given, or from degrees rounded to the round tangent their printed
+/// precision allows ([`tan_from_degrees`]; noted), unless rounding would merge two rows.
+fn tan_values(eps: &Axis, tan_axis: bool, notes: &mut Vec<String>) -> Vec<f64> {
+    if tan_axis {
+        return eps.values.clone();
+    }
+    let tan: Vec<f64> = eps
         .values
         .iter()
         .zip(&eps.half_ulp)
         .map(|(&e, &h)| tan_from_degrees(e, h))
         .collect();
-    if tan_axis {
-        tan = eps.values.clone();
-    } else if tan.windows(2).any(|w| w[1] <= w[0]) {
+    if tan.windows(2).any(|w| w[1] <= w[0]) {
         // Rounding merged two rows: keep the plain tangents.
-        tan = eps.values.iter().map(|e| e.to_radians().tan()).collect();
-    } else if tan
+        return eps.values.iter().map(|e| e.to_radians().tan()).collect();
+    }
+    if tan
         .iter()
         .zip(&eps.values)
         .any(|(&t, &e)| t != e.to_radians().tan())
@@ -212,27 +253,34 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
                 .to_string(),
         );
     }
+    tan
+}
 
-    let alphas = alpha
-        .as_ref()
-        .map(|a| a.values.clone())
-        .unwrap_or(vec![1.0]);
-    let (nt_, nb) = (tan.len(), beta.values.len());
-    let per_plane = nt_ * nb;
+/// One plane of ε × β values (r × 10⁴, ≥ 0) per α; the count is checked against what the
+/// file holds before anything is allocated, and nothing may follow.
+fn read_planes(
+    c: &mut Cursor,
+    alphas: &[f64],
+    eps: &Axis,
+    beta: &Axis,
+    tan_axis: bool,
+) -> Result<Vec<AlphaPlane>, SurfaceParseError> {
+    let (nt, nb) = (eps.values.len(), beta.values.len());
+    let per_plane = nt * nb;
     let total = per_plane * alphas.len();
     let data_line = c.line();
     if total > c.remaining() {
         return Err(SurfaceParseError::new(
             data_line,
             format!(
-                "{} α × {nt_} ε × {nb} β = {total} values expected from line {data_line}, the file has {}",
+                "{} α × {nt} ε × {nb} β = {total} values expected from line {data_line}, the file has {}",
                 alphas.len(),
                 c.remaining()
             ),
         ));
     }
     let mut planes = Vec::with_capacity(alphas.len());
-    for &a in &alphas {
+    for &a in alphas {
         let mut r = Vec::with_capacity(per_plane);
         for k in 0..per_plane {
             let (it, ib) = (k / nb, k % nb);
@@ -260,36 +308,29 @@ pub fn read_radiance_with(text: &str, opts: &RadianceOptions) -> Result<RTable, 
         planes.push(AlphaPlane { alpha_deg: a, r });
     }
     c.finish(&format!("{total} table values"))?;
+    Ok(planes)
+}
 
-    if planes.iter().all(|p| p.r.iter().all(|&v| v == 0.0)) {
-        return Err(SurfaceParseError::new(
-            data_line,
-            "every table value is 0: the file holds no r-table",
+/// All-zero planes at either end of the α axis are Radiance padding (see [`write_radiance`]):
+/// dropped, keeping at least one plane, and noted. Returns their α (ascending).
+fn drop_padding_planes(planes: &mut Vec<AlphaPlane>, notes: &mut Vec<String>) -> Vec<f64> {
+    let zero = |p: &AlphaPlane| p.r.iter().all(|&v| v == 0.0);
+    let mut dropped = Vec::new();
+    while planes.len() > 1 && zero(&planes[0]) {
+        dropped.push(planes.remove(0).alpha_deg);
+    }
+    while planes.len() > 1 && zero(&planes[planes.len() - 1]) {
+        dropped.push(planes.pop().map(|p| p.alpha_deg).unwrap_or_default());
+    }
+    dropped.sort_by(f64::total_cmp);
+    if !dropped.is_empty() {
+        let list: Vec<String> = dropped.iter().map(|a| format!("{a}°")).collect();
+        notes.push(format!(
+            "dropped the all-zero Radiance padding plane(s) at α = {}",
+            list.join(", ")
         ));
     }
-    let mut dropped = Vec::new();
-    if !opts.keep_padding_planes {
-        let zero = |p: &AlphaPlane| p.r.iter().all(|&v| v == 0.0);
-        while planes.len() > 1 && zero(&planes[0]) {
-            dropped.push(planes.remove(0).alpha_deg);
-        }
-        while planes.len() > 1 && zero(&planes[planes.len() - 1]) {
-            dropped.push(planes.pop().map(|p| p.alpha_deg).unwrap_or_default());
-        }
-        dropped.sort_by(f64::total_cmp);
-        if !dropped.is_empty() {
-            let list: Vec<String> = dropped.iter().map(|a| format!("{a}°")).collect();
-            notes.push(format!(
-                "dropped the all-zero Radiance padding plane(s) at α = {}",
-                list.join(", ")
-            ));
-        }
-    }
-    let mut t = RTable::new(String::new(), tan, beta.values, planes)
-        .map_err(|e| SurfaceParseError::new(data_line, e.0))?;
-    t.dropped_padding_alpha = dropped;
-    t.notes = notes;
-    Ok(t)
+    dropped
 }
 
 /// Write a table as a 3-D Radiance data file (α, ε in degrees, β; values r × 10⁴), in the layout

@@ -1,7 +1,7 @@
 //! One call from an evaluation to per-area compliance: each classed strip's class resolved,
 //! its metrics gathered from the [`Evaluation`], checked.
 
-use crate::calc::Evaluation;
+use crate::calc::{CarriagewayResult, Evaluation, IlluminanceMetrics};
 use crate::scheme::{self, Scheme};
 
 use super::check::{ClassCheck, MetricValues, check};
@@ -206,9 +206,6 @@ pub fn assess(
     opts: &AssessOptions<'_>,
 ) -> Result<Vec<AreaCompliance>, Vec<Problem>> {
     let resolved = resolve_classes(scheme, opts)?;
-    let classed = |i: Option<usize>| -> Option<usize> {
-        i.filter(|i| resolved.iter().any(|r| r.strip == *i))
-    };
     let mut out = Vec::with_capacity(resolved.len());
     let mut problems = Vec::new();
     for r in &resolved {
@@ -220,53 +217,12 @@ pub fn assess(
         let mut notes = Vec::new();
 
         if let Some(si) = evaluation.strips.iter().find(|x| x.strip == r.strip) {
-            let m = &si.metrics;
-            values
-                .set(Metric::Eav, m.eav)
-                .set(Metric::Emin, m.emin)
-                .set(Metric::UoE, m.uo)
-                .set(Metric::EhsAv, m.ehs_av)
-                .set(Metric::UoHs, m.ehs_uo)
-                .set(Metric::EscMin, m.esc_min)
-                .set(Metric::EvMin, m.ev_min);
+            set_illuminance_values(&mut values, &si.metrics);
         }
         if let Some(cw) = evaluation.carriageways.iter().find(|c| c.strip == r.strip) {
-            let w = &cw.worst;
-            values
-                .set_worst(Metric::Lav, w.lav, w.lav_observer)
-                .set_worst(Metric::Uo, w.uo, w.uo_observer);
-            if let (Some(ul), Some(o)) = (w.ul, w.ul_observer) {
-                values.set_worst(Metric::Ul, ul, o);
-            }
-            if let (Some(ti), Some(o)) = (w.ti, w.ti_observer) {
-                values.set_worst(Metric::Ti, ti, o);
-            } else if class.required(Metric::Ti).is_some() {
-                notes.push("TI was not computed (TI off or undefined)".to_string());
-            }
-            let low_adj = classed(r.strip.checked_sub(1));
-            let high_adj = classed(Some(r.strip + 1).filter(|i| *i < scheme.strips.len()));
-            let mut free = Vec::new();
-            for (edge, adj, name) in [
-                (&cw.eir.low_y, low_adj, "low-y"),
-                (&cw.eir.high_y, high_adj, "high-y"),
-            ] {
-                match adj {
-                    Some(a) => notes.push(format!(
-                        "EIR {name} edge skipped: adjoins '{}' with its own class",
-                        scheme.strips[a].id
-                    )),
-                    None => free.push(edge.eir),
-                }
-            }
-            if let Some(eir) = free.iter().copied().reduce(f64::min) {
-                values.set(Metric::Eir, eir);
-            }
-            values.set(Metric::Sr, cw.eir.sr);
-            values.eir_applies = if class.required(Metric::Sr).is_some() {
-                low_adj.is_none() && high_adj.is_none()
-            } else {
-                !free.is_empty()
-            };
+            set_luminance_values(&mut values, class, cw, &mut notes);
+            let adjoining = classed_neighbours(scheme, &resolved, r.strip);
+            set_eir_values(&mut values, class, cw, scheme, adjoining, &mut notes);
         } else if matches!(class.family, Family::M | Family::ME) {
             notes.push(format!(
                 "no luminance results for '{}' (no road surface?)",
@@ -275,31 +231,10 @@ pub fn assess(
         }
         let mut rp8_result = None;
         if class.family == Family::RP8 {
-            match rp8::evaluate(scheme, r.strip, &opts.rp8) {
-                Ok(res) => {
-                    for m in [
-                        Metric::Rp8Lavg,
-                        Metric::Rp8LavgLmin,
-                        Metric::Rp8LmaxLmin,
-                        Metric::Rp8LvMaxLavg,
-                    ] {
-                        if let Some(v) = res.metric_values().get(m) {
-                            values.set(m, v);
-                        }
-                    }
-                    notes.push(format!(
-                        "RP-8: not evaluated: {}",
-                        res.not_evaluated.join("; ")
-                    ));
-                    rp8_result = Some(res);
-                }
+            match rp8_values(scheme, r.strip, opts, &mut values, &mut notes) {
+                Ok(res) => rp8_result = Some(res),
                 Err(es) => {
-                    for e in es {
-                        problems.push(Problem {
-                            path: format!("profile[{}].{}", r.strip, e.path),
-                            message: e.message,
-                        })
-                    }
+                    problems.extend(es);
                     continue;
                 }
             }
@@ -322,4 +257,119 @@ pub fn assess(
     } else {
         Err(problems)
     }
+}
+
+/// The illuminance metrics of a strip (STANDARDS.md §4).
+fn set_illuminance_values(values: &mut MetricValues, m: &IlluminanceMetrics) {
+    values
+        .set(Metric::Eav, m.eav)
+        .set(Metric::Emin, m.emin)
+        .set(Metric::UoE, m.uo)
+        .set(Metric::EhsAv, m.ehs_av)
+        .set(Metric::UoHs, m.ehs_uo)
+        .set(Metric::EscMin, m.esc_min)
+        .set(Metric::EvMin, m.ev_min);
+}
+
+/// A carriageway's worst observer for Lav, Uo, Ul and TI (STANDARDS.md §3, §5); a note when
+/// the class needs TI and it was not computed.
+fn set_luminance_values(
+    values: &mut MetricValues,
+    class: &Class,
+    cw: &CarriagewayResult,
+    notes: &mut Vec<String>,
+) {
+    let w = &cw.worst;
+    values
+        .set_worst(Metric::Lav, w.lav, w.lav_observer)
+        .set_worst(Metric::Uo, w.uo, w.uo_observer);
+    if let (Some(ul), Some(o)) = (w.ul, w.ul_observer) {
+        values.set_worst(Metric::Ul, ul, o);
+    }
+    if let (Some(ti), Some(o)) = (w.ti, w.ti_observer) {
+        values.set_worst(Metric::Ti, ti, o);
+    } else if class.required(Metric::Ti).is_some() {
+        notes.push("TI was not computed (TI off or undefined)".to_string());
+    }
+}
+
+/// The strips on either side of `strip` (low y, high y) that carry a class of their own.
+fn classed_neighbours(
+    scheme: &Scheme,
+    resolved: &[ResolvedClass<'_>],
+    strip: usize,
+) -> [Option<usize>; 2] {
+    let classed = |i: Option<usize>| i.filter(|i| resolved.iter().any(|r| r.strip == *i));
+    [
+        classed(strip.checked_sub(1)),
+        classed(Some(strip + 1).filter(|i| *i < scheme.strips.len())),
+    ]
+}
+
+/// EIR (STANDARDS.md §6): the lower of the two edges, an edge that adjoins a strip with its
+/// own class skipped (noted); SR and whether the EIR criterion applies.
+fn set_eir_values(
+    values: &mut MetricValues,
+    class: &Class,
+    cw: &CarriagewayResult,
+    scheme: &Scheme,
+    [low_adj, high_adj]: [Option<usize>; 2],
+    notes: &mut Vec<String>,
+) {
+    let mut free = Vec::new();
+    for (edge, adj, name) in [
+        (&cw.eir.low_y, low_adj, "low-y"),
+        (&cw.eir.high_y, high_adj, "high-y"),
+    ] {
+        match adj {
+            Some(a) => notes.push(format!(
+                "EIR {name} edge skipped: adjoins '{}' with its own class",
+                scheme.strips[a].id
+            )),
+            None => free.push(edge.eir),
+        }
+    }
+    if let Some(eir) = free.iter().copied().reduce(f64::min) {
+        values.set(Metric::Eir, eir);
+    }
+    values.set(Metric::Sr, cw.eir.sr);
+    values.eir_applies = if class.required(Metric::Sr).is_some() {
+        low_adj.is_none() && high_adj.is_none()
+    } else {
+        !free.is_empty()
+    };
+}
+
+/// ANSI/IES RP-8 metrics of a strip (compliance::rp8), with a note of what was not
+/// evaluated; problems carry the strip's path.
+fn rp8_values(
+    scheme: &Scheme,
+    strip: usize,
+    opts: &AssessOptions<'_>,
+    values: &mut MetricValues,
+    notes: &mut Vec<String>,
+) -> Result<rp8::Rp8Result, Vec<Problem>> {
+    let res = rp8::evaluate(scheme, strip, &opts.rp8).map_err(|es| {
+        es.into_iter()
+            .map(|e| Problem {
+                path: format!("profile[{strip}].{}", e.path),
+                message: e.message,
+            })
+            .collect::<Vec<_>>()
+    })?;
+    for m in [
+        Metric::Rp8Lavg,
+        Metric::Rp8LavgLmin,
+        Metric::Rp8LmaxLmin,
+        Metric::Rp8LvMaxLavg,
+    ] {
+        if let Some(v) = res.metric_values().get(m) {
+            values.set(m, v);
+        }
+    }
+    notes.push(format!(
+        "RP-8: not evaluated: {}",
+        res.not_evaluated.join("; ")
+    ));
+    Ok(res)
 }

@@ -41,7 +41,10 @@ use crate::surface::Surface;
 pub use batch::{BatchItem, EvaluateItem, ItemError, ItemResult, batch, evaluate_item};
 pub use front::{dominates, pareto_front};
 pub use plan::{Plan, plan};
-pub use search::{MaxSpacing, SpacingSample, max_spacing, run, verify_spec};
+pub use search::{
+    INVALID_NOTES, Kept, MaxSpacing, Partial, Payload, SpacingSample, finish, max_spacing, run,
+    run_groups, verify_spec,
+};
 
 /// The compliance checks applied to every layout (owned form of [`AssessOptions`]).
 #[derive(Debug, Clone, Default)]

@@ -499,41 +499,79 @@ fn run_group(
     }
 }
 
-type Payload = (f64, Option<MaxSpacing>);
+/// What an option carries besides its objectives: its spacing, m, and the max-spacing trace.
+pub type Payload = (f64, Option<MaxSpacing>);
 
-/// Run a planned optimisation: score every combination (in parallel, merged in combination
-/// order), keep the top-K and the Pareto front, re-verify them by full evaluations.
-/// A set cancel flag stops the sweep within milliseconds; the partial result (re-verified)
-/// comes back in [`Cancelled::partial`].
-pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
+/// A candidate kept by a partial run: (objectives, combination index, payload).
+pub type Kept = (ObjectiveValues, u64, Payload);
+
+/// The sweep of a range of geometry groups (a work unit of a distributed optimisation): sums,
+/// the first invalid-combination notes in combination order, and the candidates of the range.
+/// [`finish`] merges partials into the one [`Outcome`] a single run gives.
+#[derive(Debug, Clone, Default)]
+pub struct Partial {
+    /// Geometry groups `lo..hi` of [`Plan::groups`].
+    pub lo: u64,
+    pub hi: u64,
+    pub done: u64,
+    pub layouts_evaluated: u64,
+    pub passing: u64,
+    pub invalid: u64,
+    /// The first [`INVALID_NOTES`] invalid-combination notes of the range, in index order.
+    pub invalid_notes: Vec<String>,
+    /// The range's top 2·K by the ranking order ([`rank_cmp`]).
+    pub top: Vec<Kept>,
+    /// The range's non-dominated candidates (empty when no Pareto objectives).
+    pub front: Vec<Kept>,
+    /// Stopped by the cancel flag before every group of the range was scored.
+    pub cancelled: bool,
+}
+
+/// Invalid-combination notes kept in an outcome.
+pub const INVALID_NOTES: usize = 5;
+
+impl Plan {
+    /// Geometry groups (combinations differing only in the flux factor): the unit a sweep
+    /// splits on, so that a group's shared geometry sums are the same in every split.
+    pub fn groups(&self) -> u64 {
+        self.total.div_ceil(self.group_size().max(1))
+    }
+
+    /// Combinations in groups `lo..hi`.
+    pub fn combinations_in(&self, lo: u64, hi: u64) -> u64 {
+        let nf = self.group_size().max(1);
+        (hi.saturating_mul(nf)).min(self.total) - (lo.saturating_mul(nf)).min(self.total)
+    }
+}
+
+/// Score the geometry groups `lo..hi` (in parallel, merged in combination order).
+/// A set cancel flag stops the sweep within milliseconds; the partial is marked `cancelled`.
+pub fn run_groups(plan: &Plan, control: &Control<'_>, lo: u64, hi: u64) -> Partial {
     let req = &plan.request;
     let ctx = Ctx {
         checks: req.checks.options(),
         energy: &req.energy,
         needs: plan.needs,
     };
-    let total = plan.total;
-    control.set_total(total);
+    let hi = hi.min(plan.groups());
     let rank_by = req.ranking.rank_by;
     let objectives = &req.ranking.pareto;
     let mut top: TopK<Payload> = TopK::new(req.ranking.top_k.saturating_mul(2), rank_by);
     let mut front: Front<Payload> = Front::default();
-    let mut out = Outcome {
-        total,
-        notes: plan.notes.clone(),
-        ..Outcome::default()
+    let mut out = Partial {
+        lo,
+        hi,
+        ..Partial::default()
     };
     // few combinations with a long sweep each: parallelise inside the sweep instead
     let threads = rayon::current_num_threads() as u64;
-    // geometry groups (combinations differing only in the flux factor), 256 combinations at a time
     let nf = plan.group_size().max(1);
-    let groups = total.div_ceil(nf);
-    let parallel_inside = groups < threads;
+    let parallel_inside = hi.saturating_sub(lo) < threads;
+    // 256 combinations at a time
     let chunk: u64 = (256 / nf).max(1);
-    let mut start = 0u64;
-    let mut invalid_notes = 0;
-    while start < groups && !control.cancelled() {
-        let end = (start + chunk).min(groups);
+    let mut start = lo;
+    while start < hi && !control.cancelled() {
+        let end = (start + chunk).min(hi);
         let results: Vec<Option<Vec<ComboOut>>> = (start..end)
             .into_par_iter()
             .map(|g| run_group(plan, &ctx, g, control, parallel_inside))
@@ -545,9 +583,8 @@ pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
             out.layouts_evaluated += r.layouts;
             if let Some(m) = r.invalid {
                 out.invalid += 1;
-                if invalid_notes < 5 {
-                    invalid_notes += 1;
-                    out.notes.push(format!(
+                if out.invalid_notes.len() < INVALID_NOTES {
+                    out.invalid_notes.push(format!(
                         "combination {} is not a valid scheme: {m}",
                         r.index
                     ));
@@ -564,7 +601,65 @@ pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
         control.add_done(finished);
         start = end;
     }
-    out.cancelled = control.cancelled() && out.done < total;
+    out.cancelled = out.done < plan.combinations_in(lo, hi);
+    out.top = top.items;
+    out.front = front.items;
+    out
+}
+
+/// Run a planned optimisation: score every combination (in parallel, merged in combination
+/// order), keep the top-K and the Pareto front, re-verify them by full evaluations.
+/// A set cancel flag stops the sweep within milliseconds; the partial result (re-verified)
+/// comes back in [`Cancelled::partial`].
+pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
+    control.set_total(plan.total);
+    let part = run_groups(plan, control, 0, plan.groups());
+    finish(plan, vec![part])
+}
+
+/// Merges the partials of disjoint group ranges and re-verifies the options to return: the
+/// same [`Outcome`] as one [`run`] over their union, bit for bit. The top-K keeps the first
+/// 2·K of a total order ([`rank_cmp`]: objectives, then combination index), so the first
+/// 2·K of the union are among the parts' first 2·K; a candidate dominated in the union is
+/// dominated by a non-dominated one (domination is transitive), which its part kept. Notes
+/// and sums are taken in group order. Partials may come in any order.
+pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled> {
+    let req = &plan.request;
+    let rank_by = req.ranking.rank_by;
+    let objectives = &req.ranking.pareto;
+    parts.sort_by_key(|p| p.lo);
+    let mut top: TopK<Payload> = TopK::new(req.ranking.top_k.saturating_mul(2), rank_by);
+    let mut front: Front<Payload> = Front::default();
+    let total = plan.total;
+    let mut out = Outcome {
+        total,
+        notes: plan.notes.clone(),
+        ..Outcome::default()
+    };
+    let mut invalid_notes = 0;
+    let mut cancelled = false;
+    for p in parts {
+        out.done += p.done;
+        out.layouts_evaluated += p.layouts_evaluated;
+        out.passing += p.passing;
+        out.invalid += p.invalid;
+        cancelled |= p.cancelled;
+        for n in p.invalid_notes {
+            if invalid_notes < INVALID_NOTES {
+                invalid_notes += 1;
+                out.notes.push(n);
+            }
+        }
+        for (v, i, t) in p.top {
+            top.insert(v, i, t);
+        }
+        if !objectives.is_empty() {
+            for (v, i, t) in p.front {
+                front.insert(v, i, t, objectives);
+            }
+        }
+    }
+    out.cancelled = cancelled || out.done < total;
 
     // ---- re-verification of every option to return (full evaluation)
     let mut wanted: Vec<u64> = top

@@ -31,6 +31,9 @@ pub struct ServeConfig {
 
     #[command(flatten)]
     pub store: crate::persist::StoreConfig,
+
+    #[command(flatten)]
+    pub workers: crate::api::worker::WorkerConfig,
 }
 
 impl Default for ServeConfig {
@@ -41,6 +44,7 @@ impl Default for ServeConfig {
             allowed_hosts: None,
             limits: Limits::default(),
             store: crate::persist::StoreConfig::default(),
+            workers: crate::api::worker::WorkerConfig::default(),
         }
     }
 }

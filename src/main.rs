@@ -1,4 +1,4 @@
-//! The `roadlux` command: `serve` (the default), `evaluate`, `export-radiance`, `report`,
+//! The `roadlux` command: `serve` (the default), `worker`, `evaluate`, `export-radiance`, `report`,
 //! `picture`, `photometry`,
 //! `healthcheck`, `openapi`.
 
@@ -34,6 +34,8 @@ struct Cli {
 enum Command {
     /// Run the HTTP service (the default when no command is given).
     Serve(ServeConfig),
+    /// Claim and run work units of the shared job queue (ROADLUX_DATABASE_URL); no HTTP.
+    Worker(roadlux::api::worker::WorkerCommand),
     /// Evaluate a scheme JSON file (same shape as POST /v1/evaluate) and print the result JSON.
     Evaluate {
         /// Scheme JSON file (`-` for standard input).
@@ -118,6 +120,7 @@ fn main() -> ExitCode {
     match cli.command {
         None => serve(cli.serve),
         Some(Command::Serve(c)) => serve(c),
+        Some(Command::Worker(c)) => worker(c),
         Some(Command::Evaluate { scheme, limits }) => {
             print_result(roadlux::api::cli::evaluate(&scheme, &limits))
         }
@@ -187,6 +190,29 @@ fn serve(config: ServeConfig) -> ExitCode {
         }
     };
     match rt.block_on(roadlux::startup::run(config)) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            roadlux::telemetry::fatal(format, &e);
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn worker(cmd: roadlux::api::worker::WorkerCommand) -> ExitCode {
+    let format = cmd.log_format;
+    roadlux::telemetry::init(format);
+    let rt = match tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .thread_name("roadlux-io")
+        .build()
+    {
+        Ok(rt) => rt,
+        Err(e) => {
+            roadlux::telemetry::fatal(format, &format!("cannot start the runtime: {e}"));
+            return ExitCode::FAILURE;
+        }
+    };
+    match rt.block_on(roadlux::startup::run_worker(cmd)) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             roadlux::telemetry::fatal(format, &e);

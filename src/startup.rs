@@ -73,6 +73,7 @@ pub async fn serve(
                 tick.tick().await;
                 s.jobs.store.sweep();
                 api::durable::forget_evicted(&s).await;
+                forget_shared(&s).await;
             }
         })
     };
@@ -91,6 +92,15 @@ pub async fn serve(
     }
     tracing::info!(still_running = state.pool.busy(), "shut down");
     result
+}
+
+/// Deletes shared jobs that finished longer than the TTL and the "gone" hour ago.
+async fn forget_shared(s: &Arc<AppState>) {
+    let Some(sh) = s.shared.clone() else { return };
+    let before = std::time::SystemTime::now() - s.limits.job_ttl() - Duration::from_secs(3600);
+    if let Ok(Err(e)) = tokio::task::spawn_blocking(move || sh.forget_finished(before)).await {
+        tracing::warn!(error = %e, "could not delete expired jobs from the shared store");
+    }
 }
 
 fn begin_shutdown(state: &AppState) {
@@ -150,15 +160,45 @@ pub fn shutdown_signal() -> impl Future<Output = ()> + Send + 'static {
 pub async fn run(config: ServeConfig) -> Result<(), String> {
     // Bad limits are refused before the store is opened (or a data directory made).
     config.limits.check()?;
+    config.workers.check()?;
     // Opening may block on the network (PostgreSQL): off the runtime's threads.
     let store = config.store.clone();
-    let durable = tokio::task::spawn_blocking(move || store.open())
+    let (durable, shared) = tokio::task::spawn_blocking(move || store.open_shared())
         .await
         .map_err(|e| e.to_string())??;
+    if config.workers.no_workers && shared.is_none() {
+        return Err(
+            "--no-workers (ROADLUX_NO_WORKERS) needs the shared PostgreSQL store \
+                    (ROADLUX_DATABASE_URL): with SQLite or memory, this process is the only one \
+                    that can run its jobs"
+                .into(),
+        );
+    }
     let mut state = AppState::with_store(config.limits.clone(), durable)?;
     state.allowed_hosts = config.host_allow_list();
+    state.shared = shared.clone();
+    state.units = config.workers.clone();
     let state = Arc::new(state);
-    let (finished, resumed) = api::durable::recover(&state).await?;
+    // With the shared queue the store is the job state: nothing to restore, workers resume.
+    let (finished, resumed) = if shared.is_some() {
+        (0, 0)
+    } else {
+        api::durable::recover(&state).await?
+    };
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let worker = match (&shared, config.workers.no_workers) {
+        (Some(sh), false) => Some(
+            api::worker::Worker::new(
+                state.clone(),
+                sh.clone(),
+                config.workers.clone(),
+                stop.clone(),
+            )
+            .spawn()
+            .map_err(|e| format!("cannot start the worker: {e}"))?,
+        ),
+        _ => None,
+    };
     tracing::info!(
         store = state.catalog.durable.as_ref().map_or("memory", |d| d.name()),
         data_dir = %config.store.data_dir.display(),
@@ -182,9 +222,52 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         job_workers = state.job_pool.threads(),
         "listening"
     );
-    serve(listener, state, shutdown, Duration::from_secs(10))
+    let r = serve(listener, state, shutdown, Duration::from_secs(10))
         .await
-        .map_err(|e| e.to_string())
+        .map_err(|e| e.to_string());
+    stop_worker(&stop, worker).await;
+    r
+}
+
+/// Stops a worker thread (it gives its unit back) and waits for it.
+async fn stop_worker(
+    stop: &std::sync::atomic::AtomicBool,
+    worker: Option<std::thread::JoinHandle<()>>,
+) {
+    stop.store(true, Ordering::SeqCst);
+    if let Some(w) = worker {
+        let _ = tokio::task::spawn_blocking(move || w.join()).await;
+    }
+}
+
+/// `roadlux worker`: claims and runs work units of the shared queue until SIGTERM or SIGINT;
+/// no HTTP. Prints `worker ready` on stdout once the store is open.
+pub async fn run_worker(cmd: api::worker::WorkerCommand) -> Result<(), String> {
+    cmd.limits.check()?;
+    cmd.units.check()?;
+    let store = cmd.store.clone();
+    let (durable, shared) = tokio::task::spawn_blocking(move || store.open_shared())
+        .await
+        .map_err(|e| e.to_string())??;
+    let Some(shared) = shared else {
+        return Err(
+            "roadlux worker needs the shared PostgreSQL store: set ROADLUX_DATABASE_URL".into(),
+        );
+    };
+    let mut state = AppState::with_store(cmd.limits.clone(), durable)?;
+    state.shared = Some(shared.clone());
+    state.units = cmd.units.clone();
+    let state = Arc::new(state);
+    let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let shutdown = shutdown_signal();
+    let w = api::worker::Worker::new(state, shared, cmd.units.clone(), stop.clone())
+        .spawn()
+        .map_err(|e| format!("cannot start the worker: {e}"))?;
+    println!("worker ready");
+    shutdown.await;
+    tracing::info!("worker: stopping after giving back its unit");
+    stop_worker(&stop, Some(w)).await;
+    Ok(())
 }
 
 /// Limits as configured, for the CLI (no server).

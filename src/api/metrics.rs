@@ -241,6 +241,29 @@ fn esc(s: &str) -> String {
         .replace('\n', "\\n")
 }
 
+/// The work-unit lines of `/metrics` (shared queue only), read from the store so that every
+/// replica shows the same numbers; the counters cover the jobs the store still holds.
+pub fn render_units(u: &crate::persist::UnitStats) -> String {
+    let mut out = String::new();
+    out.push_str(
+        "# HELP roadlux_units Work units of the shared queue by status (queued = queue depth).\n",
+    );
+    out.push_str("# TYPE roadlux_units gauge\n");
+    let _ = writeln!(out, "roadlux_units{{status=\"queued\"}} {}", u.queued);
+    let _ = writeln!(out, "roadlux_units{{status=\"running\"}} {}", u.running);
+    out.push_str("# HELP roadlux_units_claimed_total Claims of work units by workers.\n");
+    out.push_str("# TYPE roadlux_units_claimed_total counter\n");
+    let _ = writeln!(out, "roadlux_units_claimed_total {}", u.claimed);
+    out.push_str("# HELP roadlux_unit_lease_expiries_total Work units claimed again after their worker's lease expired.\n");
+    out.push_str("# TYPE roadlux_unit_lease_expiries_total counter\n");
+    let _ = writeln!(
+        out,
+        "roadlux_unit_lease_expiries_total {}",
+        u.lease_expiries
+    );
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

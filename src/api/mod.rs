@@ -17,6 +17,8 @@ pub mod playground;
 pub mod routes;
 pub mod service;
 pub mod store;
+pub mod units;
+pub mod worker;
 
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -53,6 +55,11 @@ pub struct AppState {
     pub ready: AtomicBool,
     /// Host names answered (None = every host); see [`hygiene::check_host`].
     pub allowed_hosts: Option<Vec<String>>,
+    /// The shared job queue (PostgreSQL): jobs are split into work units that any worker
+    /// claims, and their state is read from the store (see [`units`], [`worker`]).
+    pub shared: Option<Arc<dyn crate::persist::SharedJobs>>,
+    /// Work-unit options (unit size at submission; lease and attempts of workers).
+    pub units: worker::WorkerConfig,
 }
 
 impl AppState {
@@ -92,6 +99,8 @@ impl AppState {
             jobs,
             ready: AtomicBool::new(true),
             allowed_hosts: None,
+            shared: None,
+            units: worker::WorkerConfig::default(),
             limits,
         })
     }

@@ -242,83 +242,10 @@ fn cancelled_problem() -> Box<Problem> {
 /// Progress = items finished / items. Results in input order.
 pub fn run_batch(b: &PreparedBatch, ctl: &Ctl) -> BatchResultDto {
     ctl.set_total(b.items.len());
-    let control = calc::Control {
-        cancel: ctl.cancel_flag(),
-        progress: None,
-    };
-    let ocontrol = optimise::Control {
-        cancel: ctl.cancel_flag(),
-        progress: None,
-    };
-    let items: Vec<BatchItemResultDto> = b
-        .items
-        .par_iter()
-        .enumerate()
-        .map(|(index, (name, kind, work))| {
-            let base = BatchItemResultDto {
-                index,
-                name: name.clone(),
-                kind: *kind,
-                status: "ok".into(),
-                result: None,
-                problem: None,
-            };
-            let out = match work {
-                ItemWork::Invalid(p) => BatchItemResultDto {
-                    status: "invalid".into(),
-                    problem: Some((**p).clone()),
-                    ..base
-                },
-                _ if ctl.is_cancelled() => BatchItemResultDto {
-                    status: "cancelled".into(),
-                    problem: Some(*cancelled_problem()),
-                    ..base
-                },
-                ItemWork::Evaluate(p) => match service::run_with(p, &control) {
-                    Ok(r) => match checked_value(&r) {
-                        Ok(v) => BatchItemResultDto {
-                            result: Some(v),
-                            ..base
-                        },
-                        Err(p) => BatchItemResultDto {
-                            status: "invalid".into(),
-                            problem: Some(*p),
-                            ..base
-                        },
-                    },
-                    Err(EvalFailure::Cancelled) => BatchItemResultDto {
-                        status: "cancelled".into(),
-                        problem: Some(*cancelled_problem()),
-                        ..base
-                    },
-                    Err(EvalFailure::Invalid(es)) => BatchItemResultDto {
-                        status: "invalid".into(),
-                        problem: Some(
-                            *ApiError::invalid("The batch item is not valid", es).problem,
-                        ),
-                        ..base
-                    },
-                },
-                ItemWork::Optimise(plan) => {
-                    let (o, cancelled) = match optimise::run(plan, &ocontrol) {
-                        Ok(o) => (o, false),
-                        Err(c) => (*c.partial, true),
-                    };
-                    let dto = outcome_dto(&o, &plan.request);
-                    match checked_value(&dto) {
-                        Ok(v) => BatchItemResultDto {
-                            status: if cancelled { "cancelled" } else { "ok" }.into(),
-                            result: Some(v),
-                            ..base
-                        },
-                        Err(p) => BatchItemResultDto {
-                            status: "invalid".into(),
-                            problem: Some(*p),
-                            ..base
-                        },
-                    }
-                }
-            };
+    let items: Vec<BatchItemResultDto> = (0..b.items.len())
+        .into_par_iter()
+        .map(|index| {
+            let out = run_batch_item(b, index, ctl);
             ctl.done_counter().fetch_add(1, Ordering::Relaxed);
             out
         })
@@ -329,5 +256,91 @@ pub fn run_batch(b: &PreparedBatch, ctl: &Ctl) -> BatchResultDto {
         ok: items.iter().filter(|i| i.status == "ok").count(),
         partial: ctl.is_cancelled(),
         items,
+    }
+}
+
+impl PreparedBatch {
+    /// Items in the batch.
+    pub fn len(&self) -> usize {
+        self.items.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+}
+
+/// Runs item `index` of a batch (a work unit of a distributed batch).
+pub fn run_batch_item(b: &PreparedBatch, index: usize, ctl: &Ctl) -> BatchItemResultDto {
+    let control = calc::Control {
+        cancel: ctl.cancel_flag(),
+        progress: None,
+    };
+    let ocontrol = optimise::Control {
+        cancel: ctl.cancel_flag(),
+        progress: None,
+    };
+    let (name, kind, work) = &b.items[index];
+    let base = BatchItemResultDto {
+        index,
+        name: name.clone(),
+        kind: *kind,
+        status: "ok".into(),
+        result: None,
+        problem: None,
+    };
+    match work {
+        ItemWork::Invalid(p) => BatchItemResultDto {
+            status: "invalid".into(),
+            problem: Some((**p).clone()),
+            ..base
+        },
+        _ if ctl.is_cancelled() => BatchItemResultDto {
+            status: "cancelled".into(),
+            problem: Some(*cancelled_problem()),
+            ..base
+        },
+        ItemWork::Evaluate(p) => match service::run_with(p, &control) {
+            Ok(r) => match checked_value(&r) {
+                Ok(v) => BatchItemResultDto {
+                    result: Some(v),
+                    ..base
+                },
+                Err(p) => BatchItemResultDto {
+                    status: "invalid".into(),
+                    problem: Some(*p),
+                    ..base
+                },
+            },
+            Err(EvalFailure::Cancelled) => BatchItemResultDto {
+                status: "cancelled".into(),
+                problem: Some(*cancelled_problem()),
+                ..base
+            },
+            Err(EvalFailure::Invalid(es)) => BatchItemResultDto {
+                status: "invalid".into(),
+                problem: Some(*ApiError::invalid("The batch item is not valid", es).problem),
+                ..base
+            },
+        },
+        ItemWork::Optimise(plan) => {
+            let (o, cancelled) = match optimise::run(plan, &ocontrol) {
+                Ok(o) => (o, false),
+                Err(c) => (*c.partial, true),
+            };
+            let dto = outcome_dto(&o, &plan.request);
+            match checked_value(&dto) {
+                Ok(v) => BatchItemResultDto {
+                    status: if cancelled { "cancelled" } else { "ok" }.into(),
+                    result: Some(v),
+                    ..base
+                },
+                Err(p) => BatchItemResultDto {
+                    status: "invalid".into(),
+                    problem: Some(*p),
+                    ..base
+                },
+            }
+        }
     }
 }

@@ -96,6 +96,29 @@ impl Pool {
         })
     }
 
+    /// Runs `f` on the pool from a plain (non-tokio) thread and waits for it: a worker's
+    /// work unit. A panic comes back as [`PoolError::Panicked`].
+    pub fn install<T, F>(&self, f: F) -> Result<T, PoolError>
+    where
+        T: Send,
+        F: FnOnce() -> T + Send,
+    {
+        self.busy.fetch_add(1, Ordering::SeqCst);
+        let out = self
+            .pool
+            .install(|| catch_unwind(AssertUnwindSafe(f)))
+            .map_err(|p| {
+                PoolError::Panicked(
+                    p.downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| p.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown panic".into()),
+                )
+            });
+        self.busy.fetch_sub(1, Ordering::SeqCst);
+        out
+    }
+
     pub fn threads(&self) -> usize {
         self.pool.current_num_threads()
     }

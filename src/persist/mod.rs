@@ -145,6 +145,103 @@ pub trait Durable: Send + Sync {
     fn name(&self) -> &'static str;
 }
 
+/// One work unit of a job to record with it: `lo..hi` is a range of geometry groups (an
+/// optimisation), one item (a batch) or `0..1` (an evaluation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnitRange {
+    pub lo: i64,
+    pub hi: i64,
+}
+
+/// A unit a worker claimed: its job (kind and request, to prepare it) and its range; `merge`
+/// is the job's last unit, which merges the others' results once they are all done.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Claim {
+    pub job: Uuid,
+    pub kind: JobKind,
+    pub request: Vec<u8>,
+    pub seq: i32,
+    pub range: UnitRange,
+    pub merge: bool,
+    /// Claims of this unit so far, this one included.
+    pub attempts: i32,
+    /// The unit was claimed again after its lease expired (its worker went away).
+    pub expired: bool,
+}
+
+/// A job's state as the shared store has it (every replica reads the same).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SharedJob {
+    pub status: JobStatus,
+    pub created_at: SystemTime,
+    pub finished_at: Option<SystemTime>,
+    pub units_done: i64,
+    pub units_total: i64,
+    pub result: Option<Vec<u8>>,
+    pub error: Option<Vec<u8>>,
+}
+
+/// Counts of the work units in the shared store (for `/metrics`), over the jobs it holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UnitStats {
+    /// Units waiting for a worker (the merge units of unfinished jobs not counted).
+    pub queued: i64,
+    pub running: i64,
+    /// Claims made (one per attempt).
+    pub claimed: i64,
+    /// Claims of a unit whose previous worker's lease had expired.
+    pub lease_expiries: i64,
+}
+
+/// The shared job queue of replicas and workers (PostgreSQL): jobs with their work units,
+/// claimed under a lease that the worker renews. Times are the database's clock, so workers
+/// on machines whose clocks differ agree on when a lease ends.
+pub trait SharedJobs: Send + Sync {
+    /// Records an accepted job (state `queued`) with its units and the merge unit after them.
+    fn insert_job_units(&self, job: &NewJob, units: &[UnitRange]) -> Result<(), StoreError>;
+    /// The job an idempotency key made and the request hash it came with.
+    fn find_key(&self, key: &str) -> Result<Option<(Uuid, String)>, StoreError>;
+    /// Jobs queued or running (the queue bound).
+    fn active_jobs(&self) -> Result<u64, StoreError>;
+    fn job_state(&self, id: Uuid) -> Result<Option<SharedJob>, StoreError>;
+    /// Marks a queued or running job cancelled (workers see it at their next renewal).
+    fn cancel_job(&self, id: Uuid) -> Result<Option<SharedJob>, StoreError>;
+    /// Claims the oldest claimable unit (`FOR UPDATE SKIP LOCKED`): queued, or running with
+    /// an expired lease; a merge unit only once every other unit of its job is done.
+    fn claim(&self, worker: &str, lease: Duration) -> Result<Option<Claim>, StoreError>;
+    /// Extends the lease; `false` when the job is no longer active or the lease was lost
+    /// (the worker then stops the unit).
+    fn renew(&self, c: &Claim, worker: &str, lease: Duration) -> Result<bool, StoreError>;
+    /// Stores a unit's result (only while this worker holds its lease); `false` if it did not.
+    fn complete_unit(&self, c: &Claim, worker: &str, result: &[u8]) -> Result<bool, StoreError>;
+    /// Gives a unit back after a failure with its reason; at `max_attempts` claims the job
+    /// fails with `job_error` instead. Returns whether the job failed.
+    fn fail_unit(
+        &self,
+        c: &Claim,
+        worker: &str,
+        reason: &str,
+        max_attempts: i32,
+        job_error: &[u8],
+    ) -> Result<bool, StoreError>;
+    /// Fails an active job with `error` (a problem document).
+    fn fail_job(&self, id: Uuid, error: &[u8]) -> Result<(), StoreError>;
+    /// The results of a job's work units, in unit order.
+    fn unit_results(&self, id: Uuid) -> Result<Vec<Vec<u8>>, StoreError>;
+    /// Ends a job from its merge unit (only while this worker holds the merge unit's lease).
+    fn finish_merged(
+        &self,
+        c: &Claim,
+        worker: &str,
+        status: JobStatus,
+        result: Option<&[u8]>,
+        error: Option<&[u8]>,
+    ) -> Result<bool, StoreError>;
+    fn unit_stats(&self) -> Result<UnitStats, StoreError>;
+    /// Deletes jobs that finished before `before`; returns how many.
+    fn forget_finished(&self, before: SystemTime) -> Result<u64, StoreError>;
+}
+
 /// Which store to use.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StoreKind {
@@ -184,12 +281,23 @@ impl Default for StoreConfig {
 impl StoreConfig {
     /// Opens the configured store (running migrations); `None` for `memory`.
     pub fn open(&self) -> Result<Option<Arc<dyn Durable>>, String> {
+        self.open_shared().map(|(d, _)| d)
+    }
+
+    /// As [`StoreConfig::open`], with the shared job queue of a PostgreSQL store.
+    pub fn open_shared(&self) -> Result<Opened, String> {
         if let Some(url) = self.database_url.as_deref().filter(|u| !u.is_empty()) {
             let config = postgres::parse_url(url)?;
-            let s = postgres::Postgres::open(config)
-                .map_err(|e| format!("cannot open the PostgreSQL store: {e}"))?;
-            return Ok(Some(Arc::new(s)));
+            let s = Arc::new(
+                postgres::Postgres::open(config)
+                    .map_err(|e| format!("cannot open the PostgreSQL store: {e}"))?,
+            );
+            return Ok((Some(s.clone()), Some(s)));
         }
+        self.open_local().map(|d| (d, None))
+    }
+
+    fn open_local(&self) -> Result<Option<Arc<dyn Durable>>, String> {
         match self.kind {
             StoreKind::Memory => Ok(None),
             StoreKind::Sqlite => {
@@ -207,6 +315,9 @@ impl StoreConfig {
         }
     }
 }
+
+/// The durable store and, over PostgreSQL, the shared job queue.
+pub type Opened = (Option<Arc<dyn Durable>>, Option<Arc<dyn SharedJobs>>);
 
 /// Milliseconds since the Unix epoch (0 for times before it).
 pub fn to_ms(t: SystemTime) -> i64 {

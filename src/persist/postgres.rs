@@ -12,7 +12,8 @@ use postgres::{Client, Config, NoTls};
 use uuid::Uuid;
 
 use super::{
-    BlobBounds, BlobKind, Durable, JobKind, JobRecord, NewJob, StoreError, from_ms, to_ms,
+    BlobBounds, BlobKind, Claim, Durable, JobKind, JobRecord, NewJob, SharedJob, SharedJobs,
+    StoreError, UnitRange, UnitStats, from_ms, to_ms,
 };
 use crate::jobs::JobStatus;
 
@@ -47,7 +48,29 @@ const MIGRATIONS: &[&str] = &[
     );
     CREATE INDEX job_refs_blob ON job_refs (kind, blob_id);
     CREATE INDEX job_refs_job ON job_refs (job_id);",
+    // 2: work units of jobs, claimed by workers under a lease (ms of the database's clock)
+    "CREATE TABLE units (
+        job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
+        seq INTEGER NOT NULL,
+        lo BIGINT NOT NULL,
+        hi BIGINT NOT NULL,
+        merge BOOLEAN NOT NULL,
+        status TEXT NOT NULL DEFAULT 'queued',
+        worker TEXT,
+        lease_until_ms BIGINT,
+        attempts INTEGER NOT NULL DEFAULT 0,
+        expiries INTEGER NOT NULL DEFAULT 0,
+        result BYTEA,
+        error TEXT,
+        PRIMARY KEY (job_id, seq)
+    );
+    CREATE INDEX units_open ON units (status) WHERE status <> 'done';
+    ALTER TABLE jobs ADD COLUMN units_total INTEGER NOT NULL DEFAULT 0;
+    ALTER TABLE jobs ADD COLUMN units_done INTEGER NOT NULL DEFAULT 0;",
 ];
+
+/// The database's clock in ms since the Unix epoch (leases are compared on one clock).
+const NOW_MS: &str = "(extract(epoch from clock_timestamp()) * 1000)::BIGINT";
 
 /// Arbitrary key of the advisory lock that serialises migrations of concurrent starts.
 const MIGRATION_LOCK: i64 = 0x0072_6f61_646c_7578;
@@ -184,6 +207,39 @@ fn evict_blobs(
     }
 }
 
+fn insert_job_tx(
+    tx: &mut postgres::Transaction<'_>,
+    job: &NewJob,
+    units_total: i32,
+) -> Result<(), postgres::Error> {
+    let id = job.id.to_string();
+    let (key, hash) = match &job.idempotency {
+        Some((k, h)) => (Some(k.as_str()), Some(h.as_str())),
+        None => (None, None),
+    };
+    tx.execute(
+        "INSERT INTO jobs (id, kind, request, idempotency_key, request_hash, status,
+                           created_at_ms, units_total)
+         VALUES ($1, $2, $3, $4, $5, 'queued', $6, $7)",
+        &[
+            &id,
+            &job.kind.as_str(),
+            &job.request,
+            &key,
+            &hash,
+            &to_ms(job.created_at),
+            &units_total,
+        ],
+    )?;
+    for (kind, blob) in &job.refs {
+        tx.execute(
+            "INSERT INTO job_refs (job_id, kind, blob_id) VALUES ($1, $2, $3)",
+            &[&id, &kind.as_str(), blob],
+        )?;
+    }
+    Ok(())
+}
+
 impl Durable for Postgres {
     fn put_blob(
         &self,
@@ -217,32 +273,9 @@ impl Durable for Postgres {
     }
 
     fn insert_job(&self, job: &NewJob) -> Result<(), StoreError> {
-        let id = job.id.to_string();
-        let (key, hash) = match &job.idempotency {
-            Some((k, h)) => (Some(k.as_str()), Some(h.as_str())),
-            None => (None, None),
-        };
         self.with(|c| {
             let mut tx = c.transaction()?;
-            tx.execute(
-                "INSERT INTO jobs (id, kind, request, idempotency_key, request_hash, status,
-                                   created_at_ms)
-                 VALUES ($1, $2, $3, $4, $5, 'queued', $6)",
-                &[
-                    &id,
-                    &job.kind.as_str(),
-                    &job.request,
-                    &key,
-                    &hash,
-                    &to_ms(job.created_at),
-                ],
-            )?;
-            for (kind, blob) in &job.refs {
-                tx.execute(
-                    "INSERT INTO job_refs (job_id, kind, blob_id) VALUES ($1, $2, $3)",
-                    &[&id, &kind.as_str(), blob],
-                )?;
-            }
+            insert_job_tx(&mut tx, job, 0)?;
             tx.commit()
         })
     }
@@ -348,4 +381,311 @@ impl Durable for Postgres {
     fn name(&self) -> &'static str {
         "postgres"
     }
+}
+
+const ACTIVE: &str = "('queued', 'running')";
+
+fn lease_ms(d: Duration) -> i64 {
+    d.as_millis().min(i64::MAX as u128) as i64
+}
+
+fn shared_job(r: &postgres::Row) -> Option<SharedJob> {
+    Some(SharedJob {
+        status: super::sqlite::parse_status(&r.get::<_, String>(0))?,
+        created_at: from_ms(r.get(1)),
+        finished_at: r.get::<_, Option<i64>>(2).map(from_ms),
+        units_done: r.get::<_, i32>(3) as i64,
+        units_total: r.get::<_, i32>(4) as i64,
+        result: r.get(5),
+        error: r.get(6),
+    })
+}
+
+const JOB_STATE: &str =
+    "SELECT status, created_at_ms, finished_at_ms, units_done, units_total, result, error
+     FROM jobs WHERE id = $1";
+
+impl SharedJobs for Postgres {
+    fn insert_job_units(&self, job: &NewJob, units: &[UnitRange]) -> Result<(), StoreError> {
+        let id = job.id.to_string();
+        self.with(|c| {
+            let mut tx = c.transaction()?;
+            insert_job_tx(&mut tx, job, units.len() as i32)?;
+            let st = tx.prepare(
+                "INSERT INTO units (job_id, seq, lo, hi, merge) VALUES ($1, $2, $3, $4, $5)",
+            )?;
+            for (seq, u) in units.iter().enumerate() {
+                tx.execute(&st, &[&id, &(seq as i32), &u.lo, &u.hi, &false])?;
+            }
+            let n = units.len() as i32;
+            tx.execute(&st, &[&id, &n, &0i64, &0i64, &true])?;
+            tx.commit()
+        })
+    }
+
+    fn find_key(&self, key: &str) -> Result<Option<(Uuid, String)>, StoreError> {
+        let row = self.with(|c| {
+            c.query_opt(
+                "SELECT id, request_hash FROM jobs WHERE idempotency_key = $1",
+                &[&key],
+            )
+        })?;
+        Ok(row.and_then(|r| {
+            let id: String = r.get(0);
+            let hash: Option<String> = r.get(1);
+            Some((Uuid::parse_str(&id).ok()?, hash.unwrap_or_default()))
+        }))
+    }
+
+    fn active_jobs(&self) -> Result<u64, StoreError> {
+        let n: i64 = self.with(|c| {
+            c.query_one(
+                &format!("SELECT COUNT(*) FROM jobs WHERE status IN {ACTIVE}"),
+                &[],
+            )
+            .map(|r| r.get(0))
+        })?;
+        Ok(n.max(0) as u64)
+    }
+
+    fn job_state(&self, id: Uuid) -> Result<Option<SharedJob>, StoreError> {
+        let row = self.with(|c| c.query_opt(JOB_STATE, &[&id.to_string()]))?;
+        Ok(row.as_ref().and_then(shared_job))
+    }
+
+    fn cancel_job(&self, id: Uuid) -> Result<Option<SharedJob>, StoreError> {
+        let id_s = id.to_string();
+        self.with(|c| {
+            c.execute(
+                &format!(
+                    "UPDATE jobs SET status = 'cancelled', finished_at_ms = {NOW_MS}
+                     WHERE id = $1 AND status IN {ACTIVE}"
+                ),
+                &[&id_s],
+            )
+        })?;
+        self.job_state(id)
+    }
+
+    fn claim(&self, worker: &str, lease: Duration) -> Result<Option<Claim>, StoreError> {
+        let lease = lease_ms(lease);
+        let row = self.with(|c| {
+            let mut tx = c.transaction()?;
+            let row = tx.query_opt(
+                &format!(
+                    "WITH c AS (
+                        SELECT u.job_id, u.seq, u.status AS was FROM units u
+                        JOIN jobs j ON j.id = u.job_id
+                        WHERE j.status IN {ACTIVE}
+                          AND (u.status = 'queued'
+                               OR (u.status = 'running' AND u.lease_until_ms < {NOW_MS}))
+                          AND (NOT u.merge OR NOT EXISTS (
+                                SELECT 1 FROM units o WHERE o.job_id = u.job_id
+                                  AND NOT o.merge AND o.status <> 'done'))
+                        ORDER BY j.created_at_ms, u.job_id, u.seq
+                        LIMIT 1
+                        FOR UPDATE OF u SKIP LOCKED)
+                     UPDATE units u SET status = 'running', worker = $1,
+                        lease_until_ms = {NOW_MS} + $2, attempts = u.attempts + 1,
+                        expiries = u.expiries + CASE WHEN c.was = 'running' THEN 1 ELSE 0 END
+                     FROM c WHERE u.job_id = c.job_id AND u.seq = c.seq
+                     RETURNING u.job_id, u.seq, u.lo, u.hi, u.merge, u.attempts,
+                               c.was = 'running'"
+                ),
+                &[&worker, &lease],
+            )?;
+            let Some(row) = row else {
+                tx.commit()?;
+                return Ok(None);
+            };
+            let job: String = row.get(0);
+            tx.execute(
+                "UPDATE jobs SET status = 'running' WHERE id = $1 AND status = 'queued'",
+                &[&job],
+            )?;
+            let j = tx.query_one("SELECT kind, request FROM jobs WHERE id = $1", &[&job])?;
+            tx.commit()?;
+            Ok(Some((row, j)))
+        })?;
+        let Some((row, j)) = row else {
+            return Ok(None);
+        };
+        let id: String = row.get(0);
+        let kind: String = j.get(0);
+        let (Ok(job), Some(kind)) = (Uuid::parse_str(&id), JobKind::parse(&kind)) else {
+            return Err(StoreError(format!(
+                "job {id} has a kind this roadlux does not know"
+            )));
+        };
+        Ok(Some(Claim {
+            job,
+            kind,
+            request: j.get(1),
+            seq: row.get(1),
+            range: UnitRange {
+                lo: row.get(2),
+                hi: row.get(3),
+            },
+            merge: row.get(4),
+            attempts: row.get(5),
+            expired: row.get(6),
+        }))
+    }
+
+    fn renew(&self, c: &Claim, worker: &str, lease: Duration) -> Result<bool, StoreError> {
+        let n = self.with(|k| {
+            k.execute(
+                &format!(
+                    "UPDATE units u SET lease_until_ms = {NOW_MS} + $4 FROM jobs j
+                     WHERE u.job_id = $1 AND u.seq = $2 AND u.worker = $3
+                       AND u.status = 'running' AND j.id = u.job_id AND j.status IN {ACTIVE}"
+                ),
+                &[&c.job.to_string(), &c.seq, &worker, &lease_ms(lease)],
+            )
+        })?;
+        Ok(n == 1)
+    }
+
+    fn complete_unit(&self, c: &Claim, worker: &str, result: &[u8]) -> Result<bool, StoreError> {
+        let id = c.job.to_string();
+        self.with(|k| {
+            let mut tx = k.transaction()?;
+            let n = tx.execute(
+                "UPDATE units SET status = 'done', result = $4, lease_until_ms = NULL
+                 WHERE job_id = $1 AND seq = $2 AND worker = $3 AND status = 'running'",
+                &[&id, &c.seq, &worker, &result],
+            )?;
+            if n == 1 && !c.merge {
+                tx.execute(
+                    "UPDATE jobs SET units_done = units_done + 1 WHERE id = $1",
+                    &[&id],
+                )?;
+            }
+            tx.commit()?;
+            Ok(n == 1)
+        })
+    }
+
+    fn fail_unit(
+        &self,
+        c: &Claim,
+        worker: &str,
+        reason: &str,
+        max_attempts: i32,
+        job_error: &[u8],
+    ) -> Result<bool, StoreError> {
+        let id = c.job.to_string();
+        self.with(|k| {
+            let mut tx = k.transaction()?;
+            let row = tx.query_opt(
+                "UPDATE units SET status = 'queued', worker = NULL, lease_until_ms = NULL,
+                        error = $4
+                 WHERE job_id = $1 AND seq = $2 AND worker = $3 AND status = 'running'
+                 RETURNING attempts",
+                &[&id, &c.seq, &worker, &reason],
+            )?;
+            let attempts: i32 = row.map_or(0, |r| r.get(0));
+            let failed = attempts >= max_attempts;
+            if failed {
+                fail_job_tx(&mut tx, &id, job_error)?;
+            }
+            tx.commit()?;
+            Ok(failed)
+        })
+    }
+
+    fn fail_job(&self, id: Uuid, error: &[u8]) -> Result<(), StoreError> {
+        let id = id.to_string();
+        self.with(|k| {
+            let mut tx = k.transaction()?;
+            fail_job_tx(&mut tx, &id, error)?;
+            tx.commit()
+        })
+    }
+
+    fn unit_results(&self, id: Uuid) -> Result<Vec<Vec<u8>>, StoreError> {
+        let rows = self.with(|k| {
+            k.query(
+                "SELECT result FROM units WHERE job_id = $1 AND NOT merge ORDER BY seq",
+                &[&id.to_string()],
+            )
+        })?;
+        Ok(rows
+            .iter()
+            .map(|r| r.get::<_, Option<Vec<u8>>>(0).unwrap_or_default())
+            .collect())
+    }
+
+    fn finish_merged(
+        &self,
+        c: &Claim,
+        worker: &str,
+        status: JobStatus,
+        result: Option<&[u8]>,
+        error: Option<&[u8]>,
+    ) -> Result<bool, StoreError> {
+        let id = c.job.to_string();
+        self.with(|k| {
+            let mut tx = k.transaction()?;
+            let n = tx.execute(
+                "UPDATE units SET status = 'done', lease_until_ms = NULL
+                 WHERE job_id = $1 AND seq = $2 AND worker = $3 AND status = 'running'",
+                &[&id, &c.seq, &worker],
+            )?;
+            if n == 1 {
+                tx.execute(
+                    &format!(
+                        "UPDATE jobs SET status = $2, finished_at_ms = {NOW_MS}, result = $3,
+                                error = $4
+                         WHERE id = $1 AND status IN {ACTIVE}"
+                    ),
+                    &[&id, &status_str(status), &result, &error],
+                )?;
+            }
+            tx.commit()?;
+            Ok(n == 1)
+        })
+    }
+
+    fn unit_stats(&self) -> Result<UnitStats, StoreError> {
+        self.with(|k| {
+            let r = k.query_one(
+                "SELECT COUNT(*) FILTER (WHERE status = 'queued' AND NOT merge),
+                        COUNT(*) FILTER (WHERE status = 'running'),
+                        COALESCE(SUM(attempts), 0)::BIGINT,
+                        COALESCE(SUM(expiries), 0)::BIGINT
+                 FROM units",
+                &[],
+            )?;
+            Ok(UnitStats {
+                queued: r.get(0),
+                running: r.get(1),
+                claimed: r.get(2),
+                lease_expiries: r.get(3),
+            })
+        })
+    }
+
+    fn forget_finished(&self, before: SystemTime) -> Result<u64, StoreError> {
+        self.with(|k| {
+            k.execute(
+                &format!("DELETE FROM jobs WHERE status NOT IN {ACTIVE} AND finished_at_ms < $1"),
+                &[&to_ms(before)],
+            )
+        })
+    }
+}
+
+fn fail_job_tx(
+    tx: &mut postgres::Transaction<'_>,
+    id: &str,
+    error: &[u8],
+) -> Result<u64, postgres::Error> {
+    tx.execute(
+        &format!(
+            "UPDATE jobs SET status = 'failed', finished_at_ms = {NOW_MS}, error = $2
+             WHERE id = $1 AND status IN {ACTIVE}"
+        ),
+        &[&id, &error],
+    )
 }

@@ -205,6 +205,9 @@ pub(crate) async fn submit_kind(
     hashed.push(0);
     hashed.extend_from_slice(&bytes);
     let key = key.map(|k| (k, content_id(&hashed)));
+    if let Some(sh) = s.shared.clone() {
+        return submit_shared(&s, sh, kind, bytes, req, key).await;
+    }
     if let Some((k, h)) = &key {
         match s.jobs.store.find_key(k, h) {
             KeyMatch::Same(id) => return Ok(accepted_again(&s, id)),
@@ -488,6 +491,10 @@ pub async fn get_one(
     RawQuery(q): RawQuery,
 ) -> Result<Json<JobDto>, ApiError> {
     let page = parse_page(q.as_deref())?;
+    if let Some(sh) = s.shared.clone() {
+        let l = shared_lookup(&s, &id, move |u| sh.job_state(u)).await?;
+        return lookup(&id, l, page);
+    }
     let l = Uuid::parse_str(&id).ok().map(|u| s.jobs.store.get(u));
     lookup(&id, l, page)
 }
@@ -504,9 +511,168 @@ pub async fn cancel(
     State(s): State<Arc<AppState>>,
     Path(id): Path<String>,
 ) -> Result<Json<JobDto>, ApiError> {
+    if let Some(sh) = s.shared.clone() {
+        let l = shared_lookup(&s, &id, move |u| sh.cancel_job(u)).await?;
+        return lookup(&id, l, Page::default());
+    }
     let l = match Uuid::parse_str(&id) {
         Ok(u) => Some(s.jobs.cancel(u, None).await),
         Err(_) => None,
     };
     lookup(&id, l, Page::default())
+}
+
+// ---- the shared job queue (PostgreSQL): jobs as work units, their state read from the store
+
+fn queue_full(s: &AppState, active: u64) -> ApiError {
+    s.metrics.record_busy_rejection();
+    ApiError::new(
+        StatusCode::TOO_MANY_REQUESTS,
+        "queue-full",
+        "The job queue is full",
+        format!(
+            "{active} jobs are queued or running, the limit is {}; retry after the Retry-After delay",
+            s.limits.job_queue_len
+        ),
+    )
+    .retry_after(2)
+}
+
+/// Runs a store call off the runtime; a store that does not answer is 503.
+async fn blocking<T: Send + 'static>(
+    f: impl FnOnce() -> Result<T, crate::persist::StoreError> + Send + 'static,
+) -> Result<T, ApiError> {
+    match tokio::task::spawn_blocking(f).await {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(e)) => {
+            tracing::warn!(error = %e, "the shared store did not answer");
+            Err(store_unavailable())
+        }
+        Err(e) => Err(ApiError::internal(e.to_string())),
+    }
+}
+
+/// Accepts a job into the shared queue: validated here, recorded with its work units before
+/// the 202; any worker runs it.
+async fn submit_shared(
+    s: &Arc<AppState>,
+    sh: Arc<dyn crate::persist::SharedJobs>,
+    kind: JobKind,
+    bytes: Vec<u8>,
+    req: JobRequest,
+    key: Option<(String, String)>,
+) -> Result<Response, ApiError> {
+    if !s.ready.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(ApiError::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            "shutdown",
+            "The service is shutting down",
+            "no new jobs are accepted while the service shuts down",
+        )
+        .retry_after(5));
+    }
+    let (sh1, k1) = (sh.clone(), key.clone());
+    let (found, active) = blocking(move || {
+        let found = match &k1 {
+            Some((k, _)) => sh1.find_key(k)?,
+            None => None,
+        };
+        Ok((found, sh1.active_jobs()?))
+    })
+    .await?;
+    if let (Some((id, hash)), Some((_, h))) = (&found, &key) {
+        return if hash == h {
+            Ok(accepted(*id, JobStatusDto::Queued))
+        } else {
+            Err(key_conflict())
+        };
+    }
+    if active >= s.limits.job_queue_len as u64 {
+        return Err(queue_full(s, active));
+    }
+    let Ok(permit) = s.eval_permits.clone().try_acquire_owned() else {
+        s.metrics.record_busy_rejection();
+        return Err(super::evaluate::busy());
+    };
+    let st = s.clone();
+    let (units, refs) = s
+        .pool
+        .run(Some(permit), move || {
+            let rec = Recording::new(&st.catalog);
+            let work = crate::api::units::prepare(&st, req, &rec);
+            if rec.store_failed() {
+                return Err(store_unavailable());
+            }
+            let units = crate::api::units::split(&work?, st.units.unit_combinations);
+            Ok((units, rec.into_refs()))
+        })
+        .await
+        .map_err(|e| ApiError::internal(format!("validation failed unexpectedly: {e:?}")))??;
+    let job = NewJob {
+        id: Uuid::now_v7(),
+        kind,
+        request: bytes,
+        idempotency: key.clone(),
+        created_at: std::time::SystemTime::now(),
+        refs,
+    };
+    let id = job.id;
+    let sh1 = sh.clone();
+    match blocking(move || sh1.insert_job_units(&job, &units)).await {
+        Ok(()) => Ok(accepted(id, JobStatusDto::Queued)),
+        Err(e) => {
+            // Another replica took the same key meanwhile: its job is the answer.
+            if let Some((k, h)) = key
+                && let Ok(Some((other, hash))) = blocking(move || sh.find_key(&k)).await
+            {
+                return if hash == h {
+                    Ok(accepted(other, JobStatusDto::Queued))
+                } else {
+                    Err(key_conflict())
+                };
+            }
+            Err(e)
+        }
+    }
+}
+
+/// A job as the shared store has it; `None` for an id that is not a UUID.
+async fn shared_lookup(
+    s: &AppState,
+    id: &str,
+    f: impl FnOnce(Uuid) -> Result<Option<crate::persist::SharedJob>, crate::persist::StoreError>
+    + Send
+    + 'static,
+) -> Result<Option<Lookup<JobView<JobResult, Problem>>>, ApiError> {
+    let Ok(u) = Uuid::parse_str(id) else {
+        return Ok(None);
+    };
+    let Some(j) = blocking(move || f(u)).await? else {
+        return Ok(Some(Lookup::NotFound));
+    };
+    let ttl = s.limits.job_ttl();
+    if j.finished_at
+        .is_some_and(|t| t + ttl <= std::time::SystemTime::now())
+    {
+        return Ok(Some(Lookup::Gone));
+    }
+    let progress = match j.status {
+        crate::jobs::JobStatus::Done => 1.0,
+        _ if j.units_total > 0 => (j.units_done as f64 / j.units_total as f64).clamp(0.0, 0.99),
+        _ => 0.0,
+    };
+    Ok(Some(Lookup::Found(JobView {
+        id: u,
+        status: j.status,
+        progress,
+        created_at: j.created_at,
+        finished_at: j.finished_at,
+        result: j
+            .result
+            .and_then(|r| String::from_utf8(r).ok())
+            .map(JobResult::from),
+        error: j
+            .error
+            .and_then(|e| serde_json::from_slice::<Problem>(&e).ok()),
+    })))
 }

@@ -82,10 +82,17 @@ pub async fn readyz(State(s): State<Arc<AppState>>) -> Response {
 #[utoipa::path(get, path = "/metrics", tag = "system",
     responses((status = 200, description = "Prometheus text: roadlux_http_requests_total{route,method,status}, \
 roadlux_http_request_duration_seconds (histogram by route), roadlux_evaluations_total{outcome}, \
-roadlux_jobs{status}, roadlux_pool_busy, roadlux_rejected_busy_total, roadlux_store_entries{store}, roadlux_store_bytes{store}",
+roadlux_jobs{status}, roadlux_pool_busy, roadlux_rejected_busy_total, roadlux_store_entries{store}, roadlux_store_bytes{store}; \
+with the shared PostgreSQL queue also roadlux_units{status} (queue depth), roadlux_units_claimed_total, roadlux_unit_lease_expiries_total",
         content_type = "text/plain; version=0.0.4", body = String)))]
 pub async fn metrics(State(s): State<Arc<AppState>>) -> Response {
-    let text = s.metrics.render(&s.gauges());
+    let mut text = s.metrics.render(&s.gauges());
+    if let Some(sh) = s.shared.clone() {
+        match tokio::task::spawn_blocking(move || sh.unit_stats()).await {
+            Ok(Ok(u)) => text.push_str(&crate::api::metrics::render_units(&u)),
+            _ => tracing::warn!("the shared store did not answer the unit counts"),
+        }
+    }
     (
         [(
             header::CONTENT_TYPE,

@@ -354,10 +354,10 @@ impl Worker {
                 });
             }
             Ok(Err(UnitError::Cancelled)) => {
-                if self.stopped() {
-                    self.give_back(c, "the worker stopped");
-                }
-                // else: the job was cancelled, or another worker holds the unit now
+                // The worker stops, the job was cancelled, or another worker holds the unit
+                // now (then this gives nothing back).
+                tracing::info!(job = %c.job, unit = c.seq, "stopped the unit: the job was cancelled, the lease lost or the worker stops");
+                self.give_back(c, "stopped");
             }
             Ok(Err(UnitError::Failed(p))) => self.failed(c, &p.detail.clone(), &p),
             Err(e) => {

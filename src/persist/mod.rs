@@ -184,8 +184,9 @@ pub struct SharedJob {
 /// Counts of the work units in the shared store (for `/metrics`), over the jobs it holds.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct UnitStats {
-    /// Units waiting for a worker (the merge units of unfinished jobs not counted).
+    /// Units of active jobs waiting for a worker (merge units not counted): the queue depth.
     pub queued: i64,
+    /// Units held by a worker under a lease that has not expired.
     pub running: i64,
     /// Claims made (one per attempt).
     pub claimed: i64,

@@ -650,11 +650,15 @@ impl SharedJobs for Postgres {
     fn unit_stats(&self) -> Result<UnitStats, StoreError> {
         self.with(|k| {
             let r = k.query_one(
-                "SELECT COUNT(*) FILTER (WHERE status = 'queued' AND NOT merge),
-                        COUNT(*) FILTER (WHERE status = 'running'),
-                        COALESCE(SUM(attempts), 0)::BIGINT,
-                        COALESCE(SUM(expiries), 0)::BIGINT
-                 FROM units",
+                &format!(
+                    "SELECT COUNT(*) FILTER (WHERE u.status = 'queued' AND NOT u.merge
+                                               AND j.status IN {ACTIVE}),
+                            COUNT(*) FILTER (WHERE u.status = 'running'
+                                               AND u.lease_until_ms >= {NOW_MS}),
+                            COALESCE(SUM(u.attempts), 0)::BIGINT,
+                            COALESCE(SUM(u.expiries), 0)::BIGINT
+                     FROM units u JOIN jobs j ON j.id = u.job_id"
+                ),
                 &[],
             )?;
             Ok(UnitStats {

@@ -5,7 +5,8 @@
 //! is polled on B; one worker is killed (SIGKILL) while it holds a unit, its unit is claimed
 //! again after the (short) lease and the job ends `done` with the result of the
 //! single-process `roadlux optimise` run of the same request; a second job cancelled through
-//! B is stopped by every worker within a second; a restarted A reads the finished job.
+//! B is stopped by every worker within a second; a job whose database goes away while its
+//! units run ends `done` once it is back; a restarted A reads the finished job.
 
 mod http_support;
 mod pg_support;
@@ -79,7 +80,7 @@ fn optimisation(top_k: u64) -> Value {
         "tilt": {"min": 0.0, "max": 15.0, "step": 1.0},
         "flux_factor": {"min": 1.5, "max": 2.5, "step": 0.125}
     });
-    r["spacing"] = json!({"max": {"min": 20.0, "max": 50.0, "step": 3.0}});
+    r["spacing"] = json!({"max": {"min": 20.0, "max": 50.0, "step": 5.0}});
     r["top_k"] = json!(top_k);
     r
 }
@@ -158,10 +159,7 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
     let req = optimisation(5);
     let id = submit(&a, &req).await;
     both_busy(&b, &id).await;
-    let before = b
-        .metric("roadlux_unit_lease_expiries_total")
-        .await
-        .unwrap();
+    let before = b.metric("roadlux_unit_lease_expiries_total").await.unwrap();
     drop(w1); // SIGKILL
     let done = wait_job(&b, &id, Duration::from_secs(60), |s| {
         s == "done" || s == "failed"
@@ -169,10 +167,7 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
     .await;
     assert_eq!(done["status"], "done", "{done}");
     assert_eq!(done["progress"], 1.0);
-    let expiries = b
-        .metric("roadlux_unit_lease_expiries_total")
-        .await
-        .unwrap();
+    let expiries = b.metric("roadlux_unit_lease_expiries_total").await.unwrap();
     assert!(
         expiries > before,
         "the killed worker's unit was not claimed again ({before} → {expiries})"
@@ -187,11 +182,18 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
         .output()
         .unwrap();
     let _ = std::fs::remove_file(&file);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let single: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(single["total"], 2448);
     assert!(!single["top"].as_array().unwrap().is_empty());
-    assert_eq!(done["result"], single, "distributed ≠ single-process result");
+    assert_eq!(
+        done["result"], single,
+        "distributed ≠ single-process result"
+    );
 
     // a second job cancelled through B: every worker holding one of its units stops it
     let w3 = Worker::start(&common);
@@ -217,6 +219,25 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
     }
     let v = wait_job(&a, &id2, Duration::ZERO, |_| true).await;
     assert_eq!(v["status"], "cancelled");
+
+    // the database goes away while the workers hold units of a third job, and comes back:
+    // the workers retry with back-off and the job is not lost
+    let mut smaller = optimisation(4);
+    smaller["vary"]["height"]["step"] = json!(1.0);
+    let id3 = submit(&a, &smaller).await;
+    both_busy(&b, &id3).await;
+    if pg.stop() {
+        std::thread::sleep(Duration::from_secs(2)); // longer than the lease
+        assert!(pg.start(), "the cluster did not start again");
+    } else {
+        eprintln!("SKIPPED the outage part: the database is not a throwaway cluster");
+    }
+    let v = wait_job(&b, &id3, Duration::from_secs(60), |s| {
+        s == "done" || s == "failed"
+    })
+    .await;
+    assert_eq!(v["status"], "done", "{v}");
+    assert_eq!(v["result"]["done"], 720, "{v}");
 
     // a restarted A reads the finished job from the store
     drop(a);

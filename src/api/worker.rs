@@ -294,24 +294,24 @@ impl Worker {
         ctl: &Ctl,
         f: impl FnOnce() -> T + Send,
     ) -> (Result<T, PoolError>, bool) {
-        let done = AtomicBool::new(false);
         let timed_out = AtomicBool::new(false);
         let max = self.state.limits.job_max_runtime();
+        // Dropping `done` wakes the renewer at once when the unit ends.
+        let (done, wake) = std::sync::mpsc::channel::<()>();
+        let timed = &timed_out;
         let out = std::thread::scope(|sc| {
-            sc.spawn(|| {
+            sc.spawn(move || {
                 let t0 = Instant::now();
-                while !done.load(Ordering::Relaxed) {
-                    std::thread::sleep(self.cfg.renew_every());
-                    if done.load(Ordering::Relaxed) {
-                        break;
-                    }
+                while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) =
+                    wake.recv_timeout(self.cfg.renew_every())
+                {
                     match self.shared.renew(c, &self.id, self.cfg.lease()) {
                         Ok(true) => {}
                         Ok(false) => ctl.cancel(),
                         Err(e) => tracing::warn!(error = %e, "renewing a lease"),
                     }
                     if t0.elapsed() > max {
-                        timed_out.store(true, Ordering::Relaxed);
+                        timed.store(true, Ordering::Relaxed);
                         ctl.cancel();
                     }
                     if self.stopped() {
@@ -320,7 +320,7 @@ impl Worker {
                 }
             });
             let r = self.state.job_pool.install(f);
-            done.store(true, Ordering::Relaxed);
+            drop(done);
             r
         });
         (out, timed_out.load(Ordering::Relaxed))

@@ -180,10 +180,16 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
     state.units = config.workers.clone();
     let state = Arc::new(state);
     // With the shared queue the store is the job state: nothing to restore, workers resume.
-    let (finished, resumed) = if shared.is_some() {
-        (0, 0)
-    } else {
-        api::durable::recover(&state).await?
+    let (finished, resumed) = match shared.clone() {
+        Some(sh) => {
+            let st = state.clone();
+            let n = tokio::task::spawn_blocking(move || api::worker::queue_unsplit(&st, &*sh))
+                .await
+                .map_err(|e| e.to_string())?
+                .map_err(|e| format!("cannot queue the stored jobs: {e}"))?;
+            (0, n)
+        }
+        None => api::durable::recover(&state).await?,
     };
     let stop = Arc::new(std::sync::atomic::AtomicBool::new(false));
     let worker = match (&shared, config.workers.no_workers) {

@@ -247,3 +247,49 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
     assert_eq!(again["result"], done["result"]);
     eprintln!("multi-process test took {:?}", t_start.elapsed());
 }
+
+#[tokio::test]
+async fn a_job_recorded_without_units_runs_after_the_upgrade() {
+    let Some(pg) = tokio::task::spawn_blocking(|| pg_support::database("unsplit"))
+        .await
+        .unwrap()
+    else {
+        return;
+    };
+    // a job as a roadlux from before the shared queue recorded it: no work units
+    let url = pg.url.clone();
+    let id = uuid::Uuid::now_v7();
+    tokio::task::spawn_blocking(move || {
+        use roadlux::persist::{Durable, JobKind, NewJob};
+        let s = roadlux::persist::postgres::Postgres::open(
+            roadlux::persist::postgres::parse_url(&url).unwrap(),
+        )
+        .unwrap();
+        s.insert_job(&NewJob {
+            id,
+            kind: JobKind::Evaluate,
+            request: example("two-lane-m-class").to_string().into_bytes(),
+            idempotency: None,
+            created_at: std::time::SystemTime::now(),
+            refs: vec![],
+        })
+        .unwrap();
+    })
+    .await
+    .unwrap();
+    let s = Server::start_with(&[("ROADLUX_DATABASE_URL", pg.url.as_str())]);
+    let v = wait_job(&s, &id.to_string(), Duration::from_secs(60), |s| {
+        s == "done" || s == "failed"
+    })
+    .await;
+    assert_eq!(v["status"], "done", "{v}");
+    let direct: Value = s
+        .post_json("/v1/evaluate", &example("two-lane-m-class"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert_eq!(v["result"]["areas"], direct["areas"]);
+}

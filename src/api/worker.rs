@@ -417,3 +417,33 @@ impl Worker {
         tracing::info!(job = %c.job, status = ?status, "job merged");
     }
 }
+
+/// Gives the active jobs that were recorded without work units (accepted by a roadlux from
+/// before the shared queue) their units, so that workers run them; one that is no longer
+/// valid fails with its problem. Blocking; returns how many were queued.
+pub fn queue_unsplit(state: &Arc<AppState>, shared: &dyn SharedJobs) -> Result<usize, StoreError> {
+    let mut n = 0;
+    for (id, kind, request) in shared.jobs_without_units()? {
+        let rec = Recording::new(&state.catalog);
+        let r = state.job_pool.install(|| {
+            parse_request(kind, &request).and_then(|req| units::prepare(state, req, &rec))
+        });
+        if rec.store_failed() {
+            return Err(StoreError(
+                "the store did not answer while preparing a job".into(),
+            ));
+        }
+        match r {
+            Ok(Ok(work)) => {
+                shared.add_units(id, &units::split(&work, state.units.unit_combinations))?;
+                n += 1;
+            }
+            Ok(Err(e)) => shared.fail_job(id, &problem_bytes(&e.problem))?,
+            Err(_) => shared.fail_job(
+                id,
+                &problem_bytes(&unit_failed("preparing the job failed unexpectedly".into())),
+            )?,
+        }
+    }
+    Ok(n)
+}

@@ -239,6 +239,11 @@ pub trait SharedJobs: Send + Sync {
         error: Option<&[u8]>,
     ) -> Result<bool, StoreError>;
     fn unit_stats(&self) -> Result<UnitStats, StoreError>;
+    /// Active jobs recorded without units (accepted before the queue existed): id, kind,
+    /// request.
+    fn jobs_without_units(&self) -> Result<Vec<(Uuid, JobKind, Vec<u8>)>, StoreError>;
+    /// Gives such a job its units (nothing if it has some by now).
+    fn add_units(&self, id: Uuid, units: &[UnitRange]) -> Result<(), StoreError>;
     /// Deletes jobs that finished before `before`; returns how many.
     fn forget_finished(&self, before: SystemTime) -> Result<u64, StoreError>;
 }

@@ -411,14 +411,51 @@ impl SharedJobs for Postgres {
         self.with(|c| {
             let mut tx = c.transaction()?;
             insert_job_tx(&mut tx, job, units.len() as i32)?;
-            let st = tx.prepare(
-                "INSERT INTO units (job_id, seq, lo, hi, merge) VALUES ($1, $2, $3, $4, $5)",
+            insert_units_tx(&mut tx, &id, units)?;
+            tx.commit()
+        })
+    }
+
+    fn jobs_without_units(&self) -> Result<Vec<(Uuid, JobKind, Vec<u8>)>, StoreError> {
+        let rows = self.with(|c| {
+            c.query(
+                &format!(
+                    "SELECT id, kind, request FROM jobs j WHERE status IN {ACTIVE}
+                       AND NOT EXISTS (SELECT 1 FROM units u WHERE u.job_id = j.id)
+                     ORDER BY created_at_ms"
+                ),
+                &[],
+            )
+        })?;
+        Ok(rows
+            .iter()
+            .filter_map(|r| {
+                let id = Uuid::parse_str(&r.get::<_, String>(0)).ok()?;
+                let kind = JobKind::parse(&r.get::<_, String>(1))?;
+                Some((id, kind, r.get(2)))
+            })
+            .collect())
+    }
+
+    fn add_units(&self, id: Uuid, units: &[UnitRange]) -> Result<(), StoreError> {
+        let id = id.to_string();
+        self.with(|c| {
+            let mut tx = c.transaction()?;
+            // the job's row lock serialises replicas starting at once
+            let row = tx.query_opt(
+                "SELECT units_total FROM jobs WHERE id = $1 FOR UPDATE",
+                &[&id],
             )?;
-            for (seq, u) in units.iter().enumerate() {
-                tx.execute(&st, &[&id, &(seq as i32), &u.lo, &u.hi, &false])?;
+            let has: i64 = tx
+                .query_one("SELECT COUNT(*) FROM units WHERE job_id = $1", &[&id])?
+                .get(0);
+            if row.is_some() && has == 0 {
+                insert_units_tx(&mut tx, &id, units)?;
+                tx.execute(
+                    "UPDATE jobs SET units_total = $2 WHERE id = $1",
+                    &[&id, &(units.len() as i32)],
+                )?;
             }
-            let n = units.len() as i32;
-            tx.execute(&st, &[&id, &n, &0i64, &0i64, &true])?;
             tx.commit()
         })
     }
@@ -678,6 +715,22 @@ impl SharedJobs for Postgres {
             )
         })
     }
+}
+
+/// Inserts a job's units and its merge unit after them.
+fn insert_units_tx(
+    tx: &mut postgres::Transaction<'_>,
+    id: &str,
+    units: &[UnitRange],
+) -> Result<(), postgres::Error> {
+    let st =
+        tx.prepare("INSERT INTO units (job_id, seq, lo, hi, merge) VALUES ($1, $2, $3, $4, $5)")?;
+    for (seq, u) in units.iter().enumerate() {
+        tx.execute(&st, &[&id, &(seq as i32), &u.lo, &u.hi, &false])?;
+    }
+    let n = units.len() as i32;
+    tx.execute(&st, &[&id, &n, &0i64, &0i64, &true])?;
+    Ok(())
 }
 
 fn fail_job_tx(

@@ -293,3 +293,46 @@ async fn a_job_recorded_without_units_runs_after_the_upgrade() {
         .unwrap();
     assert_eq!(v["result"]["areas"], direct["areas"]);
 }
+
+/// A batch (one unit per item) and an evaluation through the shared queue give the same
+/// result as the in-process jobs of a server without PostgreSQL.
+#[tokio::test]
+async fn queued_batch_and_evaluation_equal_the_in_process_ones() {
+    let Some(pg) = tokio::task::spawn_blocking(|| pg_support::database("batch"))
+        .await
+        .unwrap()
+    else {
+        return;
+    };
+    let shared = Server::start_with(&[("ROADLUX_DATABASE_URL", pg.url.as_str())]);
+    let local = Server::start();
+    let good = example("two-lane-m-class");
+    let mut bad_width = good.clone();
+    bad_width["profile"][1]["width"] = json!(-3.5);
+    let mut small = example("optimise-two-lane");
+    small["vary"] = json!({"height": [8.0, 10.0]});
+    small["spacing"] = json!({"values": [24.0, 30.0]});
+    let batch = json!({"items": [
+        {"kind": "evaluate", "scheme": good, "name": "a"},
+        {"kind": "evaluate", "scheme": bad_width},
+        {"kind": "optimise", "optimise": small, "name": "c"}
+    ]});
+    for (path, body) in [("/v1/jobs/batch", &batch), ("/v1/jobs", &good)] {
+        let mut results = Vec::new();
+        for s in [&shared, &local] {
+            let r = s.post_json(path, body).send().await.unwrap();
+            assert_eq!(r.status(), 202, "{path}");
+            let id = r.json::<Value>().await.unwrap()["id"]
+                .as_str()
+                .unwrap()
+                .to_string();
+            let v = wait_job(s, &id, Duration::from_secs(60), |s| {
+                s == "done" || s == "failed"
+            })
+            .await;
+            assert_eq!(v["status"], "done", "{path}: {v}");
+            results.push(v["result"].clone());
+        }
+        assert_eq!(results[0], results[1], "{path}: queued ≠ in-process");
+    }
+}

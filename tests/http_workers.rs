@@ -172,6 +172,8 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
         expiries > before,
         "the killed worker's unit was not claimed again ({before} → {expiries})"
     );
+    // B accepted nothing itself: its job counts are the store's
+    assert_eq!(b.metric("roadlux_jobs{status=\"done\"}").await, Some(1.0));
     // the single-process CLI run of the same request
     let file = std::env::temp_dir().join(format!("roadlux-workers-{}.json", std::process::id()));
     std::fs::write(&file, req.to_string()).unwrap();

@@ -239,6 +239,8 @@ pub trait SharedJobs: Send + Sync {
         error: Option<&[u8]>,
     ) -> Result<bool, StoreError>;
     fn unit_stats(&self) -> Result<UnitStats, StoreError>;
+    /// Jobs by status (`/metrics` `roadlux_jobs`), over the jobs the store holds.
+    fn job_counts(&self) -> Result<crate::jobs::Counts, StoreError>;
     /// Active jobs recorded without units (accepted before the queue existed): id, kind,
     /// request.
     fn jobs_without_units(&self) -> Result<Vec<(Uuid, JobKind, Vec<u8>)>, StoreError>;

@@ -416,6 +416,24 @@ impl SharedJobs for Postgres {
         })
     }
 
+    fn job_counts(&self) -> Result<crate::jobs::Counts, StoreError> {
+        let rows =
+            self.with(|k| k.query("SELECT status, COUNT(*) FROM jobs GROUP BY status", &[]))?;
+        let mut c = crate::jobs::Counts::default();
+        for r in rows {
+            let n = r.get::<_, i64>(1).max(0) as usize;
+            match super::sqlite::parse_status(&r.get::<_, String>(0)) {
+                Some(JobStatus::Queued) => c.queued = n,
+                Some(JobStatus::Running) => c.running = n,
+                Some(JobStatus::Done) => c.done = n,
+                Some(JobStatus::Failed) => c.failed = n,
+                Some(JobStatus::Cancelled) => c.cancelled = n,
+                None => {}
+            }
+        }
+        Ok(c)
+    }
+
     fn jobs_without_units(&self) -> Result<Vec<(Uuid, JobKind, Vec<u8>)>, StoreError> {
         let rows = self.with(|c| {
             c.query(

@@ -86,12 +86,29 @@ roadlux_jobs{status}, roadlux_pool_busy, roadlux_rejected_busy_total, roadlux_st
 with the shared PostgreSQL queue also roadlux_units{status} (queue depth), roadlux_units_claimed_total, roadlux_unit_lease_expiries_total",
         content_type = "text/plain; version=0.0.4", body = String)))]
 pub async fn metrics(State(s): State<Arc<AppState>>) -> Response {
-    let mut text = s.metrics.render(&s.gauges());
+    let mut gauges = s.gauges();
+    let mut units = None;
     if let Some(sh) = s.shared.clone() {
-        match tokio::task::spawn_blocking(move || sh.unit_stats()).await {
-            Ok(Ok(u)) => text.push_str(&crate::api::metrics::render_units(&u)),
-            _ => tracing::warn!("the shared store did not answer the unit counts"),
+        // the shared store holds the jobs: their counts come from it, as on every replica
+        match tokio::task::spawn_blocking(move || {
+            Ok::<_, crate::persist::StoreError>((sh.unit_stats()?, sh.job_counts()?))
+        })
+        .await
+        {
+            Ok(Ok((u, c))) => {
+                units = Some(u);
+                gauges.queued = c.queued as u64;
+                gauges.running = c.running as u64;
+                gauges.done = c.done as u64;
+                gauges.failed = c.failed as u64;
+                gauges.cancelled = c.cancelled as u64;
+            }
+            _ => tracing::warn!("the shared store did not answer the unit and job counts"),
         }
+    }
+    let mut text = s.metrics.render(&gauges);
+    if let Some(u) = units {
+        text.push_str(&crate::api::metrics::render_units(&u));
     }
     (
         [(

@@ -25,7 +25,7 @@ use crate::persist::{Claim, SharedJobs, StoreError};
 /// Options of the work units and their workers.
 #[derive(clap::Args, Clone, Debug, PartialEq)]
 pub struct WorkerConfig {
-    /// API only: answer HTTP but claim no work units (needs ROADLUX_DATABASE_URL; run
+    /// `serve` only: API only, answer HTTP but claim no work units (needs ROADLUX_DATABASE_URL; run
     /// `roadlux worker` processes to do the work).
     #[arg(long, env = "ROADLUX_NO_WORKERS")]
     pub no_workers: bool,

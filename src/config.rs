@@ -30,7 +30,68 @@ pub struct ServeConfig {
     pub limits: Limits,
 
     #[command(flatten)]
+    pub connections: ConnectionLimits,
+
+    #[command(flatten)]
     pub store: crate::persist::StoreConfig,
+}
+
+/// Limits on connections (not requests): slow or idle clients and shutdown.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct ConnectionLimits {
+    /// Time a connection has to send a complete request head, after it opens or after its
+    /// previous response (an idle keep-alive connection closes after it too), seconds.
+    #[arg(long, env = "ROADLUX_HEADER_READ_TIMEOUT_S", default_value_t = 10.0)]
+    pub header_read_timeout_s: f64,
+
+    /// Most connections served at once; one more is answered 503 and closed. Keep it below
+    /// the process's open-file limit (`ulimit -n`).
+    #[arg(long, env = "ROADLUX_MAX_CONNECTIONS", default_value_t = 1024)]
+    pub max_connections: usize,
+
+    /// After SIGTERM or SIGINT: time for requests in flight (and the synchronous pool) to
+    /// finish before the remaining connections are closed and the process exits, seconds.
+    #[arg(long, env = "ROADLUX_SHUTDOWN_GRACE_S", default_value_t = 5.0)]
+    pub shutdown_grace_s: f64,
+}
+
+impl Default for ConnectionLimits {
+    /// The same values as the flag defaults above.
+    fn default() -> Self {
+        ConnectionLimits {
+            header_read_timeout_s: 10.0,
+            max_connections: 1024,
+            shutdown_grace_s: 5.0,
+        }
+    }
+}
+
+impl ConnectionLimits {
+    /// Rejects a zero cap or a timeout that is not a positive number, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        if self.max_connections == 0 {
+            return Err("--max-connections must be at least 1".into());
+        }
+        for (flag, v) in [
+            ("--header-read-timeout-s", self.header_read_timeout_s),
+            ("--shutdown-grace-s", self.shutdown_grace_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "{flag} must be a positive number of seconds, got {v}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn policy(&self) -> crate::api::connections::ConnectionPolicy {
+        crate::api::connections::ConnectionPolicy {
+            header_read_timeout: secs(self.header_read_timeout_s),
+            max_connections: self.max_connections,
+            grace: secs(self.shutdown_grace_s),
+        }
+    }
 }
 
 impl Default for ServeConfig {
@@ -40,6 +101,7 @@ impl Default for ServeConfig {
             log_format: LogFormat::Text,
             allowed_hosts: None,
             limits: Limits::default(),
+            connections: ConnectionLimits::default(),
             store: crate::persist::StoreConfig::default(),
         }
     }
@@ -303,6 +365,14 @@ mod tests {
         }
         let parsed = Only::try_parse_from(["roadlux"]).unwrap().limits;
         assert_eq!(parsed, Limits::default());
+        let parsed = Conn::try_parse_from(["roadlux"]).unwrap().c;
+        assert_eq!(parsed, ConnectionLimits::default());
+    }
+
+    #[derive(clap::Parser)]
+    struct Conn {
+        #[command(flatten)]
+        c: ConnectionLimits,
     }
 
     #[test]

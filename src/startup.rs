@@ -58,12 +58,13 @@ pub fn app(state: Arc<AppState>) -> Router {
 }
 
 /// Serves on `listener` until `shutdown` resolves, then stops accepting, cancels every queued
-/// and running job (marking it cancelled) and waits up to `grace` for the pool to drain.
+/// and running job (marking it cancelled), gives connections and the pool up to the policy's
+/// grace period together, and closes what is left.
 pub async fn serve(
     listener: TcpListener,
     state: Arc<AppState>,
     shutdown: impl Future<Output = ()> + Send + 'static,
-    grace: Duration,
+    policy: api::connections::ConnectionPolicy,
 ) -> std::io::Result<()> {
     let sweeper = {
         let s = state.clone();
@@ -77,20 +78,30 @@ pub async fn serve(
         })
     };
     let st = state.clone();
-    let result = axum::serve(listener, app(state.clone()))
-        .with_graceful_shutdown(async move {
-            shutdown.await;
-            begin_shutdown(&st);
-        })
-        .await;
+    let signalled = Arc::new(std::sync::OnceLock::new());
+    let at = signalled.clone();
+    let stopping = async move {
+        shutdown.await;
+        let _ = at.set(Instant::now());
+        begin_shutdown(&st);
+    };
+    api::connections::serve(
+        listener,
+        app(state.clone()),
+        policy,
+        state.connections.clone(),
+        stopping,
+    )
+    .await;
     sweeper.abort();
     begin_shutdown(&state);
-    let t0 = Instant::now();
-    while state.pool.busy() > 0 && t0.elapsed() < grace {
+    // One grace period from the signal for connections and the pool together.
+    let t0 = *signalled.get_or_init(Instant::now);
+    while state.pool.busy() > 0 && t0.elapsed() < policy.grace {
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
     tracing::info!(still_running = state.pool.busy(), "shut down");
-    result
+    Ok(())
 }
 
 fn begin_shutdown(state: &AppState) {
@@ -150,6 +161,7 @@ pub fn shutdown_signal() -> impl Future<Output = ()> + Send + 'static {
 pub async fn run(config: ServeConfig) -> Result<(), String> {
     // Bad limits are refused before the store is opened (or a data directory made).
     config.limits.check()?;
+    config.connections.check()?;
     // Opening may block on the network (PostgreSQL): off the runtime's threads.
     let store = config.store.clone();
     let durable = tokio::task::spawn_blocking(move || store.open())
@@ -182,7 +194,7 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         job_workers = state.job_pool.threads(),
         "listening"
     );
-    serve(listener, state, shutdown, Duration::from_secs(10))
+    serve(listener, state, shutdown, config.connections.policy())
         .await
         .map_err(|e| e.to_string())
 }

@@ -61,6 +61,10 @@ pub struct JobGauges {
     pub surface_budget_bytes: u64,
     /// Serialised bytes of the results and errors the job store holds.
     pub job_result_bytes: u64,
+    /// Connections open now, refused above the cap since the start, and the cap.
+    pub connections_open: u64,
+    pub connections_refused: u64,
+    pub connections_max: u64,
 }
 
 impl Metrics {
@@ -231,8 +235,27 @@ impl Metrics {
             "roadlux_job_store_bytes {}\n",
             jobs.job_result_bytes
         ));
+        render_connections(&mut out, jobs);
         out
     }
+}
+
+fn render_connections(out: &mut String, g: &JobGauges) {
+    out.push_str("# HELP roadlux_connections_open HTTP connections open now.\n");
+    out.push_str("# TYPE roadlux_connections_open gauge\n");
+    let _ = writeln!(out, "roadlux_connections_open {}", g.connections_open);
+    out.push_str(
+        "# HELP roadlux_connections_max Most HTTP connections served at once (then 503).\n",
+    );
+    out.push_str("# TYPE roadlux_connections_max gauge\n");
+    let _ = writeln!(out, "roadlux_connections_max {}", g.connections_max);
+    out.push_str("# HELP roadlux_connections_refused_total Connections refused above the cap.\n");
+    out.push_str("# TYPE roadlux_connections_refused_total counter\n");
+    let _ = writeln!(
+        out,
+        "roadlux_connections_refused_total {}",
+        g.connections_refused
+    );
 }
 
 fn esc(s: &str) -> String {
@@ -264,6 +287,9 @@ mod tests {
             surface_bytes: 0,
             surface_budget_bytes: 0,
             job_result_bytes: 0,
+            connections_open: 0,
+            connections_refused: 0,
+            connections_max: 0,
         };
         let t = m.render(&g);
         // 3 ms lies above 2.5 ms and below 5 ms.

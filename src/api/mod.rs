@@ -2,6 +2,7 @@
 //! knows HTTP/JSON; it converts to and from the engine types and hands calculations to `jobs`.
 
 pub mod cli;
+pub mod connections;
 pub mod dto;
 pub mod durable;
 pub mod error;
@@ -53,6 +54,8 @@ pub struct AppState {
     pub ready: AtomicBool,
     /// Host names answered (None = every host); see [`hygiene::check_host`].
     pub allowed_hosts: Option<Vec<String>>,
+    /// Open and refused connections (the accept loop counts them).
+    pub connections: Arc<connections::ConnectionStats>,
 }
 
 impl AppState {
@@ -92,11 +95,13 @@ impl AppState {
             jobs,
             ready: AtomicBool::new(true),
             allowed_hosts: None,
+            connections: Arc::default(),
             limits,
         })
     }
 
     pub fn gauges(&self) -> JobGauges {
+        use std::sync::atomic::Ordering::Relaxed;
         let c = self.jobs.store.counts();
         JobGauges {
             queued: c.queued as u64,
@@ -113,6 +118,9 @@ impl AppState {
             job_result_bytes: self.jobs.store.bytes() as u64,
             surface_bytes: self.catalog.surfaces.bytes() as u64,
             surface_budget_bytes: self.catalog.surfaces.max_bytes() as u64,
+            connections_open: self.connections.open.load(Relaxed),
+            connections_refused: self.connections.refused.load(Relaxed),
+            connections_max: self.connections.max.load(Relaxed),
         }
     }
 }

@@ -71,8 +71,9 @@ async fn a_thousand_half_sent_requests_leave_healthz_answering_and_are_closed_af
         .filter(|closed| !closed)
         .count();
     assert_eq!(still_open, 0, "connections still open after the timeout");
-    let res = s.get("/healthz").send().await.unwrap();
-    assert_eq!(res.status(), 200);
+    // A fresh connection: the client's pooled one was idle longer than the timeout, and closed.
+    let ok = raw_get(&a, "/healthz");
+    assert!(ok.starts_with("HTTP/1.1 200"), "{ok:?}");
 }
 
 #[tokio::test]
@@ -129,5 +130,98 @@ async fn shutdown_with_slow_clients_open_exits_within_the_grace_period() {
     assert!(
         took < Duration::from_secs(4),
         "exit took {took:?} with a 1 s grace period"
+    );
+}
+
+/// Sends a `len`-byte body to `path` from a thread of its own while this thread reads the
+/// answer; returns the answer and the writer's error, if the connection was reset under it.
+fn upload_while_reading(
+    addr: &str,
+    path: &str,
+    content_type: &str,
+    len: usize,
+) -> (String, Option<std::io::Error>) {
+    let mut c = TcpStream::connect(addr).expect("connect");
+    c.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    write!(
+        c,
+        "POST {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: {content_type}\r\nContent-Length: {len}\r\n\r\n"
+    )
+    .unwrap();
+    let mut w = c.try_clone().unwrap();
+    let writer = std::thread::spawn(move || {
+        let chunk = vec![b'x'; 64 * 1024];
+        let mut left = len;
+        while left > 0 {
+            let n = left.min(chunk.len());
+            w.write_all(&chunk[..n])?;
+            left -= n;
+        }
+        Ok::<_, std::io::Error>(())
+    });
+    let mut out = Vec::new();
+    let read = c.read_to_end(&mut out);
+    let wrote = writer.join().unwrap();
+    let answer = String::from_utf8_lossy(&out).into_owned();
+    (
+        answer,
+        read.err().or(wrote.err()).filter(|e| {
+            matches!(
+                e.kind(),
+                std::io::ErrorKind::ConnectionReset | std::io::ErrorKind::BrokenPipe
+            )
+        }),
+    )
+}
+
+#[tokio::test]
+async fn a_100_mb_upload_reads_its_413_without_a_connection_reset() {
+    let s = Server::start();
+    let a = addr(&s);
+    for (path, ct) in [
+        ("/v1/photometry", "text/plain"),
+        ("/v1/surfaces", "text/plain"),
+        ("/v1/evaluate", "application/json"),
+    ] {
+        let (answer, reset) = upload_while_reading(&a, path, ct, 100 * 1024 * 1024);
+        assert!(
+            reset.is_none(),
+            "{path}: connection reset: {reset:?}; read {answer:?}"
+        );
+        assert!(answer.starts_with("HTTP/1.1 413"), "{path}: {answer:?}");
+        assert!(
+            answer.contains("application/problem+json"),
+            "{path}: {answer}"
+        );
+        let body = &answer[answer.find("\r\n\r\n").unwrap() + 4..];
+        let v: serde_json::Value = serde_json::from_str(body).expect("problem+json body");
+        assert_eq!(v["status"], 413, "{path}: {body}");
+    }
+    assert_eq!(s.get("/healthz").send().await.unwrap().status(), 200);
+}
+
+#[tokio::test]
+async fn a_client_that_reads_only_after_sending_100_mb_still_gets_its_413() {
+    let s = Server::start();
+    let mut c = TcpStream::connect(addr(&s)).unwrap();
+    c.set_read_timeout(Some(Duration::from_secs(60))).unwrap();
+    let len = 100 * 1024 * 1024;
+    write!(
+        c,
+        "POST /v1/photometry HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: text/plain\r\nContent-Length: {len}\r\n\r\n"
+    )
+    .unwrap();
+    let chunk = vec![b'x'; 64 * 1024];
+    for _ in 0..len / chunk.len() {
+        c.write_all(&chunk)
+            .expect("the server reads the whole body");
+    }
+    let mut out = Vec::new();
+    c.read_to_end(&mut out).expect("no reset");
+    let answer = String::from_utf8_lossy(&out);
+    assert!(answer.starts_with("HTTP/1.1 413"), "{answer:?}");
+    assert!(
+        answer.contains("urn:roadlux:problem:body-too-large"),
+        "{answer}"
     );
 }

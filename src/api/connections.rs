@@ -8,18 +8,23 @@
 //!   once with 503 problem+json (`Retry-After: 1`) and closed: it is refused, not queued, so a
 //!   client (a health check) learns the state within a round trip instead of waiting behind
 //!   slow clients; slots held by half-sent requests free within the header-read timeout.
+//! - A request body the answer did not need (413, 415, …) is read and thrown away for a while
+//!   after the answer, so the connection closes cleanly and the client reads the answer.
 //! - On shutdown the listener closes, idle connections close at once, requests in flight get
 //!   up to `grace` to finish; then every remaining connection is dropped.
 
 use std::convert::Infallible;
 use std::future::Future;
 use std::net::SocketAddr;
-use std::sync::Arc;
+use std::pin::Pin;
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::task::{Context, Poll};
 use std::time::Duration;
 
 use axum::Router;
 use axum::extract::Request;
+use axum::http::{HeaderValue, header};
 use hyper::body::Incoming;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -132,8 +137,21 @@ async fn serve_one(
     let service = hyper::service::service_fn(move |req: Request<Incoming>| {
         let app = app.clone();
         async move {
-            let req = req.map(axum::body::Body::new);
-            Ok::<_, Infallible>(app.oneshot(req).await.unwrap_or_else(|e| match e {}))
+            let left = Arc::new(Mutex::new(None));
+            let req = req.map(|b| {
+                axum::body::Body::new(Watched {
+                    inner: Some(b),
+                    left: left.clone(),
+                })
+            });
+            let mut res = app.oneshot(req).await.unwrap_or_else(|e| match e {});
+            let unread = left.lock().unwrap_or_else(|p| p.into_inner()).take();
+            if let Some(body) = unread {
+                res.headers_mut()
+                    .insert(header::CONNECTION, HeaderValue::from_static("close"));
+                tokio::spawn(drain(body));
+            }
+            Ok::<_, Infallible>(res)
         }
     });
     let mut builder = hyper::server::conn::http1::Builder::new();
@@ -163,6 +181,75 @@ async fn serve_one(
         }
     }
     stats.open.fetch_sub(1, Ordering::Relaxed);
+}
+
+/// Longest time, and most bytes, read and thrown away from a request body the answer did not
+/// need (a 413, 415 or 404 before the body was read).
+const LINGER: Duration = Duration::from_secs(10);
+const LINGER_BYTES: u64 = 1 << 30;
+
+/// A request body that hands itself back (`left`) when it is dropped before its end, so that
+/// the rest can be drained: closing a socket with unread data resets the connection, and the
+/// client, still sending, may lose the answer (a 413 for a 100 MB upload).
+struct Watched {
+    inner: Option<Incoming>,
+    left: Arc<Mutex<Option<Incoming>>>,
+}
+
+impl http_body::Body for Watched {
+    type Data = axum::body::Bytes;
+    type Error = hyper::Error;
+
+    fn poll_frame(
+        self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+    ) -> Poll<Option<Result<http_body::Frame<Self::Data>, Self::Error>>> {
+        let this = self.get_mut();
+        let Some(b) = this.inner.as_mut() else {
+            return Poll::Ready(None);
+        };
+        let r = Pin::new(b).poll_frame(cx);
+        if matches!(r, Poll::Ready(None) | Poll::Ready(Some(Err(_)))) {
+            this.inner = None;
+        }
+        r
+    }
+
+    fn is_end_stream(&self) -> bool {
+        self.inner.as_ref().is_none_or(|b| b.is_end_stream())
+    }
+
+    fn size_hint(&self) -> http_body::SizeHint {
+        self.inner
+            .as_ref()
+            .map_or_else(|| http_body::SizeHint::with_exact(0), |b| b.size_hint())
+    }
+}
+
+impl Drop for Watched {
+    fn drop(&mut self) {
+        use http_body::Body as _;
+        if let Some(b) = self.inner.take().filter(|b| !b.is_end_stream()) {
+            *self.left.lock().unwrap_or_else(|p| p.into_inner()) = Some(b);
+        }
+    }
+}
+
+/// Reads and discards the rest of `body` (at most [`LINGER`] and [`LINGER_BYTES`]); the
+/// connection then closes after its answer without a reset.
+async fn drain(mut body: Incoming) {
+    use http_body::Body as _;
+    let _ = tokio::time::timeout(LINGER, async {
+        let mut seen = 0u64;
+        while seen < LINGER_BYTES {
+            let frame = std::future::poll_fn(|cx| Pin::new(&mut body).poll_frame(cx)).await;
+            match frame {
+                Some(Ok(f)) => seen += f.data_ref().map_or(0, |d| d.len() as u64),
+                _ => break,
+            }
+        }
+    })
+    .await;
 }
 
 /// The answer to a connection above the cap: 503 problem+json, then close after the request

@@ -33,7 +33,45 @@ pub struct ServeConfig {
     pub connections: ConnectionLimits,
 
     #[command(flatten)]
+    pub auth: AuthConfig,
+
+    #[command(flatten)]
     pub store: crate::persist::StoreConfig,
+}
+
+/// Optional bearer-token authentication of the /v1 routes (off without tokens).
+#[derive(clap::Args, Clone, Debug, Default, PartialEq)]
+pub struct AuthConfig {
+    /// API tokens, comma-separated (each ≥ 16 visible ASCII characters). Any token turns on
+    /// `Authorization: Bearer` on every /v1 route; jobs belong to the token that made them.
+    #[arg(long, env = "ROADLUX_API_TOKENS", hide_env_values = true)]
+    pub api_tokens: Option<String>,
+
+    /// A file of API tokens, one per line (`#` comments), in addition to `--api-tokens`.
+    #[arg(long, env = "ROADLUX_API_TOKENS_FILE")]
+    pub api_tokens_file: Option<std::path::PathBuf>,
+
+    /// With tokens: require one on /metrics too (/healthz and /readyz always stay open).
+    #[arg(long, env = "ROADLUX_AUTH_METRICS", default_value_t = false)]
+    pub auth_metrics: bool,
+}
+
+impl AuthConfig {
+    /// The configured tokens (None = authentication off), naming the file that cannot be read.
+    pub fn tokens(&self) -> Result<Option<crate::api::auth::ApiTokens>, String> {
+        let file = match &self.api_tokens_file {
+            Some(p) => Some(
+                std::fs::read_to_string(p)
+                    .map_err(|e| format!("cannot read --api-tokens-file {}: {e}", p.display()))?,
+            ),
+            None => None,
+        };
+        crate::api::auth::ApiTokens::from_sources(
+            self.api_tokens.as_deref(),
+            file.as_deref(),
+            self.auth_metrics,
+        )
+    }
 }
 
 /// Limits on connections (not requests): slow or idle clients and shutdown.
@@ -102,6 +140,7 @@ impl Default for ServeConfig {
             allowed_hosts: None,
             limits: Limits::default(),
             connections: ConnectionLimits::default(),
+            auth: AuthConfig::default(),
             store: crate::persist::StoreConfig::default(),
         }
     }

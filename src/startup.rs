@@ -34,6 +34,10 @@ pub fn app(state: Arc<AppState>) -> Router {
         ))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
+            api::auth::require_token,
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
             api::hygiene::check_host,
         ))
         .layer(axum::middleware::from_fn_with_state(
@@ -162,6 +166,7 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
     // Bad limits are refused before the store is opened (or a data directory made).
     config.limits.check()?;
     config.connections.check()?;
+    let tokens = config.auth.tokens()?;
     // Opening may block on the network (PostgreSQL): off the runtime's threads.
     let store = config.store.clone();
     let durable = tokio::task::spawn_blocking(move || store.open())
@@ -169,6 +174,8 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         .map_err(|e| e.to_string())??;
     let mut state = AppState::with_store(config.limits.clone(), durable)?;
     state.allowed_hosts = config.host_allow_list();
+    warn_if_open(config.addr, tokens.is_some());
+    state.tokens = tokens;
     let state = Arc::new(state);
     let (finished, resumed) = api::durable::recover(&state).await?;
     tracing::info!(
@@ -197,6 +204,18 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
     serve(listener, state, shutdown, config.connections.policy())
         .await
         .map_err(|e| e.to_string())
+}
+
+/// A warning when the port may be reachable from other machines and anyone reaching it may
+/// use every /v1 route.
+fn warn_if_open(addr: SocketAddr, has_tokens: bool) {
+    if !has_tokens && !addr.ip().is_loopback() {
+        tracing::warn!(
+            addr = %addr,
+            "listening on a non-loopback address without API tokens: anyone who reaches the \
+             port can upload, start and cancel jobs; set ROADLUX_API_TOKENS or ROADLUX_API_TOKENS_FILE"
+        );
+    }
 }
 
 /// Limits as configured, for the CLI (no server).

@@ -26,6 +26,7 @@ fn job(kind: JobKind, key: Option<&str>, refs: Vec<(BlobKind, String)>) -> NewJo
         idempotency: key.map(|k| (k.to_string(), "hash".to_string())),
         created_at: at(1_700_000_000_123),
         refs,
+        owner: key.map(|k| format!("owner-of-{k}")),
     }
 }
 

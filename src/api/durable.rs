@@ -270,6 +270,7 @@ fn accept_of(r: &JobRecord) -> Accept {
         id: r.job.id,
         key: r.job.idempotency.clone(),
         created_at: r.job.created_at,
+        owner: r.job.owner.clone(),
     }
 }
 

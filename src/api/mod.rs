@@ -1,6 +1,7 @@
 //! HTTP boundary: routes, DTOs (serde + utoipa), problem+json errors, OpenAPI. Only this module
 //! knows HTTP/JSON; it converts to and from the engine types and hands calculations to `jobs`.
 
+pub mod auth;
 pub mod cli;
 pub mod connections;
 pub mod dto;
@@ -54,6 +55,8 @@ pub struct AppState {
     pub ready: AtomicBool,
     /// Host names answered (None = every host); see [`hygiene::check_host`].
     pub allowed_hosts: Option<Vec<String>>,
+    /// API tokens (None = authentication off); see [`auth::require_token`].
+    pub tokens: Option<auth::ApiTokens>,
     /// Open and refused connections (the accept loop counts them).
     pub connections: Arc<connections::ConnectionStats>,
 }
@@ -96,6 +99,7 @@ impl AppState {
             ready: AtomicBool::new(true),
             allowed_hosts: None,
             connections: Arc::default(),
+            tokens: None,
             limits,
         })
     }

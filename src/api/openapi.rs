@@ -41,7 +41,8 @@ use utoipa::openapi::{ContentBuilder, Ref, RefOr, ResponseBuilder};
 /// 408 (request time limit, `TimeoutLayer`) and 421 (Host allow-list) on every route, 400 and
 /// 413 on every route with a body, 415 on the routes whose body must be JSON.
 pub fn add_layer_responses(doc: &mut utoipa::openapi::OpenApi) {
-    for item in doc.paths.paths.values_mut() {
+    add_bearer_scheme(doc);
+    for (path, item) in doc.paths.paths.iter_mut() {
         let ops = [
             item.get.as_mut(),
             item.put.as_mut(),
@@ -51,8 +52,54 @@ pub fn add_layer_responses(doc: &mut utoipa::openapi::OpenApi) {
         ];
         for op in ops.into_iter().flatten() {
             add_to(op);
+            if path.starts_with("/v1/") {
+                add_auth(op);
+            } else if path == "/metrics" {
+                add_401(
+                    op,
+                    "No or an unknown bearer token (only with ROADLUX_AUTH_METRICS)",
+                );
+            }
         }
     }
+}
+
+/// The `bearer` security scheme (`api::auth`): used when the service has API tokens.
+fn add_bearer_scheme(doc: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+    let scheme = HttpBuilder::new()
+        .scheme(HttpAuthScheme::Bearer)
+        .description(Some(
+            "Required on every /v1 route when the service runs with API tokens \
+             (ROADLUX_API_TOKENS or ROADLUX_API_TOKENS_FILE); without tokens the routes are open. \
+             Jobs belong to the token that submitted them.",
+        ))
+        .build();
+    doc.components
+        .get_or_insert_with(Default::default)
+        .add_security_scheme("bearer", SecurityScheme::Http(scheme));
+}
+
+/// Security of a /v1 operation: none (a service without tokens) or the bearer token, and
+/// its 401.
+fn add_auth(op: &mut Operation) {
+    use utoipa::openapi::security::SecurityRequirement;
+    op.security = Some(vec![
+        SecurityRequirement::default(),
+        SecurityRequirement::new("bearer", Vec::<String>::new()),
+    ]);
+    add_401(
+        op,
+        "No or an unknown bearer token (the service runs with ROADLUX_API_TOKENS); \
+         the answer carries WWW-Authenticate",
+    );
+}
+
+fn add_401(op: &mut Operation, text: &str) {
+    op.responses
+        .responses
+        .entry("401".to_string())
+        .or_insert_with(|| problem_response(text));
 }
 
 fn add_to(op: &mut Operation) {

@@ -62,6 +62,8 @@ pub struct JobView<R, E> {
     pub finished_at: Option<SystemTime>,
     pub result: Option<R>,
     pub error: Option<E>,
+    /// Who submitted it (a digest of the API token; None without authentication).
+    pub owner: Option<String>,
 }
 
 struct Entry<R, E> {
@@ -75,6 +77,7 @@ struct Entry<R, E> {
     weight: usize,
     /// Idempotency key and the hash of the request it came with.
     key: Option<(String, String)>,
+    owner: Option<String>,
 }
 
 /// What an idempotency key found.
@@ -93,6 +96,8 @@ pub struct Accept {
     pub id: Uuid,
     pub key: Option<(String, String)>,
     pub created_at: SystemTime,
+    /// Who submitted it (a digest of the API token; None without authentication).
+    pub owner: Option<String>,
 }
 
 impl Accept {
@@ -101,7 +106,13 @@ impl Accept {
             id: Uuid::now_v7(),
             key,
             created_at: SystemTime::now(),
+            owner: None,
         }
+    }
+
+    pub fn owned_by(mut self, owner: Option<String>) -> Self {
+        self.owner = owner;
+        self
     }
 }
 
@@ -259,6 +270,7 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
                 error: None,
                 weight: 0,
                 key: a.key,
+                owner: a.owner,
             },
         );
         g.active += 1;
@@ -531,6 +543,7 @@ fn view<R: Clone, E: Clone>(id: Uuid, e: &Entry<R, E>) -> JobView<R, E> {
         finished_at: e.finished.map(|f| f.1),
         result: e.result.clone(),
         error: e.error.clone(),
+        owner: e.owner.clone(),
     }
 }
 

@@ -79,6 +79,9 @@ pub struct NewJob {
     pub created_at: SystemTime,
     /// Uploads the request names (kept while the job is queued or running).
     pub refs: Vec<(BlobKind, String)>,
+    /// Who submitted it: a digest of the API token (never the token); None without
+    /// authentication.
+    pub owner: Option<String>,
 }
 
 /// A stored job.

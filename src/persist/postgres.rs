@@ -47,6 +47,9 @@ const MIGRATIONS: &[&str] = &[
     );
     CREATE INDEX job_refs_blob ON job_refs (kind, blob_id);
     CREATE INDEX job_refs_job ON job_refs (job_id);",
+    // 2: who submitted each job: a digest of the API token (never the token), NULL without
+    // authentication
+    "ALTER TABLE jobs ADD COLUMN owner TEXT",
 ];
 
 /// Arbitrary key of the advisory lock that serialises migrations of concurrent starts.
@@ -226,8 +229,8 @@ impl Durable for Postgres {
             let mut tx = c.transaction()?;
             tx.execute(
                 "INSERT INTO jobs (id, kind, request, idempotency_key, request_hash, status,
-                                   created_at_ms)
-                 VALUES ($1, $2, $3, $4, $5, 'queued', $6)",
+                                   created_at_ms, owner)
+                 VALUES ($1, $2, $3, $4, $5, 'queued', $6, $7)",
                 &[
                     &id,
                     &job.kind.as_str(),
@@ -235,6 +238,7 @@ impl Durable for Postgres {
                     &key,
                     &hash,
                     &to_ms(job.created_at),
+                    &job.owner,
                 ],
             )?;
             for (kind, blob) in &job.refs {
@@ -293,7 +297,7 @@ impl Durable for Postgres {
         let (rows, refs) = self.with(|c| {
             let rows = c.query(
                 "SELECT id, kind, request, idempotency_key, request_hash, status, created_at_ms,
-                        finished_at_ms, result, error
+                        finished_at_ms, result, error, owner
                  FROM jobs ORDER BY created_at_ms, id",
                 &[],
             )?;
@@ -331,6 +335,7 @@ impl Durable for Postgres {
                     idempotency: key.zip(hash),
                     created_at: from_ms(r.get(6)),
                     refs: by_job.remove(&id).unwrap_or_default(),
+                    owner: r.get(10),
                 },
                 status,
                 finished_at: r.get::<_, Option<i64>>(7).map(from_ms),

@@ -45,6 +45,9 @@ const MIGRATIONS: &[&str] = &[
     );
     CREATE INDEX job_refs_blob ON job_refs (kind, blob_id);
     CREATE INDEX job_refs_job ON job_refs (job_id);",
+    // 2: who submitted each job: a digest of the API token (never the token), NULL without
+    // authentication
+    "ALTER TABLE jobs ADD COLUMN owner TEXT",
 ];
 
 pub struct Sqlite {
@@ -227,15 +230,17 @@ impl Durable for Sqlite {
             None => (None, None),
         };
         tx.execute(
-            "INSERT INTO jobs (id, kind, request, idempotency_key, request_hash, status, created_at_ms)
-             VALUES (?1, ?2, ?3, ?4, ?5, 'queued', ?6)",
+            "INSERT INTO jobs (id, kind, request, idempotency_key, request_hash, status, created_at_ms,
+                               owner)
+             VALUES (?1, ?2, ?3, ?4, ?5, 'queued', ?6, ?7)",
             params![
                 job.id.to_string(),
                 job.kind.as_str(),
                 job.request,
                 key,
                 hash,
-                to_ms(job.created_at)
+                to_ms(job.created_at),
+                job.owner
             ],
         )
         .map_err(err)?;
@@ -301,7 +306,7 @@ impl Durable for Sqlite {
         let mut q = c
             .prepare(
                 "SELECT id, kind, request, idempotency_key, request_hash, status, created_at_ms,
-                        finished_at_ms, result, error
+                        finished_at_ms, result, error, owner
                  FROM jobs ORDER BY created_at_ms, id",
             )
             .map_err(err)?;
@@ -318,12 +323,13 @@ impl Durable for Sqlite {
                     r.get::<_, Option<i64>>(7)?,
                     r.get::<_, Option<Vec<u8>>>(8)?,
                     r.get::<_, Option<Vec<u8>>>(9)?,
+                    r.get::<_, Option<String>>(10)?,
                 ))
             })
             .map_err(err)?;
         let mut out = Vec::new();
         for row in rows {
-            let (id, kind, request, key, hash, status, created, finished, result, error) =
+            let (id, kind, request, key, hash, status, created, finished, result, error, owner) =
                 row.map_err(err)?;
             let (Ok(uuid), Some(kind), Some(status)) = (
                 Uuid::parse_str(&id),
@@ -349,6 +355,7 @@ impl Durable for Sqlite {
                     idempotency: key.zip(hash),
                     created_at: from_ms(created),
                     refs,
+                    owner,
                 },
                 status,
                 finished_at: finished.map(from_ms),
@@ -393,6 +400,7 @@ mod tests {
             idempotency: Some(("key-1".into(), "abc".into())),
             created_at: from_ms(1_700_000_000_123),
             refs,
+            owner: Some("0123abcd".into()),
         }
     }
 

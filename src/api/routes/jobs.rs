@@ -2,13 +2,14 @@
 
 use std::sync::Arc;
 
-use axum::Json;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use axum::{Extension, Json};
 use serde_json::value::RawValue;
 use uuid::Uuid;
 
+use crate::api::auth::Owner;
 use crate::api::dto::jobs::{JobAccepted, JobDto, JobStatusDto, rfc3339};
 use crate::api::dto::optimise::{BatchRequest, OptimiseRequest};
 use crate::api::dto::scheme::SchemeRequest;
@@ -49,10 +50,11 @@ use crate::persist::{BlobKind, JobKind, NewJob};
         (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
-    submit_kind(s, JobKind::Evaluate, &headers, body).await
+    submit_kind(s, JobKind::Evaluate, owner, &headers, body).await
 }
 
 /// A job request of any kind, parsed.
@@ -193,10 +195,15 @@ fn key_conflict() -> ApiError {
 pub(crate) async fn submit_kind(
     s: Arc<AppState>,
     kind: JobKind,
+    Owner(owner): Owner,
     headers: &HeaderMap,
     body: Box<RawValue>,
 ) -> Result<Response, ApiError> {
-    let key = idempotency_key(headers)?;
+    // An idempotency key is the owner's own: another token's equal key is another key.
+    let key = idempotency_key(headers)?.map(|k| match &owner {
+        Some(o) => format!("{o}/{k}"),
+        None => k,
+    });
     // The body's own text (syntax checked), stored as is: re-validated after a restart, it
     // gives the same numbers.
     let bytes = body.get().as_bytes().to_vec();
@@ -230,6 +237,7 @@ pub(crate) async fn submit_kind(
         idempotency: key,
         created_at: std::time::SystemTime::now(),
         refs,
+        owner,
     };
     enqueue(&s, job, work).await
 }
@@ -286,7 +294,7 @@ pub(crate) async fn enqueue(
     mut job: NewJob,
     work: Work,
 ) -> Result<Response, ApiError> {
-    let accept = Accept::fresh(job.idempotency.clone());
+    let accept = Accept::fresh(job.idempotency.clone()).owned_by(job.owner.clone());
     job.created_at = accept.created_at;
     match s.jobs.store.accept(accept) {
         Ok((id, ctl)) => {
@@ -484,12 +492,27 @@ fn lookup(
         (status = 410, description = "Finished longer ago than the retention time", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_one(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
     RawQuery(q): RawQuery,
 ) -> Result<Json<JobDto>, ApiError> {
     let page = parse_page(q.as_deref())?;
-    let l = Uuid::parse_str(&id).ok().map(|u| s.jobs.store.get(u));
+    let l = Uuid::parse_str(&id)
+        .ok()
+        .map(|u| s.jobs.store.get(u))
+        .filter(|l| owned_by(l, &owner));
     lookup(&id, l, page)
+}
+
+/// Whether the job `l` found is the caller's: with authentication off every job is; with it
+/// on only the jobs submitted with the same token (another token's job is "not found").
+fn owned_by(l: &Lookup<JobView<JobResult, Problem>>, owner: &Owner) -> bool {
+    match l {
+        Lookup::Found(v) => owner.0.is_none() || v.owner == owner.0,
+        // an expired job's owner is gone: 404 to everyone but the unauthenticated service
+        Lookup::Gone => owner.0.is_none(),
+        Lookup::NotFound => true,
+    }
 }
 
 /// Cancel a queued or running job (the calculation stops promptly). A finished job is
@@ -502,11 +525,13 @@ pub async fn get_one(
         (status = 410, description = "Finished longer ago than the retention time", body = Problem, content_type = "application/problem+json")))]
 pub async fn cancel(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
 ) -> Result<Json<JobDto>, ApiError> {
     let l = match Uuid::parse_str(&id) {
-        Ok(u) => Some(s.jobs.cancel(u, None).await),
-        Err(_) => None,
+        // checked before cancelling: another token's job is left alone
+        Ok(u) if owned_by(&s.jobs.store.get(u), &owner) => Some(s.jobs.cancel(u, None).await),
+        _ => None,
     };
     lookup(&id, l, Page::default())
 }

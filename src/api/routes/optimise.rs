@@ -4,11 +4,13 @@
 
 use std::sync::Arc;
 
+use axum::Extension;
 use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::Response;
 
 use crate::api::AppState;
+use crate::api::auth::Owner;
 use crate::api::dto::jobs::JobAccepted;
 use crate::api::dto::optimise::{BatchRequest, OptimiseRequest};
 use crate::api::error::{ApiError, Problem};
@@ -46,10 +48,11 @@ use serde_json::value::RawValue;
         (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit_optimise(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
-    submit_kind(s, JobKind::Optimise, &headers, body).await
+    submit_kind(s, JobKind::Optimise, owner, &headers, body).await
 }
 
 /// Submit a batch: many schemes (e.g. every street of a district) in one job.
@@ -74,8 +77,9 @@ pub async fn submit_optimise(
         (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit_batch(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
-    submit_kind(s, JobKind::Batch, &headers, body).await
+    submit_kind(s, JobKind::Batch, owner, &headers, body).await
 }

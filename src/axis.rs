@@ -39,6 +39,12 @@ pub(crate) struct Bucket {
 }
 
 impl Bucket {
+    /// Bytes of its look-up arrays on the heap.
+    pub(crate) fn heap_bytes(&self) -> usize {
+        self.start.capacity() * std::mem::size_of::<u16>()
+            + self.inv_gap.capacity() * std::mem::size_of::<f64>()
+    }
+
     pub(crate) fn new(axis: &[f64]) -> Option<Self> {
         let n = axis.len();
         if !(2..=u16::MAX as usize).contains(&n) {

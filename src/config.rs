@@ -257,7 +257,7 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_MAX", default_value_t = 256)]
     pub photometry_store_max: usize,
 
-    /// Most bytes of photometry source text kept in the store (least recently used evicted).
+    /// Most bytes of parsed photometry tables kept in the store (least recently used evicted).
     #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_BYTES", default_value_t = 64 * 1024 * 1024)]
     pub photometry_store_bytes: usize,
 
@@ -265,7 +265,8 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_SURFACE_STORE_MAX", default_value_t = 128)]
     pub surface_store_max: usize,
 
-    /// Most bytes of uploaded r-table text kept in the store (least recently used evicted).
+    /// Most bytes of parsed r-tables (values, axes and their look-up indices) kept in the
+    /// store (least recently used evicted).
     #[arg(long, env = "ROADLUX_SURFACE_STORE_BYTES", default_value_t = 16 * 1024 * 1024)]
     pub surface_store_bytes: usize,
 }

@@ -194,3 +194,57 @@ async fn classes_list_and_detail() {
     assert_eq!(crit("TI")["op"], "<=");
     problem(s.get("/v1/classes/iso-nothing").send().await.unwrap(), 404).await;
 }
+
+/// A few-line r-table whose axes are so uneven (smallest gap 1/50 000 of the span) that its
+/// look-up indices hold ≈ 100 000 entries per axis; `v` makes each one distinct.
+fn uneven_table(v: u32) -> String {
+    format!("tan_gamma\\beta,0,0.0036,180\n0,{v},300,300\n0.0002,300,300,300\n10,300,300,300\n")
+}
+
+#[tokio::test]
+async fn the_surface_store_counts_the_parsed_table_not_the_source_text() {
+    let budget = 1024 * 1024;
+    let s = Server::start_with(&[("ROADLUX_SURFACE_STORE_BYTES", &budget.to_string())]);
+    let held = r#"roadlux_store_bytes{store="surface"}"#;
+    let text = uneven_table(301);
+    let r = s
+        .post("/v1/surfaces")
+        .header("content-type", "text/plain")
+        .body(text.clone())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201, "{}", r.text().await.unwrap());
+    let one = s.metric(held).await.unwrap();
+    // two axes of ≈ 100 000 two-byte bucket entries, from a file of about a hundred bytes
+    assert!(
+        one > 300_000.0,
+        "counted {one} bytes for {} source bytes",
+        text.len()
+    );
+    for v in 302..310 {
+        let r = s
+            .post("/v1/surfaces")
+            .header("content-type", "text/plain")
+            .body(uneven_table(v))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 201);
+    }
+    let after = s.metric(held).await.unwrap();
+    assert!(
+        after <= budget as f64,
+        "{after} bytes held over a budget of {budget}"
+    );
+    assert_eq!(
+        s.metric(r#"roadlux_store_budget_bytes{store="surface"}"#)
+            .await,
+        Some(budget as f64)
+    );
+    assert_eq!(
+        s.metric(r#"roadlux_limit{name="surface_store_bytes"}"#)
+            .await,
+        Some(budget as f64)
+    );
+}

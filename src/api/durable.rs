@@ -145,11 +145,9 @@ impl Catalog {
         Ok(surface::parse(&crate::api::extract::decode_text(&blob))
             .ok()
             .map(|t| {
-                self.surfaces
-                    .insert(id.to_string(), blob.len(), || StoredSurface {
-                        table: Arc::new(t),
-                    })
-                    .value
+                let entry = StoredSurface { table: Arc::new(t) };
+                let held = entry.held_bytes();
+                self.surfaces.insert(id.to_string(), held, || entry).value
             }))
     }
 

@@ -208,7 +208,7 @@ impl Metrics {
             jobs.surface_entries
         );
         out.push_str(
-            "# HELP roadlux_store_bytes Bytes held by the store (photometry: parsed tables; surface: source bytes).\n",
+            "# HELP roadlux_store_bytes Bytes held by the store (the parsed tables, not their source text).\n",
         );
         out.push_str("# TYPE roadlux_store_bytes gauge\n");
         out.push_str("# HELP roadlux_store_budget_bytes Byte budget of the store (then least recently used entries are evicted).\n");
@@ -237,6 +237,39 @@ impl Metrics {
         ));
         render_connections(&mut out, jobs);
         out
+    }
+}
+
+/// The configured limits, one gauge each (`roadlux_limit{name="max_body_bytes"}`), so that a
+/// dashboard can put every usage gauge next to its bound.
+pub fn render_limits(out: &mut String, l: &crate::config::Limits) {
+    out.push_str(
+        "# HELP roadlux_limit Configured limits (bytes, counts, seconds), named by setting.\n",
+    );
+    out.push_str("# TYPE roadlux_limit gauge\n");
+    let limits: [(&str, f64); 16] = [
+        ("max_body_bytes", l.max_body_bytes as f64),
+        ("max_points", l.max_points as f64),
+        ("max_luminaires", l.max_luminaires as f64),
+        ("max_combinations", l.max_combinations as f64),
+        ("max_contributions", l.max_contributions as f64),
+        (
+            "max_concurrent_evaluations",
+            l.max_concurrent_evaluations as f64,
+        ),
+        ("request_timeout_s", l.request_timeout_s),
+        ("job_queue_len", l.job_queue_len as f64),
+        ("job_concurrency", l.job_concurrency as f64),
+        ("job_max_runtime_s", l.job_max_runtime_s),
+        ("job_store_max", l.job_store_max as f64),
+        ("job_store_bytes", l.job_store_bytes as f64),
+        ("photometry_store_max", l.photometry_store_max as f64),
+        ("photometry_store_bytes", l.photometry_store_bytes as f64),
+        ("surface_store_max", l.surface_store_max as f64),
+        ("surface_store_bytes", l.surface_store_bytes as f64),
+    ];
+    for (name, v) in limits {
+        let _ = writeln!(out, "roadlux_limit{{name=\"{name}\"}} {v}");
     }
 }
 

@@ -38,6 +38,15 @@ pub struct StoredSurface {
     pub table: Arc<RTable>,
 }
 
+impl StoredSurface {
+    /// Bytes the surface store counts for this entry: the parsed table it holds (its look-up
+    /// indices can be many times the source text), for a fresh upload and for an entry read
+    /// back from the durable store alike.
+    pub fn held_bytes(&self) -> usize {
+        self.table.heap_bytes() + 1024
+    }
+}
+
 /// Uploaded photometry and r-tables (bounded, LRU) plus the built-in tables.
 pub struct Catalog {
     pub photometry: LruStore<StoredPhotometry>,

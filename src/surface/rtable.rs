@@ -144,6 +144,43 @@ impl std::fmt::Display for RTableError {
 impl std::error::Error for RTableError {}
 
 impl RTable {
+    /// Bytes this table holds: the struct, its axes, every plane's values and their clamped
+    /// copies, the axes' bucket indices (up to 100 001 entries each, however short the
+    /// source text) and its text fields. What a store of parsed tables must count.
+    pub fn heap_bytes(&self) -> usize {
+        let f = std::mem::size_of::<f64>();
+        let planes: usize = self
+            .planes
+            .iter()
+            .map(|p| std::mem::size_of::<AlphaPlane>() + p.r.capacity() * f)
+            .sum();
+        let clamped: usize = self
+            .clamped
+            .iter()
+            .map(|c| std::mem::size_of::<Vec<f64>>() + c.capacity() * f)
+            .sum();
+        let notes: usize = self
+            .notes
+            .iter()
+            .map(|n| std::mem::size_of::<String>() + n.capacity())
+            .sum();
+        let index = self
+            .axis_index
+            .as_ref()
+            .map_or(0, |(t, b)| t.heap_bytes() + b.heap_bytes());
+        std::mem::size_of::<Self>()
+            + (self.tan_eps.capacity()
+                + self.beta.capacity()
+                + self.dropped_padding_alpha.capacity())
+                * f
+            + planes
+            + clamped
+            + notes
+            + index
+            + self.name.capacity()
+            + self.provenance.capacity()
+    }
+
     /// Build a table. Values are r in sr⁻¹ (not × 10⁴). Planes may come in any α order.
     pub fn new(
         name: impl Into<String>,

@@ -109,11 +109,21 @@ pub async fn upload(
         .map_err(|e| ApiError::internal(format!("the r-table reader failed: {e:?}")))?;
     match parsed {
         Ok(t) => {
+            let entry = StoredSurface { table: Arc::new(t) };
+            let held = entry.held_bytes();
+            if !s.catalog.surfaces.fits(held) {
+                return Err(ApiError::new(
+                    StatusCode::PAYLOAD_TOO_LARGE,
+                    "body-too-large",
+                    "r-table too large for the store",
+                    format!(
+                        "the parsed table holds {held} bytes; the surface store holds at most {} bytes",
+                        s.catalog.surfaces.max_bytes()
+                    ),
+                ));
+            }
             super::photometry::persist(&s, BlobKind::Surface, &id, blob).await?;
-            let ins = s
-                .catalog
-                .surfaces
-                .insert(id.clone(), size, || StoredSurface { table: Arc::new(t) });
+            let ins = s.catalog.surfaces.insert(id.clone(), held, || entry);
             let code = if ins.created {
                 StatusCode::CREATED
             } else {

@@ -85,7 +85,8 @@ roadlux_http_request_duration_seconds (histogram by route), roadlux_evaluations_
 roadlux_jobs{status}, roadlux_pool_busy, roadlux_rejected_busy_total, roadlux_store_entries{store}, roadlux_store_bytes{store}",
         content_type = "text/plain; version=0.0.4", body = String)))]
 pub async fn metrics(State(s): State<Arc<AppState>>) -> Response {
-    let text = s.metrics.render(&s.gauges());
+    let mut text = s.metrics.render(&s.gauges());
+    crate::api::metrics::render_limits(&mut text, &s.limits);
     (
         [(
             header::CONTENT_TYPE,

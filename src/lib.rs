@@ -7,6 +7,7 @@
 pub mod api;
 mod axis;
 pub mod calc;
+pub mod cancel;
 pub mod compliance;
 pub mod config;
 pub mod fit;

@@ -36,6 +36,11 @@ impl Ctl {
         &self.cancel
     }
 
+    /// The flag itself, for code that checks it on its own thread (`crate::cancel`).
+    pub fn shared_flag(&self) -> Arc<AtomicBool> {
+        self.cancel.clone()
+    }
+
     /// The counter the engine increments once per unit done.
     pub fn done_counter(&self) -> &AtomicUsize {
         &self.done

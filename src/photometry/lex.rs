@@ -60,7 +60,11 @@ pub(crate) struct Tok<'a> {
 /// Whitespace- (and comma-) separated tokens of `lines`.
 pub(crate) fn tokens<'a>(lines: &[Line<'a>]) -> Vec<Tok<'a>> {
     let mut out = Vec::new();
-    for l in lines {
+    for (k, l) in lines.iter().enumerate() {
+        // a cancelled read stops here; the cursor then reports it at its first token
+        if k.is_multiple_of(crate::cancel::EVERY) && crate::cancel::cancelled() {
+            break;
+        }
         for s in l.text.split(|c: char| c.is_whitespace() || c == ',') {
             if !s.is_empty() {
                 out.push(Tok { s, line: l.no });
@@ -114,6 +118,13 @@ impl<'a> Cursor<'a> {
 
     /// Next token as a number, which may be non-finite (`nan`, `inf`).
     pub fn raw(&mut self, field: &str) -> Result<(f64, usize), Issue> {
+        if self.pos.is_multiple_of(crate::cancel::EVERY) && crate::cancel::cancelled() {
+            return Err(Issue::new(
+                None,
+                field,
+                "reading was cancelled (the request's time limit passed or the client left)",
+            ));
+        }
         let Some(t) = self.toks.get(self.pos).copied() else {
             return Err(Issue::new(
                 Some(self.end_line),

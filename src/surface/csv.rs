@@ -47,7 +47,13 @@ pub(crate) fn read_grid(text: &str, allow_negative: bool) -> Result<Grid, Surfac
     let mut planes: Vec<PlaneBuf> = Vec::new();
     let mut last_line = 1;
 
-    for &(ln, raw) in &lines {
+    for (k, &(ln, raw)) in lines.iter().enumerate() {
+        if k.is_multiple_of(crate::cancel::EVERY) && crate::cancel::cancelled() {
+            return Err(SurfaceParseError::new(
+                ln,
+                "reading was cancelled (the request's time limit passed or the client left)",
+            ));
+        }
         last_line = ln;
         let l = raw.trim();
         if l.is_empty() {

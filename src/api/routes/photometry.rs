@@ -16,6 +16,7 @@ use crate::api::extract::{RawBody, decode_text, parse_json};
 use crate::api::routes::evaluate::upload_permit;
 use crate::api::service::StoredPhotometry;
 use crate::api::store::content_id;
+use crate::jobs::{CancelOnDrop, Ctl};
 use crate::persist::BlobKind;
 use crate::photometry::{self, ParseOptions};
 
@@ -124,12 +125,17 @@ pub async fn upload(
     }
     let id2 = id.clone();
     let blob = crate::api::durable::photometry_blob(&text, &opts);
+    let ctl = Ctl::new();
+    // Dropped with this future (time limit, client gone): the reader then stops.
+    let _guard = CancelOnDrop(ctl.clone());
     let parsed = s
         .pool
         .run(Some(upload_permit(&s)?), move || {
-            photometry::parse(&text, &opts).map(|p| {
-                let sm = summary(id2, &p.photometry, &p.report);
-                (p.photometry, sm)
+            crate::cancel::with_flag(ctl.shared_flag(), || {
+                photometry::parse(&text, &opts).map(|p| {
+                    let sm = summary(id2, &p.photometry, &p.report);
+                    (p.photometry, sm)
+                })
             })
         })
         .await

@@ -16,6 +16,7 @@ use crate::api::extract::{RawBody, decode_text};
 use crate::api::routes::evaluate::upload_permit;
 use crate::api::service::StoredSurface;
 use crate::api::store::content_id;
+use crate::jobs::{CancelOnDrop, Ctl};
 use crate::persist::BlobKind;
 use crate::surface;
 
@@ -102,9 +103,14 @@ pub async fn upload(
     }
     let text = decode_text(&bytes);
     let blob = bytes.to_vec();
+    let ctl = Ctl::new();
+    // Dropped with this future (time limit, client gone): the reader then stops.
+    let _guard = CancelOnDrop(ctl.clone());
     let parsed = s
         .pool
-        .run(Some(upload_permit(&s)?), move || surface::parse(&text))
+        .run(Some(upload_permit(&s)?), move || {
+            crate::cancel::with_flag(ctl.shared_flag(), || surface::parse(&text))
+        })
         .await
         .map_err(|e| ApiError::internal(format!("the r-table reader failed: {e:?}")))?;
     match parsed {

@@ -569,3 +569,134 @@ async fn photometry_store_counts_parsed_bytes_and_metrics_show_the_budgets() {
         Some(16.0 * 1024.0 * 1024.0)
     );
 }
+
+/// A valid IES file of `planes` C-planes × 181 γ angles (about 1.7 KB per plane).
+fn big_ies(planes: usize) -> String {
+    let g: Vec<String> = (0..181).map(|i| format!("{:.4}", i as f64)).collect();
+    let c: Vec<String> = (0..planes)
+        .map(|i| format!("{:.6}", i as f64 * 360.0 / (planes - 1) as f64))
+        .collect();
+    let row = vec!["1234.5678"; 181].join(" ");
+    let mut s = format!(
+        "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 181 {planes} 1 2 0 0 0\n1 1 60\n{}\n{}\n",
+        g.join(" "),
+        c.join(" ")
+    );
+    for _ in 0..planes {
+        s.push_str(&row);
+        s.push('\n');
+    }
+    s
+}
+
+#[tokio::test]
+async fn an_upload_whose_client_goes_away_stops_parsing() {
+    let s = Server::start_with(&[
+        ("ROADLUX_REQUEST_TIMEOUT_S", "120"),
+        ("ROADLUX_MAX_BODY_BYTES", "67108864"),
+        ("ROADLUX_PHOTOMETRY_STORE_BYTES", "1073741824"),
+    ]);
+    // seconds of parsing in a debug build
+    let text = big_ies(20_000);
+    let url = s.url("/v1/photometry");
+    let upload = tokio::spawn(async move {
+        reqwest::Client::new()
+            .post(url)
+            .header("content-type", "text/plain")
+            .body(text)
+            .send()
+            .await
+    });
+    let busy = r#"roadlux_pool_busy{pool="sync"}"#;
+    let t0 = std::time::Instant::now();
+    while s.metric(busy).await != Some(1.0) {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "the parse never started"
+        );
+        tokio::time::sleep(Duration::from_millis(5)).await;
+    }
+    upload.abort(); // the client goes away while the file is being read
+    let idle = http_support::wait_pool_idle(&s, Duration::from_secs(1)).await;
+    assert!(
+        idle.is_some(),
+        "the parse kept running after the client left"
+    );
+    still_serves(&s).await;
+}
+
+/// R3 with every value replaced by `v` (r × 10⁴), and an optional `# q0:` line.
+fn r3_with(v: &str, q0: Option<&str>) -> String {
+    let src = std::fs::read_to_string(repo_file("tables/R3.csv")).unwrap();
+    let mut out = String::new();
+    if let Some(q) = q0 {
+        out.push_str(&format!("# q0: {q}\n"));
+    }
+    for (i, line) in src.lines().enumerate() {
+        if i == 0 || line.starts_with('#') {
+            out.push_str(line);
+        } else {
+            let mut cells = line.split(',');
+            out.push_str(cells.next().unwrap());
+            for _ in cells {
+                out.push(',');
+                out.push_str(v);
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[tokio::test]
+async fn absurd_r_table_values_and_q0_scalings_are_refused() {
+    let s = Server::start();
+    for v in ["1.7e308", "1e300", "1e20", "100001"] {
+        let r = s
+            .post("/v1/surfaces")
+            .header("content-type", "text/plain")
+            .body(r3_with(v, None))
+            .send()
+            .await
+            .unwrap();
+        let p = problem(r, 422).await;
+        assert_eq!(error_paths(&p), ["body"], "r × 10⁴ = {v}: {p}");
+    }
+    // the largest accepted value still evaluates to finite numbers
+    let r = s
+        .post("/v1/surfaces")
+        .header("content-type", "text/plain")
+        .body(r3_with("100000", None))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let mut body = scheme();
+    body["profile"][1]["surface"] = json!(id);
+    let r = post_within(&s, "/v1/evaluate", &body).await;
+    assert_eq!(r.status(), 200);
+    assert_no_null_numbers(&r.json().await.unwrap(), "r × 10⁴ = 100000");
+    // a tiny nominal Q0 scaled up to a normal one would multiply r by 1e299
+    let r = s
+        .post("/v1/surfaces")
+        .header("content-type", "text/plain")
+        .body(r3_with("300", Some("1e-300")))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 201);
+    let id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let mut body = scheme();
+    body["profile"][1]["surface"] = json!(id);
+    body["profile"][1]["q0"] = json!(0.07);
+    let p = problem(post_within(&s, "/v1/evaluate", &body).await, 422).await;
+    assert_eq!(error_paths(&p), ["profile[1].q0"], "{p}");
+    still_serves(&s).await;
+}

@@ -19,8 +19,8 @@ pub use csv::{read_csv, write_csv};
 pub use descriptors::{Descriptors, classify, descriptors, descriptors_at_alpha, standard_q0};
 pub use radiance::{EpsAxis, RadianceOptions, read_radiance, read_radiance_with, write_radiance};
 pub use rtable::{
-    AlphaPlane, ClassSystem, Condition, LookupOptions, RInterpolation, RTable, RTableError,
-    STANDARD_BETA, STANDARD_TAN_EPS, Surface, UndefinedCells, fold_beta,
+    AlphaPlane, ClassSystem, Condition, LookupOptions, MAX_R_SR, RInterpolation, RTable,
+    RTableError, STANDARD_BETA, STANDARD_TAN_EPS, Surface, UndefinedCells, fold_beta,
 };
 pub use rtb::read_rtb;
 

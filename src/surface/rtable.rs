@@ -143,6 +143,12 @@ impl std::fmt::Display for RTableError {
 }
 impl std::error::Error for RTableError {}
 
+/// Largest reduced luminance coefficient accepted, sr⁻¹ (r × 10⁴ = 100 000): 24 times the
+/// largest value of the CIE tables delivered (W4, r × 10⁴ = 4 221 at tan ε = 0). With it,
+/// photometry ≤ 1e9 cd, flux factor ≤ 100 and mounting heights > 1.5 m, every luminance the
+/// calculation can form stays many orders of magnitude below the largest finite f64.
+pub const MAX_R_SR: f64 = 10.0;
+
 impl RTable {
     /// Bytes this table holds: the struct, its axes, every plane's values and their clamped
     /// copies, the axes' bucket indices (up to 100 001 entries each, however short the
@@ -237,6 +243,14 @@ impl RTable {
                     p.alpha_deg
                 )));
             }
+            if let Some(v) = p.r.iter().find(|v| **v > MAX_R_SR) {
+                return Err(RTableError(format!(
+                    "α = {}° plane has r = {v} sr⁻¹ (r × 10⁴ = {}), above the largest accepted \
+                     {MAX_R_SR} sr⁻¹ (r × 10⁴ = 100 000)",
+                    p.alpha_deg,
+                    v * 1e4
+                )));
+            }
         }
         planes.sort_by(|a, b| a.alpha_deg.total_cmp(&b.alpha_deg));
         if let Some(w) = planes.windows(2).find(|w| w[0].alpha_deg == w[1].alpha_deg) {
@@ -279,9 +293,9 @@ impl RTable {
     /// A perfectly diffuse surface tabulated on the standard grid: r = q·cos³ε = q / (1 + tan²ε)^{3/2}
     /// (STANDARDS.md §2, definitions below the table). Its Q0 is q by definition, so `q0_nominal = q`.
     pub fn lambertian(q: f64) -> Result<Self, RTableError> {
-        if !(q.is_finite() && q >= 0.0) {
+        if !(q.is_finite() && (0.0..=MAX_R_SR).contains(&q)) {
             return Err(RTableError(format!(
-                "Lambertian q must be finite and ≥ 0, got {q}"
+                "Lambertian q must be finite, ≥ 0 and ≤ {MAX_R_SR}, got {q}"
             )));
         }
         let mut r = Vec::with_capacity(STANDARD_TAN_EPS.len() * STANDARD_BETA.len());
@@ -420,7 +434,22 @@ impl RTable {
                 self.name
             )));
         }
-        let mut t = self.scaled(q0_actual / q0n);
+        let k = q0_actual / q0n;
+        let top = self
+            .planes
+            .iter()
+            .flat_map(|p| &p.r)
+            .fold(0.0f64, |a, &v| a.max(v));
+        let scaled = top * k;
+        if scaled.is_nan() || scaled > MAX_R_SR {
+            return Err(RTableError(format!(
+                "scaling table `{}` from Q0 = {q0n} to Q0 = {q0_actual} (× {k}) gives r = {} sr⁻¹, \
+                 above the largest accepted {MAX_R_SR} sr⁻¹",
+                self.name,
+                top * k
+            )));
+        }
+        let mut t = self.scaled(k);
         t.q0_nominal = Some(q0_actual);
         t.notes.push(format!(
             "scaled × {} from Q0 = {q0n} to Q0 = {q0_actual}",

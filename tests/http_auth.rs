@@ -209,3 +209,16 @@ fn a_non_loopback_address_without_tokens_logs_a_warning() {
     let _ = child.wait();
     assert!(warned, "no warning about the open port");
 }
+
+#[tokio::test]
+async fn an_expired_job_is_410_for_its_owner_and_404_for_others() {
+    let s = Server::start_with(&[
+        ("ROADLUX_API_TOKENS", &tokens()),
+        ("ROADLUX_JOB_TTL_S", "0.5"),
+    ]);
+    let id = submit_as(&s, A, &example("two-lane-m-class"), None).await;
+    assert_eq!(wait_done_as(&s, A, &id).await["status"], "done");
+    tokio::time::sleep(Duration::from_millis(800)).await;
+    problem(job_as(&s, A, &id).await, 410).await;
+    problem(job_as(&s, B, &id).await, 404).await;
+}

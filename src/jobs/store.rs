@@ -151,6 +151,8 @@ struct Inner<R, E> {
     finished_order: VecDeque<Uuid>,
     /// Ids of expired jobs, so GET can say 410 instead of 404; bounded.
     gone: VecDeque<Uuid>,
+    /// The owners of the gone jobs that had one, so that only the owner hears 410.
+    gone_owners: HashMap<Uuid, String>,
     active: usize,
     closed: bool,
     /// Idempotency key → job id.
@@ -190,6 +192,7 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
                 jobs: HashMap::new(),
                 finished_order: VecDeque::new(),
                 gone: VecDeque::new(),
+                gone_owners: HashMap::new(),
                 active: 0,
                 closed: false,
                 keys: HashMap::new(),
@@ -412,6 +415,11 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
         }
     }
 
+    /// The owner of a job that is gone (expired or evicted), if it had one.
+    pub fn gone_owner(&self, id: Uuid) -> Option<String> {
+        self.lock().gone_owners.get(&id).cloned()
+    }
+
     fn missing<T>(&self, g: &Inner<R, E>, id: Uuid) -> Lookup<T> {
         if g.gone.contains(&id) {
             Lookup::Gone
@@ -457,11 +465,16 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
                 if let Some((k, _)) = e.key {
                     g.keys.remove(&k);
                 }
+                if let Some(o) = e.owner {
+                    g.gone_owners.insert(id, o);
+                }
             }
             g.evicted.push(id);
             g.gone.push_back(id);
-            if g.gone.len() > GONE_MEMORY {
-                g.gone.pop_front();
+            if g.gone.len() > GONE_MEMORY
+                && let Some(old) = g.gone.pop_front()
+            {
+                g.gone_owners.remove(&old);
             }
         }
     }

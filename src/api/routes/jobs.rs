@@ -499,18 +499,25 @@ pub async fn get_one(
     let page = parse_page(q.as_deref())?;
     let l = Uuid::parse_str(&id)
         .ok()
-        .map(|u| s.jobs.store.get(u))
-        .filter(|l| owned_by(l, &owner));
+        .map(|u| (u, s.jobs.store.get(u)))
+        .filter(|(u, l)| owned_by(&s, *u, l, &owner))
+        .map(|(_, l)| l);
     lookup(&id, l, page)
 }
 
 /// Whether the job `l` found is the caller's: with authentication off every job is; with it
 /// on only the jobs submitted with the same token (another token's job is "not found").
-fn owned_by(l: &Lookup<JobView<JobResult, Problem>>, owner: &Owner) -> bool {
+fn owned_by(
+    s: &AppState,
+    id: Uuid,
+    l: &Lookup<JobView<JobResult, Problem>>,
+    owner: &Owner,
+) -> bool {
     match l {
-        Lookup::Found(v) => owner.0.is_none() || v.owner == owner.0,
-        // an expired job's owner is gone: 404 to everyone but the unauthenticated service
-        Lookup::Gone => owner.0.is_none(),
+        _ if owner.0.is_none() => true,
+        Lookup::Found(v) => v.owner == owner.0,
+        // an expired job is 410 for its owner only
+        Lookup::Gone => s.jobs.store.gone_owner(id) == owner.0,
         Lookup::NotFound => true,
     }
 }
@@ -530,7 +537,9 @@ pub async fn cancel(
 ) -> Result<Json<JobDto>, ApiError> {
     let l = match Uuid::parse_str(&id) {
         // checked before cancelling: another token's job is left alone
-        Ok(u) if owned_by(&s.jobs.store.get(u), &owner) => Some(s.jobs.cancel(u, None).await),
+        Ok(u) if owned_by(&s, u, &s.jobs.store.get(u), &owner) => {
+            Some(s.jobs.cancel(u, None).await)
+        }
         _ => None,
     };
     lookup(&id, l, Page::default())

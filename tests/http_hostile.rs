@@ -700,3 +700,49 @@ async fn absurd_r_table_values_and_q0_scalings_are_refused() {
     assert_eq!(error_paths(&p), ["profile[1].q0"], "{p}");
     still_serves(&s).await;
 }
+
+#[tokio::test]
+async fn every_input_at_its_bound_together_still_gives_finite_numbers() {
+    let s = Server::start();
+    // r × 10⁴ = 100 000 everywhere (the largest accepted r)
+    let r = s
+        .post("/v1/surfaces")
+        .header("content-type", "text/plain")
+        .body(r3_with("100000", None))
+        .send()
+        .await
+        .unwrap();
+    let id = r.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    // 1e9 cd in every direction (the largest accepted intensity)
+    let gammas: Vec<String> = (0..=36).map(|i| (i * 5).to_string()).collect();
+    let cs: Vec<String> = (0..=24).map(|i| (i * 15).to_string()).collect();
+    let row = vec!["1e9"; gammas.len()].join(" ");
+    let mut ies = format!(
+        "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 {} {} 1 2 0 0 0\n1 1 60\n{}\n{}\n",
+        gammas.len(),
+        cs.len(),
+        gammas.join(" "),
+        cs.join(" ")
+    );
+    for _ in &cs {
+        ies.push_str(&row);
+        ies.push('\n');
+    }
+    let mut body = scheme();
+    body["profile"][1]["surface"] = json!(id);
+    for row in body["rows"].as_array_mut().unwrap() {
+        row["photometry"] = json!({ "ies": ies });
+        row["flux_factor"] = json!(100.0);
+        row["maintenance_factor"] = json!(1.0);
+        row["power_w"] = json!(100_000.0);
+    }
+    let r = post_within(&s, "/v1/evaluate", &body).await;
+    assert_eq!(r.status(), 200);
+    let v: Value = r.json().await.unwrap();
+    assert_no_null_numbers(&v, "every input at its bound");
+    let lav = v["areas"][1]["luminance"]["lav"].as_f64().unwrap();
+    assert!(lav > 1e9 && lav < 1e20, "Lav {lav}");
+}

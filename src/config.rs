@@ -30,10 +30,109 @@ pub struct ServeConfig {
     pub limits: Limits,
 
     #[command(flatten)]
+    pub connections: ConnectionLimits,
+
+    #[command(flatten)]
+    pub auth: AuthConfig,
+
+    #[command(flatten)]
     pub store: crate::persist::StoreConfig,
 
     #[command(flatten)]
     pub workers: crate::api::worker::WorkerConfig,
+}
+
+/// Optional bearer-token authentication of the /v1 routes (off without tokens).
+#[derive(clap::Args, Clone, Debug, Default, PartialEq)]
+pub struct AuthConfig {
+    /// API tokens, comma-separated (each ≥ 16 visible ASCII characters). Any token turns on
+    /// `Authorization: Bearer` on every /v1 route; jobs belong to the token that made them.
+    #[arg(long, env = "ROADLUX_API_TOKENS", hide_env_values = true)]
+    pub api_tokens: Option<String>,
+
+    /// A file of API tokens, one per line (`#` comments), in addition to `--api-tokens`.
+    #[arg(long, env = "ROADLUX_API_TOKENS_FILE")]
+    pub api_tokens_file: Option<std::path::PathBuf>,
+
+    /// With tokens: require one on /metrics too (/healthz and /readyz always stay open).
+    #[arg(long, env = "ROADLUX_AUTH_METRICS", default_value_t = false)]
+    pub auth_metrics: bool,
+}
+
+impl AuthConfig {
+    /// The configured tokens (None = authentication off), naming the file that cannot be read.
+    pub fn tokens(&self) -> Result<Option<crate::api::auth::ApiTokens>, String> {
+        let file = match &self.api_tokens_file {
+            Some(p) => Some(
+                std::fs::read_to_string(p)
+                    .map_err(|e| format!("cannot read --api-tokens-file {}: {e}", p.display()))?,
+            ),
+            None => None,
+        };
+        crate::api::auth::ApiTokens::from_sources(
+            self.api_tokens.as_deref(),
+            file.as_deref(),
+            self.auth_metrics,
+        )
+    }
+}
+
+/// Limits on connections (not requests): slow or idle clients and shutdown.
+#[derive(clap::Args, Clone, Debug, PartialEq)]
+pub struct ConnectionLimits {
+    /// Time a connection has to send a complete request head, after it opens or after its
+    /// previous response (an idle keep-alive connection closes after it too), seconds.
+    #[arg(long, env = "ROADLUX_HEADER_READ_TIMEOUT_S", default_value_t = 10.0)]
+    pub header_read_timeout_s: f64,
+
+    /// Most connections served at once; one more is answered 503 and closed. Keep it below
+    /// the process's open-file limit (`ulimit -n`).
+    #[arg(long, env = "ROADLUX_MAX_CONNECTIONS", default_value_t = 1024)]
+    pub max_connections: usize,
+
+    /// After SIGTERM or SIGINT: time for requests in flight (and the synchronous pool) to
+    /// finish before the remaining connections are closed and the process exits, seconds.
+    #[arg(long, env = "ROADLUX_SHUTDOWN_GRACE_S", default_value_t = 5.0)]
+    pub shutdown_grace_s: f64,
+}
+
+impl Default for ConnectionLimits {
+    /// The same values as the flag defaults above.
+    fn default() -> Self {
+        ConnectionLimits {
+            header_read_timeout_s: 10.0,
+            max_connections: 1024,
+            shutdown_grace_s: 5.0,
+        }
+    }
+}
+
+impl ConnectionLimits {
+    /// Rejects a zero cap or a timeout that is not a positive number, naming the flag.
+    pub fn check(&self) -> Result<(), String> {
+        if self.max_connections == 0 {
+            return Err("--max-connections must be at least 1".into());
+        }
+        for (flag, v) in [
+            ("--header-read-timeout-s", self.header_read_timeout_s),
+            ("--shutdown-grace-s", self.shutdown_grace_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!(
+                    "{flag} must be a positive number of seconds, got {v}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn policy(&self) -> crate::api::connections::ConnectionPolicy {
+        crate::api::connections::ConnectionPolicy {
+            header_read_timeout: secs(self.header_read_timeout_s),
+            max_connections: self.max_connections,
+            grace: secs(self.shutdown_grace_s),
+        }
+    }
 }
 
 impl Default for ServeConfig {
@@ -43,6 +142,8 @@ impl Default for ServeConfig {
             log_format: LogFormat::Text,
             allowed_hosts: None,
             limits: Limits::default(),
+            connections: ConnectionLimits::default(),
+            auth: AuthConfig::default(),
             store: crate::persist::StoreConfig::default(),
             workers: crate::api::worker::WorkerConfig::default(),
         }
@@ -160,7 +261,7 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_MAX", default_value_t = 256)]
     pub photometry_store_max: usize,
 
-    /// Most bytes of photometry source text kept in the store (least recently used evicted).
+    /// Most bytes of parsed photometry tables kept in the store (least recently used evicted).
     #[arg(long, env = "ROADLUX_PHOTOMETRY_STORE_BYTES", default_value_t = 64 * 1024 * 1024)]
     pub photometry_store_bytes: usize,
 
@@ -168,7 +269,8 @@ pub struct Limits {
     #[arg(long, env = "ROADLUX_SURFACE_STORE_MAX", default_value_t = 128)]
     pub surface_store_max: usize,
 
-    /// Most bytes of uploaded r-table text kept in the store (least recently used evicted).
+    /// Most bytes of parsed r-tables (values, axes and their look-up indices) kept in the
+    /// store (least recently used evicted).
     #[arg(long, env = "ROADLUX_SURFACE_STORE_BYTES", default_value_t = 16 * 1024 * 1024)]
     pub surface_store_bytes: usize,
 }
@@ -307,6 +409,14 @@ mod tests {
         }
         let parsed = Only::try_parse_from(["roadlux"]).unwrap().limits;
         assert_eq!(parsed, Limits::default());
+        let parsed = Conn::try_parse_from(["roadlux"]).unwrap().c;
+        assert_eq!(parsed, ConnectionLimits::default());
+    }
+
+    #[derive(clap::Parser)]
+    struct Conn {
+        #[command(flatten)]
+        c: ConnectionLimits,
     }
 
     #[test]

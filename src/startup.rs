@@ -34,6 +34,10 @@ pub fn app(state: Arc<AppState>) -> Router {
         ))
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),
+            api::auth::require_token,
+        ))
+        .layer(axum::middleware::from_fn_with_state(
+            state.clone(),
             api::hygiene::check_host,
         ))
         .layer(axum::middleware::from_fn_with_state(
@@ -58,12 +62,13 @@ pub fn app(state: Arc<AppState>) -> Router {
 }
 
 /// Serves on `listener` until `shutdown` resolves, then stops accepting, cancels every queued
-/// and running job (marking it cancelled) and waits up to `grace` for the pool to drain.
+/// and running job (marking it cancelled), gives connections and the pool up to the policy's
+/// grace period together, and closes what is left.
 pub async fn serve(
     listener: TcpListener,
     state: Arc<AppState>,
     shutdown: impl Future<Output = ()> + Send + 'static,
-    grace: Duration,
+    policy: api::connections::ConnectionPolicy,
 ) -> std::io::Result<()> {
     let sweeper = {
         let s = state.clone();
@@ -78,20 +83,30 @@ pub async fn serve(
         })
     };
     let st = state.clone();
-    let result = axum::serve(listener, app(state.clone()))
-        .with_graceful_shutdown(async move {
-            shutdown.await;
-            begin_shutdown(&st);
-        })
-        .await;
+    let signalled = Arc::new(std::sync::OnceLock::new());
+    let at = signalled.clone();
+    let stopping = async move {
+        shutdown.await;
+        let _ = at.set(Instant::now());
+        begin_shutdown(&st);
+    };
+    api::connections::serve(
+        listener,
+        app(state.clone()),
+        policy,
+        state.connections.clone(),
+        stopping,
+    )
+    .await;
     sweeper.abort();
     begin_shutdown(&state);
-    let t0 = Instant::now();
-    while state.pool.busy() > 0 && t0.elapsed() < grace {
+    // One grace period from the signal for connections and the pool together.
+    let t0 = *signalled.get_or_init(Instant::now);
+    while state.pool.busy() > 0 && t0.elapsed() < policy.grace {
         tokio::time::sleep(Duration::from_millis(10)).await;
     }
     tracing::info!(still_running = state.pool.busy(), "shut down");
-    result
+    Ok(())
 }
 
 /// Deletes shared jobs that finished longer than the TTL and the "gone" hour ago.
@@ -161,6 +176,8 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
     // Bad limits are refused before the store is opened (or a data directory made).
     config.limits.check()?;
     config.workers.check()?;
+    config.connections.check()?;
+    let tokens = config.auth.tokens()?;
     // Opening may block on the network (PostgreSQL): off the runtime's threads.
     let store = config.store.clone();
     let (durable, shared) = tokio::task::spawn_blocking(move || store.open_shared())
@@ -178,6 +195,8 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
     state.allowed_hosts = config.host_allow_list();
     state.shared = shared.clone();
     state.units = config.workers.clone();
+    warn_if_open(config.addr, tokens.is_some());
+    state.tokens = tokens;
     let state = Arc::new(state);
     // With the shared queue the store is the job state: nothing to restore, workers resume.
     let (finished, resumed) = match shared.clone() {
@@ -228,7 +247,7 @@ pub async fn run(config: ServeConfig) -> Result<(), String> {
         job_workers = state.job_pool.threads(),
         "listening"
     );
-    let r = serve(listener, state, shutdown, Duration::from_secs(10))
+    let r = serve(listener, state, shutdown, config.connections.policy())
         .await
         .map_err(|e| e.to_string());
     stop_worker(&stop, worker).await;
@@ -274,6 +293,18 @@ pub async fn run_worker(cmd: api::worker::WorkerCommand) -> Result<(), String> {
     tracing::info!("worker: stopping after giving back its unit");
     stop_worker(&stop, Some(w)).await;
     Ok(())
+}
+
+/// A warning when the port may be reachable from other machines and anyone reaching it may
+/// use every /v1 route.
+fn warn_if_open(addr: SocketAddr, has_tokens: bool) {
+    if !has_tokens && !addr.ip().is_loopback() {
+        tracing::warn!(
+            addr = %addr,
+            "listening on a non-loopback address without API tokens: anyone who reaches the \
+             port can upload, start and cancel jobs; set ROADLUX_API_TOKENS or ROADLUX_API_TOKENS_FILE"
+        );
+    }
 }
 
 /// Limits as configured, for the CLI (no server).

@@ -61,6 +61,10 @@ pub struct JobGauges {
     pub surface_budget_bytes: u64,
     /// Serialised bytes of the results and errors the job store holds.
     pub job_result_bytes: u64,
+    /// Connections open now, refused above the cap since the start, and the cap.
+    pub connections_open: u64,
+    pub connections_refused: u64,
+    pub connections_max: u64,
 }
 
 impl Metrics {
@@ -204,7 +208,7 @@ impl Metrics {
             jobs.surface_entries
         );
         out.push_str(
-            "# HELP roadlux_store_bytes Bytes held by the store (photometry: parsed tables; surface: source bytes).\n",
+            "# HELP roadlux_store_bytes Bytes held by the store (the parsed tables, not their source text).\n",
         );
         out.push_str("# TYPE roadlux_store_bytes gauge\n");
         out.push_str("# HELP roadlux_store_budget_bytes Byte budget of the store (then least recently used entries are evicted).\n");
@@ -231,8 +235,60 @@ impl Metrics {
             "roadlux_job_store_bytes {}\n",
             jobs.job_result_bytes
         ));
+        render_connections(&mut out, jobs);
         out
     }
+}
+
+/// The configured limits, one gauge each (`roadlux_limit{name="max_body_bytes"}`), so that a
+/// dashboard can put every usage gauge next to its bound.
+pub fn render_limits(out: &mut String, l: &crate::config::Limits) {
+    out.push_str(
+        "# HELP roadlux_limit Configured limits (bytes, counts, seconds), named by setting.\n",
+    );
+    out.push_str("# TYPE roadlux_limit gauge\n");
+    let limits: [(&str, f64); 16] = [
+        ("max_body_bytes", l.max_body_bytes as f64),
+        ("max_points", l.max_points as f64),
+        ("max_luminaires", l.max_luminaires as f64),
+        ("max_combinations", l.max_combinations as f64),
+        ("max_contributions", l.max_contributions as f64),
+        (
+            "max_concurrent_evaluations",
+            l.max_concurrent_evaluations as f64,
+        ),
+        ("request_timeout_s", l.request_timeout_s),
+        ("job_queue_len", l.job_queue_len as f64),
+        ("job_concurrency", l.job_concurrency as f64),
+        ("job_max_runtime_s", l.job_max_runtime_s),
+        ("job_store_max", l.job_store_max as f64),
+        ("job_store_bytes", l.job_store_bytes as f64),
+        ("photometry_store_max", l.photometry_store_max as f64),
+        ("photometry_store_bytes", l.photometry_store_bytes as f64),
+        ("surface_store_max", l.surface_store_max as f64),
+        ("surface_store_bytes", l.surface_store_bytes as f64),
+    ];
+    for (name, v) in limits {
+        let _ = writeln!(out, "roadlux_limit{{name=\"{name}\"}} {v}");
+    }
+}
+
+fn render_connections(out: &mut String, g: &JobGauges) {
+    out.push_str("# HELP roadlux_connections_open HTTP connections open now.\n");
+    out.push_str("# TYPE roadlux_connections_open gauge\n");
+    let _ = writeln!(out, "roadlux_connections_open {}", g.connections_open);
+    out.push_str(
+        "# HELP roadlux_connections_max Most HTTP connections served at once (then 503).\n",
+    );
+    out.push_str("# TYPE roadlux_connections_max gauge\n");
+    let _ = writeln!(out, "roadlux_connections_max {}", g.connections_max);
+    out.push_str("# HELP roadlux_connections_refused_total Connections refused above the cap.\n");
+    out.push_str("# TYPE roadlux_connections_refused_total counter\n");
+    let _ = writeln!(
+        out,
+        "roadlux_connections_refused_total {}",
+        g.connections_refused
+    );
 }
 
 fn esc(s: &str) -> String {
@@ -287,6 +343,9 @@ mod tests {
             surface_bytes: 0,
             surface_budget_bytes: 0,
             job_result_bytes: 0,
+            connections_open: 0,
+            connections_refused: 0,
+            connections_max: 0,
         };
         let t = m.render(&g);
         // 3 ms lies above 2.5 ms and below 5 ms.

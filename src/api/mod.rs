@@ -1,7 +1,9 @@
 //! HTTP boundary: routes, DTOs (serde + utoipa), problem+json errors, OpenAPI. Only this module
 //! knows HTTP/JSON; it converts to and from the engine types and hands calculations to `jobs`.
 
+pub mod auth;
 pub mod cli;
+pub mod connections;
 pub mod dto;
 pub mod durable;
 pub mod error;
@@ -60,6 +62,10 @@ pub struct AppState {
     pub shared: Option<Arc<dyn crate::persist::SharedJobs>>,
     /// Work-unit options (unit size at submission; lease and attempts of workers).
     pub units: worker::WorkerConfig,
+    /// API tokens (None = authentication off); see [`auth::require_token`].
+    pub tokens: Option<auth::ApiTokens>,
+    /// Open and refused connections (the accept loop counts them).
+    pub connections: Arc<connections::ConnectionStats>,
 }
 
 impl AppState {
@@ -101,11 +107,14 @@ impl AppState {
             allowed_hosts: None,
             shared: None,
             units: worker::WorkerConfig::default(),
+            connections: Arc::default(),
+            tokens: None,
             limits,
         })
     }
 
     pub fn gauges(&self) -> JobGauges {
+        use std::sync::atomic::Ordering::Relaxed;
         let c = self.jobs.store.counts();
         JobGauges {
             queued: c.queued as u64,
@@ -122,6 +131,9 @@ impl AppState {
             job_result_bytes: self.jobs.store.bytes() as u64,
             surface_bytes: self.catalog.surfaces.bytes() as u64,
             surface_budget_bytes: self.catalog.surfaces.max_bytes() as u64,
+            connections_open: self.connections.open.load(Relaxed),
+            connections_refused: self.connections.refused.load(Relaxed),
+            connections_max: self.connections.max.load(Relaxed),
         }
     }
 }

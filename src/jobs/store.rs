@@ -62,6 +62,8 @@ pub struct JobView<R, E> {
     pub finished_at: Option<SystemTime>,
     pub result: Option<R>,
     pub error: Option<E>,
+    /// Who submitted it (a digest of the API token; None without authentication).
+    pub owner: Option<String>,
 }
 
 struct Entry<R, E> {
@@ -75,6 +77,7 @@ struct Entry<R, E> {
     weight: usize,
     /// Idempotency key and the hash of the request it came with.
     key: Option<(String, String)>,
+    owner: Option<String>,
 }
 
 /// What an idempotency key found.
@@ -93,6 +96,8 @@ pub struct Accept {
     pub id: Uuid,
     pub key: Option<(String, String)>,
     pub created_at: SystemTime,
+    /// Who submitted it (a digest of the API token; None without authentication).
+    pub owner: Option<String>,
 }
 
 impl Accept {
@@ -101,7 +106,13 @@ impl Accept {
             id: Uuid::now_v7(),
             key,
             created_at: SystemTime::now(),
+            owner: None,
         }
+    }
+
+    pub fn owned_by(mut self, owner: Option<String>) -> Self {
+        self.owner = owner;
+        self
     }
 }
 
@@ -140,6 +151,8 @@ struct Inner<R, E> {
     finished_order: VecDeque<Uuid>,
     /// Ids of expired jobs, so GET can say 410 instead of 404; bounded.
     gone: VecDeque<Uuid>,
+    /// The owners of the gone jobs that had one, so that only the owner hears 410.
+    gone_owners: HashMap<Uuid, String>,
     active: usize,
     closed: bool,
     /// Idempotency key → job id.
@@ -179,6 +192,7 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
                 jobs: HashMap::new(),
                 finished_order: VecDeque::new(),
                 gone: VecDeque::new(),
+                gone_owners: HashMap::new(),
                 active: 0,
                 closed: false,
                 keys: HashMap::new(),
@@ -259,6 +273,7 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
                 error: None,
                 weight: 0,
                 key: a.key,
+                owner: a.owner,
             },
         );
         g.active += 1;
@@ -400,6 +415,11 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
         }
     }
 
+    /// The owner of a job that is gone (expired or evicted), if it had one.
+    pub fn gone_owner(&self, id: Uuid) -> Option<String> {
+        self.lock().gone_owners.get(&id).cloned()
+    }
+
     fn missing<T>(&self, g: &Inner<R, E>, id: Uuid) -> Lookup<T> {
         if g.gone.contains(&id) {
             Lookup::Gone
@@ -445,11 +465,16 @@ impl<R: Clone + Weigh, E: Clone + Weigh> JobStore<R, E> {
                 if let Some((k, _)) = e.key {
                     g.keys.remove(&k);
                 }
+                if let Some(o) = e.owner {
+                    g.gone_owners.insert(id, o);
+                }
             }
             g.evicted.push(id);
             g.gone.push_back(id);
-            if g.gone.len() > GONE_MEMORY {
-                g.gone.pop_front();
+            if g.gone.len() > GONE_MEMORY
+                && let Some(old) = g.gone.pop_front()
+            {
+                g.gone_owners.remove(&old);
             }
         }
     }
@@ -531,6 +556,7 @@ fn view<R: Clone, E: Clone>(id: Uuid, e: &Entry<R, E>) -> JobView<R, E> {
         finished_at: e.finished.map(|f| f.1),
         result: e.result.clone(),
         error: e.error.clone(),
+        owner: e.owner.clone(),
     }
 }
 

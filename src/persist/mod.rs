@@ -79,6 +79,9 @@ pub struct NewJob {
     pub created_at: SystemTime,
     /// Uploads the request names (kept while the job is queued or running).
     pub refs: Vec<(BlobKind, String)>,
+    /// Who submitted it: a digest of the API token (never the token); None without
+    /// authentication.
+    pub owner: Option<String>,
 }
 
 /// A stored job.
@@ -179,6 +182,8 @@ pub struct SharedJob {
     pub units_total: i64,
     pub result: Option<Vec<u8>>,
     pub error: Option<Vec<u8>>,
+    /// Digest of the submitting API token (None without authentication).
+    pub owner: Option<String>,
 }
 
 /// Counts of the work units in the shared store (for `/metrics`), over the jobs it holds.

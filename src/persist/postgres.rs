@@ -48,7 +48,10 @@ const MIGRATIONS: &[&str] = &[
     );
     CREATE INDEX job_refs_blob ON job_refs (kind, blob_id);
     CREATE INDEX job_refs_job ON job_refs (job_id);",
-    // 2: work units of jobs, claimed by workers under a lease (ms of the database's clock)
+    // 2: who submitted each job: a digest of the API token (never the token), NULL without
+    // authentication
+    "ALTER TABLE jobs ADD COLUMN owner TEXT",
+    // 3: work units of jobs, claimed by workers under a lease (ms of the database's clock)
     "CREATE TABLE units (
         job_id TEXT NOT NULL REFERENCES jobs(id) ON DELETE CASCADE,
         seq INTEGER NOT NULL,
@@ -219,8 +222,8 @@ fn insert_job_tx(
     };
     tx.execute(
         "INSERT INTO jobs (id, kind, request, idempotency_key, request_hash, status,
-                           created_at_ms, units_total)
-         VALUES ($1, $2, $3, $4, $5, 'queued', $6, $7)",
+                           created_at_ms, units_total, owner)
+         VALUES ($1, $2, $3, $4, $5, 'queued', $6, $7, $8)",
         &[
             &id,
             &job.kind.as_str(),
@@ -229,6 +232,7 @@ fn insert_job_tx(
             &hash,
             &to_ms(job.created_at),
             &units_total,
+            &job.owner,
         ],
     )?;
     for (kind, blob) in &job.refs {
@@ -326,7 +330,7 @@ impl Durable for Postgres {
         let (rows, refs) = self.with(|c| {
             let rows = c.query(
                 "SELECT id, kind, request, idempotency_key, request_hash, status, created_at_ms,
-                        finished_at_ms, result, error
+                        finished_at_ms, result, error, owner
                  FROM jobs ORDER BY created_at_ms, id",
                 &[],
             )?;
@@ -364,6 +368,7 @@ impl Durable for Postgres {
                     idempotency: key.zip(hash),
                     created_at: from_ms(r.get(6)),
                     refs: by_job.remove(&id).unwrap_or_default(),
+                    owner: r.get(10),
                 },
                 status,
                 finished_at: r.get::<_, Option<i64>>(7).map(from_ms),
@@ -398,11 +403,12 @@ fn shared_job(r: &postgres::Row) -> Option<SharedJob> {
         units_total: r.get::<_, i32>(4) as i64,
         result: r.get(5),
         error: r.get(6),
+        owner: r.get(7),
     })
 }
 
 const JOB_STATE: &str =
-    "SELECT status, created_at_ms, finished_at_ms, units_done, units_total, result, error
+    "SELECT status, created_at_ms, finished_at_ms, units_done, units_total, result, error, owner
      FROM jobs WHERE id = $1";
 
 impl SharedJobs for Postgres {

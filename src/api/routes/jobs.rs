@@ -2,13 +2,14 @@
 
 use std::sync::Arc;
 
-use axum::Json;
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
+use axum::{Extension, Json};
 use serde_json::value::RawValue;
 use uuid::Uuid;
 
+use crate::api::auth::Owner;
 use crate::api::dto::jobs::{JobAccepted, JobDto, JobStatusDto, rfc3339};
 use crate::api::dto::optimise::{BatchRequest, OptimiseRequest};
 use crate::api::dto::scheme::SchemeRequest;
@@ -49,10 +50,11 @@ use crate::persist::{BlobKind, JobKind, NewJob};
         (status = 503, description = "Shutting down, validation slots busy, or the store unavailable", body = Problem, content_type = "application/problem+json")))]
 pub async fn submit(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     headers: HeaderMap,
     ApiJson(body): ApiJson<Box<RawValue>>,
 ) -> Result<Response, ApiError> {
-    submit_kind(s, JobKind::Evaluate, &headers, body).await
+    submit_kind(s, JobKind::Evaluate, owner, &headers, body).await
 }
 
 /// A job request of any kind, parsed.
@@ -193,10 +195,15 @@ fn key_conflict() -> ApiError {
 pub(crate) async fn submit_kind(
     s: Arc<AppState>,
     kind: JobKind,
+    Owner(owner): Owner,
     headers: &HeaderMap,
     body: Box<RawValue>,
 ) -> Result<Response, ApiError> {
-    let key = idempotency_key(headers)?;
+    // An idempotency key is the owner's own: another token's equal key is another key.
+    let key = idempotency_key(headers)?.map(|k| match &owner {
+        Some(o) => format!("{o}/{k}"),
+        None => k,
+    });
     // The body's own text (syntax checked), stored as is: re-validated after a restart, it
     // gives the same numbers.
     let bytes = body.get().as_bytes().to_vec();
@@ -206,7 +213,7 @@ pub(crate) async fn submit_kind(
     hashed.extend_from_slice(&bytes);
     let key = key.map(|k| (k, content_id(&hashed)));
     if let Some(sh) = s.shared.clone() {
-        return submit_shared(&s, sh, kind, bytes, req, key).await;
+        return submit_shared(&s, sh, kind, (bytes, owner), req, key).await;
     }
     if let Some((k, h)) = &key {
         match s.jobs.store.find_key(k, h) {
@@ -233,6 +240,7 @@ pub(crate) async fn submit_kind(
         idempotency: key,
         created_at: std::time::SystemTime::now(),
         refs,
+        owner,
     };
     enqueue(&s, job, work).await
 }
@@ -289,7 +297,7 @@ pub(crate) async fn enqueue(
     mut job: NewJob,
     work: Work,
 ) -> Result<Response, ApiError> {
-    let accept = Accept::fresh(job.idempotency.clone());
+    let accept = Accept::fresh(job.idempotency.clone()).owned_by(job.owner.clone());
     job.created_at = accept.created_at;
     match s.jobs.store.accept(accept) {
         Ok((id, ctl)) => {
@@ -487,16 +495,38 @@ fn lookup(
         (status = 410, description = "Finished longer ago than the retention time", body = Problem, content_type = "application/problem+json")))]
 pub async fn get_one(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
     RawQuery(q): RawQuery,
 ) -> Result<Json<JobDto>, ApiError> {
     let page = parse_page(q.as_deref())?;
     if let Some(sh) = s.shared.clone() {
-        let l = shared_lookup(&s, &id, move |u| sh.job_state(u)).await?;
+        let l = shared_lookup(&s, &id, &owner, move |u| sh.job_state(u)).await?;
         return lookup(&id, l, page);
     }
-    let l = Uuid::parse_str(&id).ok().map(|u| s.jobs.store.get(u));
+    let l = Uuid::parse_str(&id)
+        .ok()
+        .map(|u| (u, s.jobs.store.get(u)))
+        .filter(|(u, l)| owned_by(&s, *u, l, &owner))
+        .map(|(_, l)| l);
     lookup(&id, l, page)
+}
+
+/// Whether the job `l` found is the caller's: with authentication off every job is; with it
+/// on only the jobs submitted with the same token (another token's job is "not found").
+fn owned_by(
+    s: &AppState,
+    id: Uuid,
+    l: &Lookup<JobView<JobResult, Problem>>,
+    owner: &Owner,
+) -> bool {
+    match l {
+        _ if owner.0.is_none() => true,
+        Lookup::Found(v) => v.owner == owner.0,
+        // an expired job is 410 for its owner only
+        Lookup::Gone => s.jobs.store.gone_owner(id) == owner.0,
+        Lookup::NotFound => true,
+    }
 }
 
 /// Cancel a queued or running job (the calculation stops promptly). A finished job is
@@ -509,15 +539,25 @@ pub async fn get_one(
         (status = 410, description = "Finished longer ago than the retention time", body = Problem, content_type = "application/problem+json")))]
 pub async fn cancel(
     State(s): State<Arc<AppState>>,
+    Extension(owner): Extension<Owner>,
     Path(id): Path<String>,
 ) -> Result<Json<JobDto>, ApiError> {
     if let Some(sh) = s.shared.clone() {
-        let l = shared_lookup(&s, &id, move |u| sh.cancel_job(u)).await?;
+        let who = owner.clone();
+        // checked before cancelling: another token's job is left alone
+        let l = shared_lookup(&s, &id, &owner, move |u| match sh.job_state(u)? {
+            Some(j) if shared_owned(&j, &who) => sh.cancel_job(u),
+            other => Ok(other),
+        })
+        .await?;
         return lookup(&id, l, Page::default());
     }
     let l = match Uuid::parse_str(&id) {
-        Ok(u) => Some(s.jobs.cancel(u, None).await),
-        Err(_) => None,
+        // checked before cancelling: another token's job is left alone
+        Ok(u) if owned_by(&s, u, &s.jobs.store.get(u), &owner) => {
+            Some(s.jobs.cancel(u, None).await)
+        }
+        _ => None,
     };
     lookup(&id, l, Page::default())
 }
@@ -558,7 +598,7 @@ async fn submit_shared(
     s: &Arc<AppState>,
     sh: Arc<dyn crate::persist::SharedJobs>,
     kind: JobKind,
-    bytes: Vec<u8>,
+    (bytes, owner): (Vec<u8>, Option<String>),
     req: JobRequest,
     key: Option<(String, String)>,
 ) -> Result<Response, ApiError> {
@@ -615,6 +655,7 @@ async fn submit_shared(
         idempotency: key.clone(),
         created_at: std::time::SystemTime::now(),
         refs,
+        owner,
     };
     let id = job.id;
     let sh1 = sh.clone();
@@ -636,10 +677,17 @@ async fn submit_shared(
     }
 }
 
-/// A job as the shared store has it; `None` for an id that is not a UUID.
+/// Whether a job of the shared store is the caller's (as [`owned_by`]).
+fn shared_owned(j: &crate::persist::SharedJob, owner: &Owner) -> bool {
+    owner.0.is_none() || j.owner == owner.0
+}
+
+/// A job as the shared store has it; `None` for an id that is not a UUID. Another token's
+/// job is "not found" (as [`owned_by`]).
 async fn shared_lookup(
     s: &AppState,
     id: &str,
+    owner: &Owner,
     f: impl FnOnce(Uuid) -> Result<Option<crate::persist::SharedJob>, crate::persist::StoreError>
     + Send
     + 'static,
@@ -647,7 +695,10 @@ async fn shared_lookup(
     let Ok(u) = Uuid::parse_str(id) else {
         return Ok(None);
     };
-    let Some(j) = blocking(move || f(u)).await? else {
+    let Some(j) = blocking(move || f(u))
+        .await?
+        .filter(|j| shared_owned(j, owner))
+    else {
         return Ok(Some(Lookup::NotFound));
     };
     let ttl = s.limits.job_ttl();
@@ -674,5 +725,6 @@ async fn shared_lookup(
         error: j
             .error
             .and_then(|e| serde_json::from_slice::<Problem>(&e).ok()),
+        owner: j.owner,
     })))
 }

@@ -110,6 +110,7 @@ pub async fn metrics(State(s): State<Arc<AppState>>) -> Response {
     if let Some(u) = units {
         text.push_str(&crate::api::metrics::render_units(&u));
     }
+    crate::api::metrics::render_limits(&mut text, &s.limits);
     (
         [(
             header::CONTENT_TYPE,

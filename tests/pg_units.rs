@@ -20,6 +20,7 @@ fn job(n: i64) -> (NewJob, Vec<UnitRange>) {
         idempotency: None,
         created_at: SystemTime::now(),
         refs: vec![],
+        owner: None,
     };
     (j, (0..n).map(|i| UnitRange { lo: i, hi: i + 1 }).collect())
 }

@@ -111,6 +111,7 @@ async fn scaling_with_worker_processes_and_overhead_per_unit() {
             idempotency: None,
             created_at: SystemTime::now(),
             refs: vec![],
+            owner: None,
         };
         store.insert_job_units(&job, &units).unwrap();
         let result = vec![b'x'; 2048];

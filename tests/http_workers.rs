@@ -274,6 +274,7 @@ async fn a_job_recorded_without_units_runs_after_the_upgrade() {
             idempotency: None,
             created_at: std::time::SystemTime::now(),
             refs: vec![],
+            owner: None,
         })
         .unwrap();
     })

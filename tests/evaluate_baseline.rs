@@ -29,7 +29,10 @@ fn compare(path: &str, got: &Value, want: &Value) -> Result<(), String> {
             if close(g, w) {
                 Ok(())
             } else {
-                Err(format!("{path}: {g} vs {w} (rel {:e})", (g - w).abs() / w.abs()))
+                Err(format!(
+                    "{path}: {g} vs {w} (rel {:e})",
+                    (g - w).abs() / w.abs()
+                ))
             }
         }
         (Value::Array(g), Value::Array(w)) => {

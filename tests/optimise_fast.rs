@@ -110,6 +110,23 @@ fn avx2_kernels_equal_baseline_kernels() {
     }
 }
 
+/// The evaluator's AVX2 build of its per-point kernels (`calc::evaluate_on`) gives the
+/// baseline build's evaluation bit for bit: every grid value, TI position and metric (Debug
+/// prints each f64 as its shortest round-trip text, so equal texts are equal bits).
+#[test]
+fn evaluator_avx2_equals_evaluator_baseline() {
+    use roadlux::calc::{Isa, evaluate_on};
+    if !Isa::has_avx2() {
+        eprintln!("this CPU has no AVX2: only the baseline kernels run here");
+        return;
+    }
+    for sc in standard_variants() {
+        let base = evaluate_on(Isa::Baseline, &sc, &Control::none()).unwrap();
+        let avx2 = evaluate_on(Isa::Avx2, &sc, &Control::none()).unwrap();
+        assert_eq!(format!("{base:?}"), format!("{avx2:?}"));
+    }
+}
+
 #[test]
 fn fast_metrics_equal_full_evaluation_two_way_observers_from_traffic_side() {
     let mut spec = support::standard("M3");

@@ -11,10 +11,12 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use crate::calc::Isa;
 use crate::calc::frame::{Aim, CONVENTIONS};
+use crate::calc::isa::on_isa;
 use crate::calc::metrics::{Grid, IlluminanceGrids, IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::quantities::{Calculator, Observer, PointIlluminance, RLookup};
-use crate::calc::ti::{TiPath, TiResult, moving_observer_ti_with};
+use crate::calc::ti::{TiPath, TiResult, moving_observer_ti_on};
 use crate::scheme::{
     Direction, Rules, Scheme, State, Strip, StripKind, Traffic, TwoWayObservers, centred_points,
     illuminance_n_across,
@@ -326,8 +328,19 @@ fn to_grid(x: &Arc<[f64]>, y: &Arc<[f64]>, flat: &[f64], stride: usize, offset: 
 }
 
 /// Evaluate `scheme` (STANDARDS.md §2–§5): luminance per carriageway and observer, TI,
-/// illuminance per strip, EIR per carriageway edge. Parallel on the current rayon pool.
+/// illuminance per strip, EIR per carriageway edge. Parallel on the current rayon pool; the
+/// per-point kernels run compiled for the best instruction set of the CPU ([`Isa::detect`]).
 pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Cancelled> {
+    evaluate_on(Isa::detect(), scheme, control)
+}
+
+/// [`evaluate`] with the per-point kernels (luminance, illuminance, E_h of the EIR strips,
+/// each TI position) compiled for `isa`: the same numbers bit for bit (see [`Isa`]).
+pub fn evaluate_on(
+    isa: Isa,
+    scheme: &Scheme,
+    control: &Control<'_>,
+) -> Result<Evaluation, Cancelled> {
     let calc = Calculator::new(scheme);
     let rules = &scheme.rules;
     let field = scheme.field;
@@ -362,7 +375,18 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             let (x, y) = (xs[p / ny], ys[p % ny]);
             let (lum, eh) = out.split_at_mut(3 * no);
             let eh = with_eh.then_some(&mut eh[0]);
-            calc.luminance_multi(&look, x, y, &observers, with_alpha, lum, eh);
+            on_isa!(isa, (
+                calc: &Calculator<'_> = &calc,
+                look: &RLookup<'_> = &look,
+                x: f64 = x,
+                y: f64 = y,
+                observers: &[Observer] = &observers,
+                with_alpha: bool = with_alpha,
+                lum: &mut [f64] = lum,
+                eh: Option<&mut f64> = eh,
+            ) -> () {
+                calc.luminance_multi(look, x, y, observers, with_alpha, lum, eh)
+            });
         });
         if control.cancelled() {
             return Err(Cancelled);
@@ -397,7 +421,8 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
                     step: ti_step,
                     positions: ti_positions,
                 };
-                let ti = moving_observer_ti_with(&calc, obs, path, lav, &rules.ti, control.cancel);
+                let ti =
+                    moving_observer_ti_on(isa, &calc, obs, path, lav, &rules.ti, control.cancel);
                 Some(ti.ok_or(Cancelled)?)
             } else {
                 None
@@ -419,7 +444,7 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             flat: &flat,
             stride,
         };
-        let eir = eir_of(scheme, &calc, si, strip, &xs, &eir_ys, lum_eh, control)?;
+        let eir = eir_of(isa, scheme, &calc, si, strip, &xs, &eir_ys, lum_eh, control)?;
         carriageways.push(CarriagewayResult {
             strip: si,
             id: strip.id.clone(),
@@ -446,7 +471,11 @@ pub fn evaluate(scheme: &Scheme, control: &Control<'_>) -> Result<Evaluation, Ca
             calc.illuminance_window_luminaires(),
             control,
             |p, out| {
-                out[0] = calc.illuminance(xs[p / ny], ys[p % ny]);
+                let (x, y) = (xs[p / ny], ys[p % ny]);
+                out[0] = on_isa!(isa, (calc: &Calculator<'_> = &calc, x: f64 = x, y: f64 = y)
+                    -> PointIlluminance {
+                    calc.illuminance(x, y)
+                });
             },
         );
         if control.cancelled() {
@@ -622,6 +651,7 @@ struct LumEh<'a> {
 /// [`Calculator::eh`] gives, from the same intensities).
 #[allow(clippy::too_many_arguments)]
 fn eir_of(
+    isa: Isa,
     scheme: &Scheme,
     calc: &Calculator<'_>,
     si: usize,
@@ -646,7 +676,12 @@ fn eir_of(
             let (i, a) = (q / n, s * n + q % n);
             out[0] = match lum.index[a] {
                 Some(j) => lum.flat[(i * lum.ny + j) * lum.stride + lum.stride - 1],
-                None => calc.eh(xs[i], ys[a])[1],
+                None => {
+                    let (x, y) = (xs[i], ys[a]);
+                    on_isa!(isa, (calc: &Calculator<'_> = calc, x: f64 = x, y: f64 = y) -> f64 {
+                        calc.eh(x, y)[1]
+                    })
+                }
             };
         },
     );

@@ -40,3 +40,35 @@ impl Isa {
         }
     }
 }
+
+/// Run a block compiled for an instruction set: `on_isa!(isa, (a: A = a_value, …) -> R { body })`
+/// defines the block as an `#[inline(always)]` function of the listed arguments, inlines it
+/// into an `#[target_feature(enable = "avx2")]` twin, and calls the twin when `isa` is
+/// [`Isa::Avx2`] and the CPU has it, else the baseline function. Everything the block calls
+/// that is `#[inline(always)]` is compiled inside the twin, so the per-point kernels of the
+/// evaluator (`calc::evaluate`) run with four lanes per instruction without a second copy of
+/// their source. Same source, same IEEE operations in the same order (no FMA: Rust never
+/// fuses), so the same numbers bit for bit (`tests/evaluator.rs`, `tests/optimise_fast.rs`).
+/// The arguments' types must be nameable with elided lifetimes only.
+macro_rules! on_isa {
+    ($isa:expr, ($($arg:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{
+        #[inline(always)]
+        fn body($($arg: $ty),*) -> $ret $body
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn avx2($($arg: $ty),*) -> $ret {
+            body($($arg),*)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        unsafe fn avx2($($arg: $ty),*) -> $ret {
+            body($($arg),*)
+        }
+        if $isa == $crate::calc::Isa::Avx2 && $crate::calc::Isa::has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
+            unsafe { avx2($($val),*) }
+        } else {
+            body($($val),*)
+        }
+    }};
+}
+pub(crate) use on_isa;

@@ -14,7 +14,7 @@ pub mod ti;
 pub use evaluate::{
     Cancelled, CarriagewayResult, Contributions, Control, EirEdge, EirResult, Evaluation,
     ObserverResult, RowUsed, RulesUsed, StripIlluminance, Worst, contribution_count, evaluate,
-    luminance_points_across, observers_of,
+    evaluate_on, luminance_points_across, observers_of,
 };
 pub use frame::{Aim, Attitude, CONVENTIONS, beta_deg};
 pub use isa::Isa;

@@ -738,6 +738,7 @@ impl<'a> Calculator<'a> {
     /// [`Calculator::eh`]`(x, y)[1]`, from the luminance pass's intensities where the
     /// luminance window covers the illuminance window (the default rules), else computed.
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     pub(crate) fn luminance_multi(
         &self,
         look: &RLookup<'_>,
@@ -806,7 +807,7 @@ impl<'a> Calculator<'a> {
     /// = Σ I·(|b| + b·f)/(πd³) and E_v = Σ I·max(b·f, 0)/d³ (b = plan vector point → luminaire
     /// foot, f = facing direction, d at H' = H − z_v). Luminaires within `illum_window`·H
     /// horizontal distance (§4.4).
-    #[inline]
+    #[inline(always)]
     pub fn illuminance(&self, x: f64, y: f64) -> PointIlluminance {
         let rules = &self.scheme.rules;
         let mut out = PointIlluminance::default();
@@ -829,7 +830,7 @@ impl<'a> Calculator<'a> {
     }
 
     /// Horizontal illuminance at the road only (cheaper), [initial, maintained], lx.
-    #[inline]
+    #[inline(always)]
     pub fn eh(&self, x: f64, y: f64) -> [f64; 2] {
         let rules = &self.scheme.rules;
         let mut out = [0.0; 2];

@@ -2,7 +2,9 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use crate::calc::Isa;
 use crate::calc::frame::atan2_deg_lanes;
+use crate::calc::isa::on_isa;
 use crate::calc::quantities::{Calculator, Observer, RowCalc};
 use crate::scheme::{Screening, State, TiRules};
 
@@ -71,6 +73,7 @@ pub struct TiResult {
 /// below horizontal: L_v = Σ k_age·E_eye,k/θ_k², E_eye = I·cos θ/d², θ in degrees, only
 /// θ_min ≤ θ ≤ θ_max, luminaires ahead up to the distance limit, screened ones excluded
 /// (STANDARDS.md §4.6, §5; TESTCASES T4.21).
+#[inline(always)]
 pub fn veiling_luminance(
     calc: &Calculator<'_>,
     obs: &Observer,
@@ -243,6 +246,20 @@ pub fn moving_observer_ti_with(
     rules: &TiRules,
     cancel: &AtomicBool,
 ) -> Option<TiResult> {
+    moving_observer_ti_on(Isa::detect(), calc, obs, path, lav, rules, cancel)
+}
+
+/// [`moving_observer_ti_with`] with each position's veiling luminance compiled for `isa`
+/// (the same numbers, see [`Isa`]).
+pub fn moving_observer_ti_on(
+    isa: Isa,
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    path: TiPath,
+    lav: f64,
+    rules: &TiRules,
+    cancel: &AtomicBool,
+) -> Option<TiResult> {
     let TiPath {
         field_start,
         h_ref,
@@ -260,7 +277,14 @@ pub fn moving_observer_ti_with(
         let x = first + sigma * step * i as f64;
         let eye = Observer { x, ..*obs };
         let mut screened = Vec::new();
-        let (lv, counted) = veiling_luminance(calc, &eye, rules, rules.state, &mut screened);
+        let (lv, counted) = on_isa!(isa, (
+            calc: &Calculator<'_> = calc,
+            eye: &Observer = &eye,
+            rules: &TiRules = rules,
+            screened: &mut Vec<LuminaireRef> = &mut screened,
+        ) -> (f64, usize) {
+            veiling_luminance(calc, eye, rules, rules.state, screened)
+        });
         let ti = f_ti(lv, lav);
         best = match (best, ti) {
             (None, _) | (_, None) => None,

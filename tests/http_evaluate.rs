@@ -239,6 +239,68 @@ async fn include_grids_false_drops_grids() {
     assert!(v["areas"][1]["luminance"]["lav"].as_f64().unwrap() > 0.0);
 }
 
+/// `include` (body or query) leaves out exactly the parts it does not name; the figures stay
+/// the same numbers; the query parameter replaces the body's; an unknown part is 422
+/// `query.include`, an unknown body value 422 naming `include`.
+#[tokio::test]
+async fn include_leaves_out_grids_and_ti_positions() {
+    let s = Server::start();
+    let post = |path: &'static str, sc: serde_json::Value| {
+        let r = s.post_json(path, &sc).send();
+        async move { r.await.unwrap() }
+    };
+    let json = |r: reqwest::Response| async move {
+        assert_eq!(r.status().as_u16(), 200);
+        r.json::<serde_json::Value>().await.unwrap()
+    };
+    let sc = example("two-lane-m-class");
+    let obs = |v: &serde_json::Value| v["areas"][1]["luminance"]["observers"][0].clone();
+    let full = json(post("/v1/evaluate", sc.clone()).await).await;
+    assert!(obs(&full).get("grid").is_some());
+    assert!(obs(&full)["ti_positions"].as_array().unwrap().len() > 1);
+    check_grid(&obs(&full)["grid"]);
+    check_grid(&full["areas"][0]["illuminance"]["grid"]);
+
+    let mut body = sc.clone();
+    body["include"] = json!([]);
+    let bare = json(post("/v1/evaluate", body.clone()).await).await;
+    assert!(obs(&bare).get("grid").is_none());
+    assert!(obs(&bare).get("ti_positions").is_none());
+    assert!(bare["areas"][0]["illuminance"].get("grid").is_none());
+    for key in ["lav", "uo", "ul", "ti", "lv", "lav_initial"] {
+        assert_eq!(obs(&bare)[key], obs(&full)[key], "{key}");
+    }
+    assert_eq!(
+        bare["areas"][1]["compliance"],
+        full["areas"][1]["compliance"]
+    );
+
+    let only_ti = json(post("/v1/evaluate?include=ti_positions", sc.clone()).await).await;
+    assert!(obs(&only_ti).get("grid").is_none());
+    assert_eq!(obs(&only_ti)["ti_positions"], obs(&full)["ti_positions"]);
+
+    // the query replaces the body: the body asks for nothing, the query for the grids
+    let grids = json(post("/v1/evaluate?include=grids", body).await).await;
+    assert_eq!(obs(&grids)["grid"], obs(&full)["grid"]);
+    assert!(obs(&grids).get("ti_positions").is_none());
+    let both = json(post("/v1/evaluate?include=grids,ti_positions", sc.clone()).await).await;
+    assert_eq!(both, full);
+
+    let p = problem(
+        post("/v1/evaluate?include=grids,heatmap", sc.clone()).await,
+        422,
+    )
+    .await;
+    assert_eq!(error_paths(&p), ["query.include"]);
+    let mut bad = sc;
+    bad["include"] = json!(["grids", "heatmap"]);
+    let p = problem(post("/v1/evaluate", bad).await, 422).await;
+    assert!(
+        error_paths(&p).iter().any(|e| e.starts_with("include")),
+        "{p}"
+    );
+}
+
 #[tokio::test]
 async fn malformed_json_is_400() {
     let s = Server::start();

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use crate::api::dto::compliance::{EnergyAssumptions, EnergyDto, Rp8Dto};
 use crate::api::dto::photometry::PhotometrySummary;
 use crate::api::dto::result::{self, ComplianceDto, CriterionDto, EvaluationResult};
-use crate::api::dto::scheme::{Resolver, SchemeRequest, json_path_of_engine, to_spec};
+use crate::api::dto::scheme::{IncludePart, Resolver, SchemeRequest, json_path_of_engine, to_spec};
 use crate::api::error::FieldError;
 use crate::api::store::LruStore;
 use crate::calc::{self, Control};
@@ -86,6 +86,8 @@ pub struct Prepared {
     pub standard: Option<String>,
     pub name: Option<String>,
     pub include_grids: bool,
+    /// Include every position of the moving TI observer (`include` of the request).
+    pub include_ti_positions: bool,
     /// The user's own criteria set, validated.
     pub criteria_set: Option<CriteriaSet>,
     pub facial_recognition: bool,
@@ -156,7 +158,9 @@ pub fn prepare(
                     scheme,
                     standard: req.standard.clone(),
                     name: req.name.clone(),
-                    include_grids: req.include_grids.unwrap_or(true),
+                    include_grids: req.include_grids.unwrap_or(true)
+                        && includes(req, IncludePart::Grids),
+                    include_ti_positions: includes(req, IncludePart::TiPositions),
                     criteria_set,
                     facial_recognition: req.compliance.facial_recognition,
                     ti_relaxation_pp: ti,
@@ -251,9 +255,19 @@ pub fn compute(p: &Prepared, control: &Control<'_>) -> Result<Parts, EvalFailure
     })
 }
 
+/// True when the request's `include` names `part` (or is absent: everything is included).
+fn includes(req: &SchemeRequest, part: IncludePart) -> bool {
+    req.include.as_ref().is_none_or(|v| v.contains(&part))
+}
+
 /// The result DTO of [`compute`]'s parts.
 pub fn to_result(p: &Prepared, parts: &Parts) -> EvaluationResult {
-    let mut out = result::from_evaluation(p.name.clone(), &p.scheme, &parts.ev, p.include_grids);
+    let mut out = result::from_evaluation(
+        p.name.clone(),
+        &p.scheme,
+        &parts.ev,
+        (p.include_grids, p.include_ti_positions),
+    );
     match &parts.compliance {
         Ok(list) => {
             for a in list {

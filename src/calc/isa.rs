@@ -53,13 +53,16 @@ impl Isa {
 macro_rules! on_isa {
     ($isa:expr, ($($arg:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{
         #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
         fn body($($arg: $ty),*) -> $ret $body
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx2")]
+        #[allow(clippy::too_many_arguments)]
         fn avx2($($arg: $ty),*) -> $ret {
             body($($arg),*)
         }
         #[cfg(not(target_arch = "x86_64"))]
+        #[allow(clippy::too_many_arguments)]
         unsafe fn avx2($($arg: $ty),*) -> $ret {
             body($($arg),*)
         }

@@ -16,7 +16,35 @@ pub struct GridDto {
     /// Positions across the road, m.
     pub y: Vec<f64>,
     /// Values (cd/m² for luminance, lx for illuminance); `values[i][j]` at (x[i], y[j]).
-    pub values: Vec<Vec<f64>>,
+    #[schema(value_type = Vec<Vec<f64>>)]
+    pub values: GridValues,
+}
+
+/// The values of a grid kept as the engine's one flat x-major vector and written as one JSON
+/// array per x (`values[i][j]`) straight from it: no vector per row is built.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridValues {
+    flat: Vec<f64>,
+    ny: usize,
+}
+
+impl GridValues {
+    /// The values at x[i], for every y.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> + '_ {
+        self.flat.chunks(self.ny.max(1))
+    }
+}
+
+impl Serialize for GridValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let n = self.flat.len().checked_div(self.ny).unwrap_or(0);
+        let mut seq = s.serialize_seq(Some(n))?;
+        for row in self.rows().take(n) {
+            seq.serialize_element(row)?;
+        }
+        seq.end()
+    }
 }
 
 impl From<&Grid> for GridDto {
@@ -24,7 +52,10 @@ impl From<&Grid> for GridDto {
         GridDto {
             x: g.x.to_vec(),
             y: g.y.to_vec(),
-            values: g.rows().map(<[f64]>::to_vec).collect(),
+            values: GridValues {
+                flat: g.values.clone(),
+                ny: g.y.len(),
+            },
         }
     }
 }
@@ -55,10 +86,11 @@ pub struct ObserverResultDto {
     pub lav_initial: f64,
     /// Every position of the moving TI observer in this observer's lane (EN 13201-3; first
     /// position 2.75·(H − 1.5) m before the field, steps of D), with L_v, fTI and the
-    /// luminaires the screen hid; absent when TI is not calculated.
+    /// luminaires the screen hid; absent when TI is not calculated or `include` leaves them out.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ti_positions: Option<Vec<TiPositionDto>>,
-    /// Luminance grid, cd/m² (maintained; omitted with `include_grids: false`).
+    /// Luminance grid, cd/m² (maintained; omitted with `include_grids: false` or when
+    /// `include` does not name `grids`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridDto>,
 }
@@ -146,7 +178,8 @@ pub struct IlluminanceDto {
     pub ev_min: f64,
     /// Average horizontal illuminance with MF = 1 (initial), lx.
     pub eav_initial: f64,
-    /// Horizontal illuminance grid, lx (maintained; omitted with `include_grids: false`).
+    /// Horizontal illuminance grid, lx (maintained; omitted with `include_grids: false` or
+    /// when `include` does not name `grids`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub grid: Option<GridDto>,
 }
@@ -320,7 +353,7 @@ pub fn from_evaluation(
     name: Option<String>,
     scheme: &crate::scheme::Scheme,
     ev: &Evaluation,
-    include_grids: bool,
+    (include_grids, include_ti_positions): (bool, bool),
 ) -> EvaluationResult {
     let mut areas: Vec<AreaDto> = scheme
         .strips
@@ -352,7 +385,7 @@ pub fn from_evaluation(
                 ti: o.ti.as_ref().and_then(|t| t.ti),
                 lv: o.ti.as_ref().map(|t| t.lv),
                 lav_initial: o.metrics_initial.lav,
-                ti_positions: o.ti.as_ref().map(|t| {
+                ti_positions: o.ti.as_ref().filter(|_| include_ti_positions).map(|t| {
                     t.positions
                         .iter()
                         .map(|p| TiPositionDto {

@@ -54,6 +54,13 @@ pub struct SchemeRequest {
     /// Include the point grids in the result (default true); false gives only the figures.
     #[serde(default)]
     pub include_grids: Option<bool>,
+    /// The bulky parts of the result to include (default both): `grids` (the luminance grid
+    /// of every observer, the E_h grid of every strip) and `ti_positions` (every position of
+    /// the moving TI observer). `[]` gives the figures only, which is cheaper to compute and
+    /// to send. `include_grids: false` leaves the grids out whatever this says. The query
+    /// parameter `include` of POST /v1/evaluate replaces this field.
+    #[serde(default)]
+    pub include: Option<Vec<IncludePart>>,
     /// Your own criteria set (national annex, tender specification); `profile[].class` names
     /// are looked up here first, then in `standard`.
     #[serde(default)]
@@ -212,6 +219,27 @@ pub struct PhotometryRefDto {
     /// (default: no factor). Uploaded files take it as a query parameter of the upload.
     #[serde(default)]
     pub lamp_tilt: Option<f64>,
+}
+
+/// A bulky, optional part of an evaluation result.
+#[derive(Debug, Clone, Copy, Deserialize, ToSchema, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum IncludePart {
+    /// The point grids (luminance per observer, E_h per strip).
+    Grids,
+    /// The positions of the moving TI observer.
+    TiPositions,
+}
+
+impl IncludePart {
+    /// The part named `name` (`grids`, `ti_positions`) of the query parameter `include`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "grids" => Some(IncludePart::Grids),
+            "ti_positions" => Some(IncludePart::TiPositions),
+            _ => None,
+        }
+    }
 }
 
 /// Which side a luminaire's street side faces.

@@ -2,27 +2,56 @@
 
 use std::sync::Arc;
 
-use axum::extract::State;
+use axum::extract::{Query, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 
 use crate::api::AppState;
 use crate::api::dto::result::EvaluationResult;
-use crate::api::dto::scheme::SchemeRequest;
-use crate::api::error::{ApiError, Problem};
+use crate::api::dto::scheme::{IncludePart, SchemeRequest};
+use crate::api::error::{ApiError, FieldError, Problem};
 use crate::api::extract::ApiJson;
 use crate::api::finite;
 use crate::api::metrics::EvalOutcome;
 use crate::api::service::{self, EvalFailure};
 use crate::jobs::{CancelOnDrop, Ctl, PoolError};
 
+/// Query parameters of POST /v1/evaluate.
+#[derive(Debug, serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct EvaluateQuery {
+    /// The bulky parts of the result to include, comma-separated: `grids`, `ti_positions`
+    /// (`include=` with nothing gives the figures only). Replaces the body's `include`;
+    /// default: both.
+    pub include: Option<String>,
+}
+
+/// The parts named by the query parameter `include` (422 `query.include` for another name).
+fn include_parts(q: &str) -> Result<Vec<IncludePart>, ApiError> {
+    let mut parts = Vec::new();
+    for name in q.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        let Some(p) = IncludePart::parse(name) else {
+            return Err(ApiError::invalid(
+                "The request is not valid",
+                vec![FieldError::new(
+                    "query.include",
+                    format!("unknown part `{name}`: expected `grids` or `ti_positions`"),
+                )],
+            ));
+        };
+        parts.push(p);
+    }
+    Ok(parts)
+}
+
 /// Evaluate one scheme and return the result.
 ///
 /// Bounded: the body (4 MiB), the calculation points (200 000) and luminaires in reach (2 000)
 /// are checked before any work, and the request is cancelled after 10 s (408); larger
 /// calculations belong in POST /v1/jobs. At most 16 evaluations run or wait at once; beyond
-/// that the answer is 503 with Retry-After. All limits are configurable.
-#[utoipa::path(post, path = "/v1/evaluate", tag = "evaluate",
+/// that the answer is 503 with Retry-After. All limits are configurable. `include` (query or
+/// body) leaves out the grids and the TI positions when the figures are enough.
+#[utoipa::path(post, path = "/v1/evaluate", tag = "evaluate", params(EvaluateQuery),
     request_body = SchemeRequest,
     responses(
         (status = 200, description = "Result", body = EvaluationResult),
@@ -30,12 +59,16 @@ use crate::jobs::{CancelOnDrop, Ctl, PoolError};
         (status = 408, description = "Over the time limit (the calculation is stopped)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over the limit", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid scheme; `errors` gives the JSON path of each bad field", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid scheme or query parameter (`query.include`); `errors` gives the JSON path of each bad field", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "All evaluation slots busy; retry after Retry-After seconds", body = Problem, content_type = "application/problem+json")))]
 pub async fn evaluate(
     State(s): State<Arc<AppState>>,
-    ApiJson(req): ApiJson<SchemeRequest>,
+    Query(q): Query<EvaluateQuery>,
+    ApiJson(mut req): ApiJson<SchemeRequest>,
 ) -> Result<Response, ApiError> {
+    if let Some(include) = &q.include {
+        req.include = Some(include_parts(include)?);
+    }
     let Ok(permit) = s.eval_permits.clone().try_acquire_owned() else {
         s.metrics.record_busy_rejection();
         return Err(busy());

@@ -12,7 +12,7 @@ use std::hint::black_box;
 use std::sync::Arc;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use roadlux::calc::{Control, contribution_count, evaluate};
+use roadlux::calc::{Control, Isa, contribution_count, evaluate, evaluate_on};
 use roadlux::photometry::{ParseOptions, Photometry, parse};
 use roadlux::scheme::{RowSpec, Rules, Scheme, SchemeSpec, StripKind, StripSpec};
 
@@ -66,12 +66,12 @@ fn cpu_ns() -> Option<u64> {
         .ok()
 }
 
-/// Mean on-CPU time per evaluation on a 1-thread pool, µs.
-fn cpu_time_per_eval(pool: &rayon::ThreadPool, s: &Scheme, n: usize) -> Option<f64> {
+/// Mean on-CPU time per evaluation on a 1-thread pool, µs, with the kernels built for `isa`.
+fn cpu_time_per_eval(pool: &rayon::ThreadPool, isa: Isa, s: &Scheme, n: usize) -> Option<f64> {
     pool.install(|| {
         let t0 = cpu_ns()?;
         for _ in 0..n {
-            black_box(evaluate(black_box(s), &Control::none()).unwrap());
+            black_box(evaluate_on(isa, black_box(s), &Control::none()).unwrap());
         }
         Some((cpu_ns()? - t0) as f64 / n as f64 / 1000.0)
     })
@@ -103,13 +103,27 @@ fn bench(c: &mut Criterion) {
         .build()
         .unwrap();
     // best of 5 batches: the least disturbed by the other processes on the machine
-    let best = |s: &Scheme, n: usize| {
+    let best_on = |isa: Isa, s: &Scheme, n: usize| {
         (0..5)
-            .filter_map(|_| cpu_time_per_eval(&one, s, n))
+            .filter_map(|_| cpu_time_per_eval(&one, isa, s, n))
             .fold(None, |m: Option<f64>, v| {
                 Some(m.map_or(v, |m: f64| m.min(v)))
             })
     };
+    let best = |s: &Scheme, n: usize| best_on(Isa::detect(), s, n);
+    // A/B in one run: the kernels' baseline (SSE2) build against the AVX2 build, batches
+    // interleaved so that both see the same load
+    if Isa::has_avx2() {
+        let (mut base, mut avx2) = (f64::INFINITY, f64::INFINITY);
+        for _ in 0..5 {
+            base = base.min(best_on(Isa::Baseline, &standard, 200).unwrap_or(f64::NAN));
+            avx2 = avx2.min(best_on(Isa::Avx2, &standard, 200).unwrap_or(f64::NAN));
+        }
+        eprintln!(
+            "on-CPU, 1 thread, A/B interleaved: standard, baseline build of the kernels \
+             {base:.1} µs/evaluation, AVX2 build {avx2:.1} µs/evaluation"
+        );
+    }
     if let (Some(a), Some(b)) = (best(&standard, 500), best(&long, 1)) {
         eprintln!(
             "on-CPU, 1 thread: standard {a:.1} µs/evaluation = {:.1} ns/contribution \

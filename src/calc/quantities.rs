@@ -138,7 +138,7 @@ impl<'a> RowCalc<'a> {
     /// Luminaires k of this row inside the luminance window (STANDARDS.md §4.4) of each
     /// observer looking at a point at x, dy across from the row: each observer's span goes
     /// into `span[o]`, the union is returned; `None` when the lateral window excludes the row.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn luminance_spans(
         &self,
         rules: &crate::scheme::Rules,
@@ -758,10 +758,19 @@ impl<'a> Calculator<'a> {
             let mut span = [(0i64, -1i64); CHUNK];
             let mut alpha = [0.0f64; CHUNK];
             let mut phi_a = [0.0f64; CHUNK];
-            for (o, ob) in obs.iter().enumerate() {
-                let a = [x - ob.x, y - ob.y];
-                phi_a[o] = atan2_deg(a[1], a[0]);
-                if real_alpha {
+            // φ_a of two observers per call (a lane's value does not depend on its neighbour)
+            for (o, pair) in obs.chunks(2).enumerate() {
+                let (ax, ay) = (x - pair[0].x, y - pair[0].y);
+                let (bx, by) = pair.get(1).map_or((1.0, 0.0), |b| (x - b.x, y - b.y));
+                let [pa, pb] = atan2_deg_lanes([ay, by], [ax, bx]);
+                phi_a[2 * o] = pa;
+                if pair.len() == 2 {
+                    phi_a[2 * o + 1] = pb;
+                }
+            }
+            if real_alpha {
+                for (o, ob) in obs.iter().enumerate() {
+                    let a = [x - ob.x, y - ob.y];
                     alpha[o] = atan2_deg(ob.z, (a[0] * a[0] + a[1] * a[1]).sqrt());
                 }
             }

@@ -1,4 +1,4 @@
-//! Which instruction set the optimiser's kernels run on.
+//! Which instruction set the evaluator's and the optimiser's kernels run on.
 //!
 //! The kernels are plain Rust written as loops over lanes (`frame::atan2_deg_lanes`, the
 //! luminaire blocks of `quantities`); compiled for baseline x86-64 they use SSE2, two lanes per
@@ -48,7 +48,7 @@ impl Isa {
 /// that is `#[inline(always)]` is compiled inside the twin, so the per-point kernels of the
 /// evaluator (`calc::evaluate`) run with four lanes per instruction without a second copy of
 /// their source. Same source, same IEEE operations in the same order (no FMA: Rust never
-/// fuses), so the same numbers bit for bit (`tests/evaluator.rs`, `tests/optimise_fast.rs`).
+/// fuses), so the same numbers bit for bit (`tests/optimise_fast.rs` compares whole evaluations).
 /// The arguments' types must be nameable with elided lifetimes only.
 macro_rules! on_isa {
     ($isa:expr, ($($arg:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{

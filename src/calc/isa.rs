@@ -1,4 +1,4 @@
-//! Which instruction set the optimiser's kernels run on.
+//! Which instruction set the evaluator's and the optimiser's kernels run on.
 //!
 //! The kernels are plain Rust written as loops over lanes (`frame::atan2_deg_lanes`, the
 //! luminaire blocks of `quantities`); compiled for baseline x86-64 they use SSE2, two lanes per
@@ -40,3 +40,38 @@ impl Isa {
         }
     }
 }
+
+/// Run a block compiled for an instruction set: `on_isa!(isa, (a: A = a_value, …) -> R { body })`
+/// defines the block as an `#[inline(always)]` function of the listed arguments, inlines it
+/// into an `#[target_feature(enable = "avx2")]` twin, and calls the twin when `isa` is
+/// [`Isa::Avx2`] and the CPU has it, else the baseline function. Everything the block calls
+/// that is `#[inline(always)]` is compiled inside the twin, so the per-point kernels of the
+/// evaluator (`calc::evaluate`) run with four lanes per instruction without a second copy of
+/// their source. Same source, same IEEE operations in the same order (no FMA: Rust never
+/// fuses), so the same numbers bit for bit (`tests/optimise_fast.rs` compares whole evaluations).
+/// The arguments' types must be nameable with elided lifetimes only.
+macro_rules! on_isa {
+    ($isa:expr, ($($arg:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn body($($arg: $ty),*) -> $ret $body
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        #[allow(clippy::too_many_arguments)]
+        fn avx2($($arg: $ty),*) -> $ret {
+            body($($arg),*)
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn avx2($($arg: $ty),*) -> $ret {
+            body($($arg),*)
+        }
+        if $isa == $crate::calc::Isa::Avx2 && $crate::calc::Isa::has_avx2() {
+            // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
+            unsafe { avx2($($val),*) }
+        } else {
+            body($($val),*)
+        }
+    }};
+}
+pub(crate) use on_isa;

@@ -12,6 +12,7 @@
 //! Pure engine code: the readings come in as numbers, images are turned into readings by the
 //! caller.
 
+pub mod image;
 mod solve;
 
 use std::sync::atomic::{AtomicBool, Ordering};

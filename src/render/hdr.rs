@@ -67,6 +67,12 @@ impl Picture {
 
 /// Reads a Radiance picture (`-Y h +X w` orientation only), flat or run-length encoded.
 pub fn read(data: &[u8]) -> Result<Picture, String> {
+    read_limited(data, 64_000_000)
+}
+
+/// [`read`] refusing pictures of more than `max_pixels` before anything is allocated; a
+/// short or corrupt scanline is named by its row (from the top).
+pub fn read_limited(data: &[u8], max_pixels: usize) -> Result<Picture, String> {
     let end = data
         .windows(2)
         .position(|w| w == b"\n\n")
@@ -84,13 +90,16 @@ pub fn read(data: &[u8]) -> Result<Picture, String> {
     }
     let height: usize = f[1].parse().map_err(|_| "bad height")?;
     let width: usize = f[3].parse().map_err(|_| "bad width")?;
-    if width.saturating_mul(height) > 64_000_000 {
-        return Err("picture too large".into());
+    if width.saturating_mul(height) > max_pixels {
+        return Err(format!(
+            "picture too large: {width} × {height} pixels, at most {max_pixels}"
+        ));
     }
     let mut src = &rest[nl + 1..];
     let mut pixels = Vec::with_capacity(width * height);
-    for _ in 0..height {
-        let line = scanline(&mut src, width)?;
+    for j in 0..height {
+        let line = scanline(&mut src, width)
+            .map_err(|e| format!("scanline {} of {height}: {e}", j + 1))?;
         pixels.extend(line);
     }
     Ok(Picture {

@@ -1799,3 +1799,226 @@ fn rpict_observer_view_matches_the_engine_per_pixel() {
     assert!(max < 0.01, "max {max}");
     cleanup(&dir);
 }
+
+// ---------------------------------------------------------------- r-table fit from rpict pictures
+
+#[path = "fit_support/mod.rs"]
+mod fit_support;
+
+/// Renders `views` of the exported scene with the real-α road (`road_alpha.rad`: r at the
+/// ray's own α, linear between the table's planes, clamped outside) by `rpict -ab 0`, each
+/// picture point-sampled at the pixel centre. Returns the picture files' bytes.
+fn rpict_views(
+    name: &str,
+    scheme: &roadlux::scheme::Scheme,
+    views: &[(String, String)],
+) -> Vec<Vec<u8>> {
+    let opts = roadlux::radiance::ExportOptions {
+        engine_windows: false,
+        ..roadlux::radiance::ExportOptions::default()
+    };
+    let files = roadlux::radiance::export(scheme, &opts).unwrap();
+    assert!(
+        files.iter().any(|f| f.0 == "road_alpha.rad"),
+        "no real-α road exported"
+    );
+    let bin = radiance_bin();
+    let dir = scratch(name);
+    for (f, b) in &files {
+        let q = dir.join(f);
+        std::fs::create_dir_all(q.parent().unwrap()).unwrap();
+        std::fs::write(&q, b).unwrap();
+    }
+    let mut sh = String::from("set -e; oconv road_alpha.rad luminaires/all.rad > alpha.oct\n");
+    for (v, opts) in views {
+        sh.push_str(&format!(
+            "rpict {} -x {} -y {} {opts} alpha.oct > {v}.hdr\n",
+            FIT_RPICT_OPTIONS,
+            fit_support::WIDTH,
+            fit_support::HEIGHT
+        ));
+    }
+    let out = Command::new("sh")
+        .args(["-c", &sh])
+        .current_dir(&dir)
+        .env(
+            "PATH",
+            format!(
+                "{}:{}",
+                bin.display(),
+                std::env::var("PATH").unwrap_or_default()
+            ),
+        )
+        .env("RAYPATH", format!(".:{}", raypath(&bin)))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "rpict failed in {}: {}",
+        dir.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let pics = views
+        .iter()
+        .map(|(v, _)| std::fs::read(dir.join(format!("{v}.hdr"))).unwrap())
+        .collect();
+    cleanup(&dir);
+    pics
+}
+
+/// Direct light only, one sample at each pixel centre, no jitter, no adaptive sampling, the
+/// picture size as asked.
+const FIT_RPICT_OPTIONS: &str =
+    "-ab 0 -av 0 0 0 -dj 0 -ds 0 -dt 0 -dc 1 -dr 0 -lr 1 -pj 0 -ps 1 -pt 0 -pa 0";
+
+struct FitOutcome {
+    /// Per plane: constrained cells, worst and median relative error over them.
+    cells: Vec<(usize, f64, f64)>,
+    /// Per plane: (Lav fitted − Lav true) / Lav true, the plane evaluated alone.
+    lav: Vec<f64>,
+    readings: Vec<usize>,
+}
+
+/// Pictures → readings (views as given, optionally altered) → fit with planes 1° and 3° →
+/// constrained cells and Lav per plane against the truth.
+fn fit_pictures(
+    scheme: &roadlux::scheme::Scheme,
+    truth: &RTable,
+    pics: &[roadlux::fit::image::LuminanceImage],
+    views: &[roadlux::fit::image::CameraView],
+) -> FitOutcome {
+    use roadlux::fit::{FitRequest, fit, image::readings_from_image};
+    let mut readings = Vec::new();
+    for (p, v) in pics.iter().zip(views) {
+        readings.extend(readings_from_image(scheme, 1, p, v, None).unwrap().0);
+    }
+    let mut req = FitRequest::new(1, readings);
+    req.alpha_planes_deg = vec![1.0, 3.0];
+    let rep = fit(scheme, &req, &std::sync::atomic::AtomicBool::new(false)).unwrap();
+    let mut out = FitOutcome {
+        cells: Vec::new(),
+        lav: Vec::new(),
+        readings: rep.planes.iter().map(|p| p.readings_used).collect(),
+    };
+    let lav = |t: RTable| {
+        roadlux::calc::evaluate(&fit_support::scheme(t), &roadlux::calc::Control::none())
+            .unwrap()
+            .carriageways[0]
+            .worst
+            .lav
+    };
+    for (k, p) in rep.planes.iter().enumerate() {
+        let tr = &truth.planes()[k].r;
+        let mut errs: Vec<f64> =
+            p.r.iter()
+                .zip(tr)
+                .zip(&p.constrained)
+                .filter(|((_, t), on)| **on && **t > 0.0)
+                .map(|((r, t), _)| (r - t).abs() / t)
+                .collect();
+        errs.sort_by(f64::total_cmp);
+        let worst = errs.last().copied().unwrap_or(f64::NAN);
+        let median = errs.get(errs.len() / 2).copied().unwrap_or(f64::NAN);
+        out.cells.push((errs.len(), worst, median));
+        let (lt, lf) = (
+            lav(fit_support::plane_table(truth, k)),
+            lav(fit_support::plane_table(&rep.table, k)),
+        );
+        out.lav.push((lf - lt) / lt);
+    }
+    out
+}
+
+/// Closed loop with Radiance (docs/SURFACE-FIT.md § Closed loop): the scheme with the
+/// measured two-plane table (α = 1°, 3°) is exported, pictured by `rpict -ab 0` from eyes at
+/// 1.5 m (road 88–130 m ahead, α ≤ 1°) and 2.5 m (15–45 m ahead, α ≥ 3.2°), one per lane,
+/// 200 × 120 pixels each; the pictures are read back (the views from their VIEW= lines) and
+/// fitted. The constrained cells must come back within 3 % and Lav of each fitted plane
+/// within 1 % of the true plane's. Measured: 26 and 46 constrained cells (α = 1°, 3°), worst
+/// 1.7 % and 2.0 %, median 0.5 % and 0.4 %; Lav 0.003 % off on both planes. Then with 5 %
+/// multiplicative noise on every pixel and, at once, the view the fit assumes off (the eye
+/// 0.1 m sideways, the direction pitched 0.2° down): measured Lav +0.9 % and +0.2 % (bound
+/// 3 %), while the cells the fit calls constrained are off by a median 40 % and 25 % — a
+/// wrong view is a systematic error the constrained flag cannot see (docs/SURFACE-FIT.md).
+/// `ROADLUX_WRITE_FIT_FIXTURE=1` also writes the first 2.5 m picture to
+/// tests/fixtures/fit/ (the fixture of tests/surface_fit.rs).
+#[test]
+#[ignore = "needs Radiance (rpict); run by .ci/radiance.sh"]
+fn rpict_pictures_fit_back_to_the_measured_multi_alpha_table() {
+    use roadlux::fit::image::{CameraView, parse_view, read_hdr};
+    let truth = fit_support::brdf1345();
+    let scheme = fit_support::scheme(truth.clone());
+    let views = fit_support::views();
+    let bytes = rpict_views("fit", &scheme, &views);
+    if std::env::var_os("ROADLUX_WRITE_FIT_FIXTURE").is_some() {
+        let k = views.iter().position(|v| v.0 == "eye2.5-lane1").unwrap();
+        let p = fit_support::repo("tests/fixtures/fit/eye2.5-lane1.hdr");
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(&p, &bytes[k]).unwrap();
+    }
+    let pics: Vec<_> = bytes.iter().map(|b| read_hdr(b).unwrap()).collect();
+    let cams: Vec<CameraView> = pics
+        .iter()
+        .map(|p| parse_view(p.view.as_deref().expect("rpict writes VIEW=")).unwrap())
+        .collect();
+
+    let exact = fit_pictures(&scheme, &truth, &pics, &cams);
+    println!(
+        "fit from rpict: readings per plane {:?}; constrained cells (n, worst, median) {:?}; Lav per plane {:?}",
+        exact.readings, exact.cells, exact.lav
+    );
+    for (k, (n, worst, _)) in exact.cells.iter().enumerate() {
+        assert!(*n >= 20, "plane {k}: only {n} constrained cells");
+        assert!(
+            *worst < 0.03,
+            "plane {k}: a constrained cell is {:.2} % off",
+            100.0 * worst
+        );
+        assert!(
+            exact.lav[k].abs() < 0.01,
+            "plane {k}: Lav {:.3} % off",
+            100.0 * exact.lav[k]
+        );
+    }
+
+    // 5 % multiplicative noise (uniform, standard deviation 5 %) on every pixel, and the view
+    // the fit assumes off: the eye 0.1 m to the side, the direction pitched 0.2° down
+    let mut seed = 7u64;
+    let noisy: Vec<_> = pics
+        .iter()
+        .map(|p| {
+            let mut q = p.clone();
+            for l in &mut q.luminance {
+                *l *= 1.0 + 0.05 * 3f64.sqrt() * (2.0 * fit_support::lcg(&mut seed) - 1.0);
+            }
+            q
+        })
+        .collect();
+    let off: Vec<CameraView> = cams
+        .iter()
+        .map(|c| {
+            let mut v = *c;
+            v.vp[1] += 0.1;
+            let hl = c.vd[0].hypot(c.vd[1]);
+            let pitch = (-c.vd[2]).atan2(hl) + 0.2f64.to_radians();
+            v.vd = [
+                c.vd[0] / hl * pitch.cos(),
+                c.vd[1] / hl * pitch.cos(),
+                -pitch.sin(),
+            ];
+            v
+        })
+        .collect();
+    let o = fit_pictures(&scheme, &truth, &noisy, &off);
+    println!(
+        "fit with 5 % pixel noise and the view 0.1 m, 0.2° off: readings per plane {:?}; constrained cells (n, worst, median) {:?}; Lav per plane {:?}",
+        o.readings, o.cells, o.lav
+    );
+    for k in 0..2 {
+        assert!(
+            o.lav[k].abs() < 0.03,
+            "perturbed: plane {k} Lav {:.2} % off",
+            100.0 * o.lav[k]
+        );
+    }
+}

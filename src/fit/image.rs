@@ -13,8 +13,8 @@ use crate::fit::{MIN_READINGS_PER_PLANE, Reading};
 use crate::render::hdr;
 use crate::scheme::Scheme;
 
-/// Largest picture read, pixels (4096 × 4096): checked before the pixels are allocated.
-pub const MAX_IMAGE_PIXELS: usize = 16_777_216;
+/// Largest picture read, pixels (2048 × 2048): checked before the pixels are allocated.
+pub const MAX_IMAGE_PIXELS: usize = 4_194_304;
 /// Fewest road pixels an image must give (the fewest readings a plane is fitted from).
 pub const MIN_ROAD_PIXELS: usize = MIN_READINGS_PER_PLANE;
 /// Road points farther from the eye than this (m) are not used: the ray is nearly grazing.
@@ -339,15 +339,15 @@ pub struct PixelCounts {
 
 /// The readings of one image: every pixel whose ray meets carriageway strip `carriageway`
 /// of `scheme`, that `mask` (same size; a pixel is used where its mask value is > 0) keeps,
-/// and whose luminance is positive and finite. Fewer than [`MIN_ROAD_PIXELS`] is an error
-/// saying how many are needed.
+/// and whose luminance is positive and finite, with each reading's pixel (row-major index).
+/// Fewer than [`MIN_ROAD_PIXELS`] is an error saying how many are needed.
 pub fn readings_from_image(
     scheme: &Scheme,
     carriageway: usize,
     image: &LuminanceImage,
     view: &CameraView,
     mask: Option<&LuminanceImage>,
-) -> Result<(Vec<Reading>, PixelCounts), ImageError> {
+) -> Result<(Vec<Reading>, Vec<usize>, PixelCounts), ImageError> {
     let Some(strip) = scheme.strips.get(carriageway) else {
         return Err(ImageError::new("carriageway", "no such strip"));
     };
@@ -376,7 +376,7 @@ pub fn readings_from_image(
         total: w * h,
         ..PixelCounts::default()
     };
-    let mut out = Vec::new();
+    let (mut out, mut pixels) = (Vec::new(), Vec::new());
     for j in 0..h {
         for i in 0..w {
             let Some(p) = view.road_point(view.ray(i, j, w, h)) else {
@@ -396,6 +396,7 @@ pub fn readings_from_image(
                 continue;
             }
             counts.used += 1;
+            pixels.push(k);
             out.push(Reading {
                 eye: view.vp,
                 point: p,
@@ -419,7 +420,7 @@ pub fn readings_from_image(
             format!("{what}; at least {MIN_ROAD_PIXELS} road pixels are needed"),
         ));
     }
-    Ok((out, counts))
+    Ok((out, pixels, counts))
 }
 
 #[cfg(test)]

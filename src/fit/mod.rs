@@ -32,6 +32,13 @@ pub const MIN_READINGS_PER_PLANE: usize = 20;
 /// one reading pins its luminance (posterior variance from the diagonal of H⁻¹,
 /// docs/SURFACE-FIT.md).
 pub const CONSTRAINED_SIGMA: f64 = 3.0;
+/// … and when the data, not the regularisation, decide its value: fitted again with the prior
+/// and smoothness [`PROBE_WEAKENING`] times as strong, it moves by at most this share of its
+/// value, or by at most its error bar σ·(RMS relative residual) when that is larger
+/// (docs/SURFACE-FIT.md § Constrained or prior).
+pub const CONSTRAINED_PRIOR_SHIFT: f64 = 0.01;
+/// Factor on the prior and smoothness weights of the probe fit.
+pub const PROBE_WEAKENING: f64 = 0.01;
 
 /// One luminance reading: a pixel of a calibrated image or a luminance-meter spot.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -121,6 +128,10 @@ pub struct PlaneFit {
     /// Per cell: posterior standard error relative to the cell's scale, in units of the
     /// readings' relative error (≤ [`CONSTRAINED_SIGMA`] = constrained).
     pub sigma: Vec<f64>,
+    /// Per cell: how far it moves, relative to its value, when the prior and smoothness are
+    /// made [`PROBE_WEAKENING`] times as strong (≤ [`CONSTRAINED_PRIOR_SHIFT`] = the data
+    /// decide it).
+    pub prior_shift: Vec<f64>,
     /// The prior used (a built-in name or the given table's) and its scale to the data.
     pub prior_name: String,
     pub prior_scale: f64,
@@ -484,34 +495,32 @@ fn fit_plane(
             readings: eqs.len(),
         });
     }
-    // prior and smoothness on δ: weights in readings, converted to r units by 1/s²
-    for c in 0..n {
-        sys.add_prior(c, req.prior_weight / (s[c] * s[c]), r0[c]);
-    }
-    for it in 0..nt {
-        for ib in 0..nb {
-            let c = it * nb + ib;
-            for d in [
-                (ib + 1 < nb).then_some(c + 1),
-                (it + 1 < nt).then_some(c + nb),
-            ]
-            .into_iter()
-            .flatten()
-            {
-                // λ (δ_c − δ_d)² with δ = (r − r0)/s: linear in r
-                sys.add_difference(
-                    (c, 1.0 / s[c]),
-                    (d, 1.0 / s[d]),
-                    r0[c] / s[c] - r0[d] / s[d],
-                    req.smoothness,
-                );
-            }
-        }
-    }
+    // the probe: the same data with the prior and smoothness PROBE_WEAKENING times weaker
+    // (docs/SURFACE-FIT.md § Constrained or prior)
+    let mut probe = sys.clone();
+    regularise(&mut sys, &r0, &s, req.prior_weight, req.smoothness, nt, nb);
+    regularise(
+        &mut probe,
+        &r0,
+        &s,
+        req.prior_weight * PROBE_WEAKENING,
+        req.smoothness * PROBE_WEAKENING,
+        nt,
+        nb,
+    );
     let r = sys.solve_nonnegative(cancel).ok_or(FitError::Cancelled)?;
+    let r_probe = probe
+        .solve_nonnegative_from(&r, cancel)
+        .ok_or(FitError::Cancelled)?;
     if cancel.load(Ordering::Relaxed) {
         return Err(FitError::Cancelled);
     }
+    let prior_shift: Vec<f64> = r
+        .iter()
+        .zip(&r_probe)
+        .zip(&s)
+        .map(|((a, b), s)| (a - b).abs() / a.max(0.01 * s))
+        .collect();
     let sigma: Vec<f64> = match sys.inverse_diagonal() {
         Some(v) => v
             .iter()
@@ -520,12 +529,6 @@ fn fit_plane(
             .collect(),
         None => vec![f64::INFINITY; n],
     };
-    if sigma.iter().all(|&v| v > CONSTRAINED_SIGMA) {
-        return Err(FitError::Uninformative {
-            alpha_deg: alpha,
-            readings: eqs.len(),
-        });
-    }
     let mut res: Vec<Residual> = eqs
         .iter()
         .map(|e| {
@@ -539,6 +542,18 @@ fn fit_plane(
         })
         .collect();
     let rms = (res.iter().map(|x| x.relative * x.relative).sum::<f64>() / res.len() as f64).sqrt();
+    let constrained: Vec<bool> = sigma
+        .iter()
+        .zip(&prior_shift)
+        // the regularisation moves it by less than its own error bar from the data's scatter
+        .map(|(&v, &m)| v <= CONSTRAINED_SIGMA && m <= CONSTRAINED_PRIOR_SHIFT.max(v * rms))
+        .collect();
+    if !constrained.iter().any(|&on| on) {
+        return Err(FitError::Uninformative {
+            alpha_deg: alpha,
+            readings: eqs.len(),
+        });
+    }
     res.sort_by(|a, b| b.relative.abs().total_cmp(&a.relative.abs()));
     res.truncate(10);
     let table = RTable::new(
@@ -557,8 +572,9 @@ fn fit_plane(
     Ok(PlaneFit {
         alpha_deg: alpha,
         readings_used: eqs.len(),
-        constrained: sigma.iter().map(|&v| v <= CONSTRAINED_SIGMA).collect(),
+        constrained,
         sigma,
+        prior_shift,
         data_weight,
         r,
         prior_name,
@@ -567,4 +583,40 @@ fn fit_plane(
         worst: res,
         descriptors: descriptors(&table),
     })
+}
+
+/// Adds the prior and the smoothness on δ = (r − r0)/s (module doc): weights in readings,
+/// converted to r units by 1/s².
+fn regularise(
+    sys: &mut solve::System,
+    r0: &[f64],
+    s: &[f64],
+    prior_weight: f64,
+    smoothness: f64,
+    nt: usize,
+    nb: usize,
+) {
+    for c in 0..nt * nb {
+        sys.add_prior(c, prior_weight / (s[c] * s[c]), r0[c]);
+    }
+    for it in 0..nt {
+        for ib in 0..nb {
+            let c = it * nb + ib;
+            for d in [
+                (ib + 1 < nb).then_some(c + 1),
+                (it + 1 < nt).then_some(c + nb),
+            ]
+            .into_iter()
+            .flatten()
+            {
+                // λ (δ_c − δ_d)² with δ = (r − r0)/s: linear in r
+                sys.add_difference(
+                    (c, 1.0 / s[c]),
+                    (d, 1.0 / s[d]),
+                    r0[c] / s[c] - r0[d] / s[d],
+                    smoothness,
+                );
+            }
+        }
+    }
 }

@@ -15,6 +15,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// Most active-set steps before the last non-negative iterate is returned.
 const MAX_STEPS: usize = 60;
 
+#[derive(Clone)]
 pub(super) struct System {
     n: usize,
     h: Vec<f64>,
@@ -75,10 +76,20 @@ impl System {
     }
 
     /// min ½ rᵀ H r − gᵀ r subject to r ≥ 0 (module doc). `None` when cancelled.
-    #[allow(clippy::needless_range_loop)] // cells indexed in H, z and the free set alike
     pub(super) fn solve_nonnegative(&self, cancel: &AtomicBool) -> Option<Vec<f64>> {
+        self.solve_nonnegative_from(&vec![1.0; self.n], cancel)
+    }
+
+    /// [`Self::solve_nonnegative`] started from the free set of `start` (its cells > 0): a
+    /// nearby problem's solution saves most active-set steps.
+    #[allow(clippy::needless_range_loop)] // cells indexed in H, z and the free set alike
+    pub(super) fn solve_nonnegative_from(
+        &self,
+        start: &[f64],
+        cancel: &AtomicBool,
+    ) -> Option<Vec<f64>> {
         let n = self.n;
-        let mut free = vec![true; n];
+        let mut free: Vec<bool> = start.iter().map(|&v| v > 0.0).collect();
         let mut best = vec![0.0; n];
         for _ in 0..MAX_STEPS {
             if cancel.load(Ordering::Relaxed) {

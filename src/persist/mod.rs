@@ -46,6 +46,8 @@ pub enum JobKind {
     Evaluate,
     Optimise,
     Batch,
+    /// An r-table fit from pictures (POST /v1/surfaces/fit).
+    Fit,
 }
 
 impl JobKind {
@@ -54,6 +56,7 @@ impl JobKind {
             JobKind::Evaluate => "evaluate",
             JobKind::Optimise => "optimise",
             JobKind::Batch => "batch",
+            JobKind::Fit => "fit",
         }
     }
 
@@ -62,6 +65,7 @@ impl JobKind {
             "evaluate" => Some(JobKind::Evaluate),
             "optimise" => Some(JobKind::Optimise),
             "batch" => Some(JobKind::Batch),
+            "fit" => Some(JobKind::Fit),
             _ => None,
         }
     }

@@ -60,6 +60,7 @@ pub enum JobRequest {
     Evaluate(Box<SchemeRequest>),
     Optimise(Box<OptimiseRequest>),
     Batch(Box<BatchRequest>),
+    Fit(Box<crate::api::dto::fit::FitRequestDto>),
 }
 
 /// Parses a stored or submitted request body of `kind`.
@@ -68,6 +69,7 @@ pub fn parse_request(kind: JobKind, body: &[u8]) -> Result<JobRequest, ApiError>
         JobKind::Evaluate => JobRequest::Evaluate(parse_json(body)?),
         JobKind::Optimise => JobRequest::Optimise(parse_json(body)?),
         JobKind::Batch => JobRequest::Batch(parse_json(body)?),
+        JobKind::Fit => JobRequest::Fit(parse_json(body)?),
     })
 }
 
@@ -119,6 +121,11 @@ fn prepare_work(s: &Arc<AppState>, req: JobRequest, rec: &Recording) -> Result<W
         JobRequest::Batch(req) => {
             let batch = prepare_batch(&req, rec, &s.limits)?;
             Box::new(move |ctl: &Ctl| to_json(&run_batch(&batch, ctl)))
+        }
+        JobRequest::Fit(req) => {
+            let plan = super::fit::prepare_fit(&req, rec, &s.limits)?;
+            let st = s.clone();
+            Box::new(move |ctl: &Ctl| super::fit::run_fit(&st, &plan, ctl))
         }
     };
     Ok(work)

@@ -3,6 +3,7 @@
 pub mod classes;
 pub mod evaluate;
 pub mod export;
+pub mod fit;
 pub mod jobs;
 pub mod optimise;
 pub mod photometry;

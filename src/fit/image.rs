@@ -351,16 +351,16 @@ pub fn readings_from_image(
     let Some(strip) = scheme.strips.get(carriageway) else {
         return Err(ImageError::new("carriageway", "no such strip"));
     };
-    if let Some(m) = mask {
-        if (m.width, m.height) != (image.width, image.height) {
-            return Err(ImageError::new(
-                "mask",
-                format!(
-                    "{} × {} pixels, the image is {} × {}",
-                    m.width, m.height, image.width, image.height
-                ),
-            ));
-        }
+    if let Some(m) = mask
+        && (m.width, m.height) != (image.width, image.height)
+    {
+        return Err(ImageError::new(
+            "mask",
+            format!(
+                "{} × {} pixels, the image is {} × {}",
+                m.width, m.height, image.width, image.height
+            ),
+        ));
     }
     if view.vp[2] <= 0.0 {
         return Err(ImageError::new(
@@ -472,9 +472,9 @@ mod tests {
         let a = read_hdr(&data).unwrap();
         let b = read_hdr(&with_exp).unwrap();
         assert_eq!(b.exposure, 4.0);
-        for k in 0..4 {
-            assert!((a.luminance[k] - l[k]).abs() <= l[k] / 100.0);
-            assert!((b.luminance[k] - l[k]).abs() <= l[k] / 100.0);
+        for (k, want) in l.iter().enumerate() {
+            assert!((a.luminance[k] - want).abs() <= want / 100.0);
+            assert!((b.luminance[k] - want).abs() <= want / 100.0);
         }
         assert_eq!(a.view.as_deref(), Some("-vtv -vp 0 0 1.5 -vd 1 0 0"));
         assert_eq!(read_hdr(b"P6\n2 2\n255\n").unwrap_err().part, "header");

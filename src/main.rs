@@ -49,6 +49,23 @@ enum Command {
         #[command(flatten)]
         limits: roadlux::config::Limits,
     },
+    /// Fit a carriageway's r-table to calibrated HDR pictures or spot readings: a request JSON
+    /// file (same shape as POST /v1/surfaces/fit) plus picture files; prints the fit report.
+    FitSurface {
+        /// Fit request JSON file (`-` for standard input).
+        request: String,
+        /// A Radiance picture to add (its view from its VIEW= line); repeatable.
+        #[arg(long = "image")]
+        images: Vec<String>,
+        /// Write the fitted table as our CSV here.
+        #[arg(long)]
+        csv: Option<String>,
+        /// Write the fitted table as a Radiance data file here (3-D with several α planes).
+        #[arg(long)]
+        radiance: Option<String>,
+        #[command(flatten)]
+        limits: roadlux::config::Limits,
+    },
     /// Export a scheme JSON file (same shape as POST /v1/evaluate) as a Radiance scene in DIR;
     /// `sh DIR/run.sh` then computes the engine's grids with rtrace. Prints the file list as JSON.
     ExportRadiance {
@@ -124,6 +141,19 @@ fn main() -> ExitCode {
         Some(Command::Optimise { request, limits }) => {
             print_result(roadlux::api::cli::optimise(&request, &limits))
         }
+        Some(Command::FitSurface {
+            request,
+            images,
+            csv,
+            radiance,
+            limits,
+        }) => print_result(roadlux::api::cli::fit_surface(
+            &request,
+            &images,
+            csv.as_deref(),
+            radiance.as_deref(),
+            &limits,
+        )),
         Some(Command::ExportRadiance {
             scheme,
             dir,

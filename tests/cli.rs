@@ -293,3 +293,75 @@ fn optimise_example_and_bad_request() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `roadlux fit-surface`: the committed rpict picture (tests/fixtures/fit) fitted offline; the
+/// report JSON on stdout, the table as CSV (read back to the report's values) and as a
+/// Radiance data file; a truncated picture is the API's problem naming `images[0].hdr`.
+#[test]
+fn fit_surface_fits_the_fixture_picture_and_names_a_truncated_one() {
+    let dir = std::env::temp_dir().join(format!("roadlux-cli-fit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let ies = std::fs::read_to_string(repo_file(
+        "tests/fixtures/photometry/aec_italo1_5p5_s05_3.140-3m.ies",
+    ))
+    .unwrap();
+    let req = json!({
+        "scheme": {
+            "profile": [
+                {"id": "fw-l", "kind": "footway", "width": 2.0},
+                {"id": "c", "kind": "carriageway", "width": 7.0, "lanes": 2, "surface": "R3"},
+                {"id": "fw-r", "kind": "footway", "width": 2.0}
+            ],
+            "rows": [{"photometry": {"ies": ies}, "y": 2.0, "spacing": 30.0, "height": 10.0,
+                      "maintenance_factor": 0.8}],
+            "rules": {"window_towards": 30.0, "window_beyond": 30.0}
+        },
+        "carriageway": "c"
+    });
+    let req_path = dir.join("fit.json");
+    std::fs::write(&req_path, req.to_string()).unwrap();
+    let pic = repo_file("tests/fixtures/fit/eye2.5-lane1.hdr");
+    let (csv, dat) = (dir.join("fitted.csv"), dir.join("fitted.dat"));
+    let out = run(&[
+        "fit-surface",
+        req_path.to_str().unwrap(),
+        "--image",
+        pic.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--radiance",
+        dat.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(rep["images"][0]["used"].as_u64().unwrap() > 5_000, "{rep}");
+    let plane = &rep["planes"][0];
+    assert!(plane["constrained_cells"].as_u64().unwrap() > 0);
+    let back = roadlux::surface::read_csv(&std::fs::read_to_string(&csv).unwrap()).unwrap();
+    let r00 = plane["r"][0][0].as_f64().unwrap();
+    assert!((back.reference_plane().r[0] - r00).abs() <= 1e-6 * r00 + 1e-10);
+    assert!(
+        std::fs::read_to_string(&dat)
+            .unwrap()
+            .starts_with("2\n0 0 29 ")
+    );
+
+    let mut cut = std::fs::read(&pic).unwrap();
+    cut.truncate(cut.len() / 2);
+    let cut_path = dir.join("cut.hdr");
+    std::fs::write(&cut_path, cut).unwrap();
+    let out = run(&[
+        "fit-surface",
+        req_path.to_str().unwrap(),
+        "--image",
+        cut_path.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    let p: serde_json::Value = serde_json::from_slice(&out.stderr).unwrap();
+    assert_eq!(p["errors"][0]["path"], "images[0].hdr", "{p}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1,5 +1,5 @@
-//! The offline commands `roadlux evaluate`, `roadlux optimise`, `roadlux export-radiance` and
-//! `roadlux photometry`: the same conversions and
+//! The offline commands `roadlux evaluate`, `roadlux optimise`, `roadlux export-radiance`,
+//! `roadlux fit-surface` and `roadlux photometry`: the same conversions and
 //! engine calls as the HTTP routes, without a server. Output is JSON on stdout; bad input gives
 //! the same problem document as the API on stderr and a non-zero exit.
 
@@ -105,6 +105,45 @@ pub fn photometry(path: &str) -> Result<String, String> {
             warnings: f.report.warnings.iter().map(IssueDto::from).collect(),
         })),
     }
+}
+
+/// `roadlux fit-surface FILE [--image PICTURE]… [--csv OUT] [--radiance OUT]`: the fit
+/// report JSON of the request in FILE (the body of POST /v1/surfaces/fit), with each
+/// `--image` file added to its pictures (the view from the picture's VIEW= line); the fitted
+/// table is written as our CSV and/or a Radiance data file when asked. Bad input gives the
+/// same problem document as the API.
+pub fn fit_surface(
+    path: &str,
+    images: &[String],
+    csv: Option<&str>,
+    radiance: Option<&str>,
+    limits: &Limits,
+) -> Result<String, String> {
+    use base64::Engine as _;
+    limits.check()?;
+    let bytes = read_input(path)?;
+    let mut req: crate::api::dto::fit::FitRequestDto = parse_json(&bytes).map_err(problem_text)?;
+    for p in images {
+        let b = std::fs::read(p).map_err(|e| format!("cannot read {p}: {e}"))?;
+        req.images.push(crate::api::dto::fit::FitImageDto {
+            hdr: base64::engine::general_purpose::STANDARD.encode(b),
+            view: None,
+            mask: None,
+        });
+    }
+    let catalog = Catalog::new(limits);
+    let plan =
+        crate::api::routes::fit::prepare_fit(&req, &catalog, limits).map_err(problem_text)?;
+    let (rep, table, blob) = crate::api::routes::fit::fit_plan(&plan, &Ctl::new())
+        .map_err(|p| serde_json::to_string_pretty(&p).unwrap_or_else(|_| p.detail.clone()))?;
+    if let Some(out) = csv {
+        std::fs::write(out, &blob).map_err(|e| format!("cannot write {out}: {e}"))?;
+    }
+    if let Some(out) = radiance {
+        std::fs::write(out, crate::radiance::rtable::rtable_data_file(&table))
+            .map_err(|e| format!("cannot write {out}: {e}"))?;
+    }
+    serde_json::to_string_pretty(&rep).map_err(|e| e.to_string())
 }
 
 fn picture_problem(f: crate::api::pictures::PictureFailure) -> String {

@@ -264,10 +264,14 @@ fn image_readings(
     Ok((rs, px, used))
 }
 
-/// Runs a fit job: the fit, the table stored like an upload, the report.
+/// The fit of a plan: the report (its `surface` the content id of the CSV), the table and
+/// its CSV bytes (what is stored). Progress: 1 of 2 when the fit starts, 2 when it ends.
 // The error is stored as the job's problem document; its size does not matter here.
 #[allow(clippy::result_large_err)]
-pub fn run_fit(st: &AppState, plan: &FitPlan, ctl: &Ctl) -> Result<JobResult, Problem> {
+pub fn fit_plan(
+    plan: &FitPlan,
+    ctl: &Ctl,
+) -> Result<(FitReportDto, Arc<surface::RTable>, Vec<u8>), Problem> {
     ctl.set_total(2);
     ctl.done_counter()
         .store(1, std::sync::atomic::Ordering::Relaxed);
@@ -282,6 +286,17 @@ pub fn run_fit(st: &AppState, plan: &FitPlan, ctl: &Ctl) -> Result<JobResult, Pr
     );
     let blob = surface::write_csv(&table).into_bytes();
     let id = content_id(&blob);
+    ctl.done_counter()
+        .store(2, std::sync::atomic::Ordering::Relaxed);
+    Ok((report(plan, &rep, id), Arc::new(table), blob))
+}
+
+/// Runs a fit job: the fit, the table stored like an upload, the report.
+// The error is stored as the job's problem document; its size does not matter here.
+#[allow(clippy::result_large_err)]
+pub fn run_fit(st: &AppState, plan: &FitPlan, ctl: &Ctl) -> Result<JobResult, Problem> {
+    let (rep, table, blob) = fit_plan(plan, ctl)?;
+    let id = rep.surface.clone();
     st.catalog
         .persist(BlobKind::Surface, &id, &blob)
         .map_err(|e| {
@@ -293,15 +308,10 @@ pub fn run_fit(st: &AppState, plan: &FitPlan, ctl: &Ctl) -> Result<JobResult, Pr
             )
             .problem
         })?;
-    let table = Arc::new(table);
     st.catalog
         .surfaces
-        .insert(id.clone(), blob.len(), || StoredSurface {
-            table: table.clone(),
-        });
-    ctl.done_counter()
-        .store(2, std::sync::atomic::Ordering::Relaxed);
-    to_json(&report(plan, &rep, id))
+        .insert(id, blob.len(), || StoredSurface { table });
+    to_json(&rep)
 }
 
 fn fit_problem(e: &FitError) -> Problem {

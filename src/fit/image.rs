@@ -17,6 +17,8 @@ use crate::scheme::Scheme;
 pub const MAX_IMAGE_PIXELS: usize = 4_194_304;
 /// Fewest road pixels an image must give (the fewest readings a plane is fitted from).
 pub const MIN_ROAD_PIXELS: usize = MIN_READINGS_PER_PLANE;
+/// Pixels at or above this luminance (cd/m²) are not road readings (a lamp's reflection).
+pub const MAX_ROAD_LUMINANCE: f64 = 1.0e6;
 /// Road points farther from the eye than this (m) are not used: the ray is nearly grazing.
 pub const MAX_DISTANCE_M: f64 = 2000.0;
 
@@ -192,10 +194,10 @@ pub fn parse_view(s: &str) -> Result<CameraView, ImageError> {
             .get(k)
             .ok_or_else(|| ImageError::new(format!("view {opt}"), "a number is missing"))?;
         match w.parse::<f64>() {
-            Ok(x) if x.is_finite() && x.abs() <= 1.0e6 => Ok(x),
+            Ok(x) if x.is_finite() && x.abs() <= 1.0e5 => Ok(x),
             _ => Err(ImageError::new(
                 format!("view {opt}"),
-                format!("`{w}` is not a finite number within ±1e6"),
+                format!("`{w}` is not a finite number within ±1e5"),
             )),
         }
     };
@@ -333,7 +335,8 @@ pub struct PixelCounts {
     pub on_road_plane: usize,
     /// … on the chosen carriageway.
     pub on_carriageway: usize,
-    /// … and not masked out, with a positive finite luminance: the readings.
+    /// … and not masked out, with a positive luminance below [`MAX_ROAD_LUMINANCE`]: the
+    /// readings.
     pub used: usize,
 }
 
@@ -392,7 +395,8 @@ pub fn readings_from_image(
                 continue;
             }
             let l = image.luminance[k];
-            if !(l.is_finite() && l > 0.0) {
+            // a lamp seen in a puddle is not road luminance (and beyond what a reading may be)
+            if !(l.is_finite() && l > 0.0 && l < MAX_ROAD_LUMINANCE) {
                 continue;
             }
             counts.used += 1;

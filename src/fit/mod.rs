@@ -256,8 +256,9 @@ pub fn fit(scheme: &Scheme, req: &FitRequest, cancel: &AtomicBool) -> Result<Fit
 }
 
 /// Every reading finite, its point on the carriageway, its eye above the road; the
-/// carriageway exists; counts bounded.
-fn check_inputs(scheme: &Scheme, req: &FitRequest) -> Result<(), FitError> {
+/// carriageway exists; counts bounded. [`fit`] checks this first; callers may check earlier
+/// (before a job is accepted).
+pub fn check_inputs(scheme: &Scheme, req: &FitRequest) -> Result<(), FitError> {
     let input = |path: String, message: String| Err(FitError::Input { path, message });
     let Some(strip) = scheme.strips.get(req.carriageway) else {
         return input("carriageway".into(), "no such strip".into());

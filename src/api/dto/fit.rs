@@ -148,7 +148,8 @@ pub struct FitPlaneDto {
 /// A reading the fit explains worst.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct FitResidualDto {
-    /// Reading index: pictures' pixels first (see `images[].first_reading`), then the spots.
+    /// Reading index: the spot readings first (`readings[i]` of the request), then the
+    /// pictures' pixels (see `images[].first_reading`).
     pub reading: usize,
     /// Picture index and pixel (column, row from the top), for a pixel.
     pub image: Option<usize>,

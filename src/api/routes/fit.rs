@@ -119,7 +119,16 @@ pub fn prepare_fit(
         .map_err(|e| ApiError::invalid("The scheme is not valid", prefixed("scheme", e)))?;
     let scheme = prepared.scheme;
     let cw = carriageway_index(&scheme, req.carriageway.as_deref())?;
-    let mut readings: Vec<Reading> = Vec::new();
+    // spots first: the engine's `readings[i]` is then the request's `readings[i]`
+    let mut readings: Vec<Reading> = req
+        .readings
+        .iter()
+        .map(|r| Reading {
+            eye: r.eye,
+            point: r.point,
+            luminance: r.luminance,
+        })
+        .collect();
     let (mut images, mut pixels) = (Vec::new(), Vec::new());
     for (i, im) in req.images.iter().enumerate() {
         let (rs, px, used) = image_readings(&scheme, cw, im, i)?;
@@ -138,11 +147,6 @@ pub fn prepare_fit(
         readings.extend(rs);
         pixels.push(px);
     }
-    readings.extend(req.readings.iter().map(|r| Reading {
-        eye: r.eye,
-        point: r.point,
-        luminance: r.luminance,
-    }));
     let mut request = FitRequest::new(cw, readings);
     request.alpha_planes_deg = req.alpha_planes.clone();
     if let Some(v) = req.smoothness {
@@ -175,6 +179,10 @@ pub fn prepare_fit(
             }
         };
     }
+    crate::fit::check_inputs(&scheme, &request).map_err(|e| match e {
+        FitError::Input { path, message } => invalid(path, message),
+        other => invalid("readings", other.to_string()),
+    })?;
     let name = req.name.clone().unwrap_or_else(|| "fitted".into());
     if name.len() > 200 || name.contains(['\n', '\r']) {
         return Err(invalid("name", "one line of at most 200 bytes"));

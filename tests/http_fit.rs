@@ -202,10 +202,22 @@ async fn bad_pictures_and_views_are_named() {
     assert_eq!(error_paths(&p), ["images[0].view"], "{p}");
     let p = refused(
         &s,
-        &json!({"scheme": sch, "carriageway": "fw-l", "readings": []}),
+        &json!({"scheme": sch, "carriageway": "fw-l", "images": [{"hdr": b64(&picture())}]}),
     )
     .await;
-    assert!(!error_paths(&p).is_empty(), "{p}");
+    assert_eq!(error_paths(&p), ["carriageway"], "{p}");
+    let spots = json!([
+        {"eye": [-60.0, 4.0, 1.5], "point": [10.0, 5.0], "luminance": 1.0},
+        {"eye": [-60.0, 4.0, 1.5], "point": [11.0, 5.0], "luminance": -1.0}
+    ]);
+    let p = refused(
+        &s,
+        &json!({"scheme": sch, "readings": spots, "images": [{"hdr": b64(&picture())}]}),
+    )
+    .await;
+    assert_eq!(error_paths(&p), ["readings[1].luminance"], "{p}");
+    let p = refused(&s, &json!({"scheme": sch})).await;
+    assert_eq!(error_paths(&p), ["images"], "{p}");
 }
 
 /// Thirty spot readings of one luminance, 3 km down the road: they decide no cell, and the

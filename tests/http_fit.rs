@@ -260,3 +260,44 @@ async fn uninformative_readings_give_no_table() {
         "{m}"
     );
 }
+
+/// An evaluation on the two-plane table reports the informative observers next to the EN
+/// figures (three of them, each at its own α); on a one-plane table there are none.
+#[tokio::test]
+async fn informative_observers_are_reported_for_multi_alpha_tables() {
+    let s = Server::start();
+    let truth = upload_truth(&s).await;
+    let v: Value = s
+        .post_json("/v1/evaluate", &scheme(&truth))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let lum = &v["areas"][1]["luminance"];
+    let inf = lum["informative_observers"].as_array().unwrap();
+    let names: Vec<&str> = inf.iter().map(|o| o["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["truck driver", "cyclist", "survey camera"]);
+    let truck = &inf[0];
+    assert_eq!(truck["eye_height"], 2.5);
+    assert!(truck["alpha_min"].as_f64().unwrap() > 1.0);
+    let (en, tl) = (lum["lav"].as_f64().unwrap(), truck["lav"].as_f64().unwrap());
+    assert!(
+        (tl / en - 1.0).abs() > 1e-4 && (tl / en - 1.0).abs() < 0.1,
+        "{en} vs {tl}"
+    );
+    let one: Value = s
+        .post_json("/v1/evaluate", &scheme("R3"))
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    assert!(
+        one["areas"][1]["luminance"]
+            .get("informative_observers")
+            .is_none()
+    );
+}

@@ -413,3 +413,82 @@ fn broken_pictures_and_blind_views_are_named() {
         "{e}"
     );
 }
+
+// ---------------------------------------------------------------- informative observers
+
+/// Informative observers by eye height and distance on the two-plane brdf1345 surface: each
+/// sees the road at its own α. With both planes equal (an α-independent table) the truck
+/// driver and the survey camera, at the EN distance, see exactly the EN observer's Lav (β and
+/// the luminaires do not depend on eye height); with the real planes they differ (measured:
+/// truck driver +1.1 %, cyclist −5.8 % against the EN Lav at α = 1°).
+#[test]
+fn informative_observers_see_the_road_at_their_own_alpha() {
+    use roadlux::calc::informative::informative_observers;
+    let real = fit_support::brdf1345();
+    let s = fit_support::scheme(real.clone());
+    let ev = evaluate(&s, &Control::none()).unwrap();
+    let en = ev.carriageways[0].worst.lav;
+    let inf = informative_observers(&s, &ev);
+    assert_eq!(inf.len(), 1);
+    let by = |n: &str| {
+        inf[0]
+            .1
+            .iter()
+            .find(|o| o.profile.name == n)
+            .unwrap()
+            .clone()
+    };
+    let (truck, cyclist) = (by("truck driver"), by("cyclist"));
+    println!(
+        "EN Lav {en:.4}; truck {:.4} (α {:.2}–{:.2}°, {:+.2} %); cyclist {:.4} (α {:.2}–{:.2}°, {:+.2} %)",
+        truck.lav,
+        truck.alpha_min_deg,
+        truck.alpha_max_deg,
+        100.0 * (truck.lav / en - 1.0),
+        cyclist.lav,
+        cyclist.alpha_min_deg,
+        cyclist.alpha_max_deg,
+        100.0 * (cyclist.lav / en - 1.0)
+    );
+    assert!(truck.alpha_min_deg > 1.0 && cyclist.alpha_max_deg > 3.0);
+    assert!(
+        (truck.lav / en - 1.0).abs() > 1e-4,
+        "the planes differ: so must Lav"
+    );
+    // the EN figures are untouched: the same as a second evaluation
+    assert_eq!(
+        evaluate(&s, &Control::none()).unwrap().carriageways[0].worst,
+        ev.carriageways[0].worst
+    );
+
+    let p1 = real.planes()[0].clone();
+    let flat = RTable::new(
+        "flat",
+        real.tan_eps().to_vec(),
+        real.beta().to_vec(),
+        vec![
+            p1.clone(),
+            AlphaPlane {
+                alpha_deg: 3.0,
+                r: p1.r.clone(),
+            },
+        ],
+    )
+    .unwrap();
+    let s = fit_support::scheme(flat);
+    let ev = evaluate(&s, &Control::none()).unwrap();
+    let en = ev.carriageways[0].worst;
+    let inf = informative_observers(&s, &ev);
+    for o in &inf[0].1 {
+        if o.profile.distance_m == 60.0 {
+            assert!(
+                (o.lav - en.lav).abs() <= 1e-12 * en.lav,
+                "{}: {} vs {}",
+                o.profile.name,
+                o.lav,
+                en.lav
+            );
+            assert!((o.uo - en.uo).abs() <= 1e-12, "{}", o.profile.name);
+        }
+    }
+}

@@ -6,6 +6,7 @@
 
 pub mod evaluate;
 pub mod frame;
+pub mod informative;
 pub mod isa;
 pub mod metrics;
 pub mod quantities;

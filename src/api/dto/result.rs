@@ -126,6 +126,28 @@ pub struct LuminanceDto {
     /// Surface (r-table) used.
     pub surface: String,
     pub observers: Vec<ObserverResultDto>,
+    /// Informative, not used for compliance: observers EN 13201-3 does not define (truck
+    /// driver, cyclist, survey camera), set by eye height and distance, with r at each
+    /// point's real α; only for tables with several α planes (docs/SURFACE-FIT.md).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub informative_observers: Vec<InformativeObserverDto>,
+}
+
+/// An informative observer's figures (worst over its lane observers, maintained).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct InformativeObserverDto {
+    /// `truck driver`, `cyclist` or `survey camera`.
+    pub name: String,
+    /// Eye height, m, and distance before the field, m.
+    pub eye_height: f64,
+    pub distance: f64,
+    /// Average luminance, cd/m², overall and longitudinal uniformity, at the real α.
+    pub lav: f64,
+    pub uo: f64,
+    pub ul: Option<f64>,
+    /// Range of the observation angle α over the field, degrees.
+    pub alpha_min: f64,
+    pub alpha_max: f64,
 }
 
 /// Illuminance results of a strip.
@@ -336,7 +358,23 @@ pub fn from_evaluation(
             compliance: None,
         })
         .collect();
-    for c in &ev.carriageways {
+    let informative = crate::calc::informative::informative_observers(scheme, ev);
+    for (ci, c) in ev.carriageways.iter().enumerate() {
+        let informative_observers = informative
+            .iter()
+            .filter(|(k, _)| *k == ci)
+            .flat_map(|(_, v)| v)
+            .map(|o| InformativeObserverDto {
+                name: o.profile.name.into(),
+                eye_height: o.profile.eye_height_m,
+                distance: o.profile.distance_m,
+                lav: o.lav,
+                uo: o.uo,
+                ul: o.ul,
+                alpha_min: o.alpha_min_deg,
+                alpha_max: o.alpha_max_deg,
+            })
+            .collect();
         let observers = c
             .observers
             .iter()
@@ -396,6 +434,7 @@ pub fn from_evaluation(
                 eir_edges: vec![edge(&c.eir.low_y), edge(&c.eir.high_y)],
                 surface: c.surface.clone(),
                 observers,
+                informative_observers,
             });
         }
     }

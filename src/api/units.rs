@@ -2,7 +2,8 @@
 //! how a validated job is split, how one unit runs, how the units' results are written to the
 //! store and merged into the job's result — the same bytes as the single-process run.
 //!
-//! - an evaluation is one unit (its result is the job's result);
+//! - an evaluation is one unit (its result is the job's result), and so is a fit (the unit
+//!   also stores the fitted table in the shared store, like an upload);
 //! - a batch is one unit per item (the items' JSON, put together in order);
 //! - an optimisation is one unit per range of geometry groups, about `unit_combinations`
 //!   combinations each ([`crate::optimise::run_groups`]); the merge unit merges the partials
@@ -29,6 +30,7 @@ pub enum JobWork {
     Evaluate(Box<Prepared>),
     Optimise(Box<Plan>),
     Batch(Box<PreparedBatch>),
+    Fit(Box<crate::api::routes::fit::FitPlan>),
 }
 
 /// Validates a job request into its work (blocking: on the pool).
@@ -46,6 +48,9 @@ pub fn prepare(
             JobWork::Optimise(Box::new(prepare_optimise(&r, res, &s.limits)?))
         }
         JobRequest::Batch(r) => JobWork::Batch(Box::new(prepare_batch(&r, res, &s.limits)?)),
+        JobRequest::Fit(r) => JobWork::Fit(Box::new(crate::api::routes::fit::prepare_fit(
+            &r, res, &s.limits,
+        )?)),
     })
 }
 
@@ -57,7 +62,7 @@ pub fn split(work: &JobWork, unit_combinations: u64) -> Vec<UnitRange> {
         hi: hi as i64,
     };
     match work {
-        JobWork::Evaluate(_) => vec![one(0, 1)],
+        JobWork::Evaluate(_) | JobWork::Fit(_) => vec![one(0, 1)],
         JobWork::Batch(b) => (0..b.len() as u64).map(|i| one(i, i + 1)).collect(),
         JobWork::Optimise(p) => {
             let groups = p.groups();
@@ -77,9 +82,20 @@ pub enum UnitError {
     Failed(Box<Problem>),
 }
 
-/// Runs one unit; its result as stored bytes.
-pub fn run_unit(work: &JobWork, r: UnitRange, ctl: &Ctl) -> Result<Vec<u8>, UnitError> {
+/// Runs one unit; its result as stored bytes. `st` is the worker's state (a fit stores its
+/// table through it).
+pub fn run_unit(
+    st: &AppState,
+    work: &JobWork,
+    r: UnitRange,
+    ctl: &Ctl,
+) -> Result<Vec<u8>, UnitError> {
     match work {
+        JobWork::Fit(plan) => match crate::api::routes::fit::run_fit(st, plan, ctl) {
+            _ if ctl.is_cancelled() => Err(UnitError::Cancelled),
+            Ok(v) => Ok(v.as_bytes().to_vec()),
+            Err(p) => Err(UnitError::Failed(Box::new(p))),
+        },
         JobWork::Evaluate(p) => match service::run(p, ctl) {
             Ok(v) => to_json(&v)
                 .map(|s| s.as_bytes().to_vec())
@@ -123,7 +139,7 @@ fn corrupt(what: &str) -> Box<Problem> {
 #[allow(clippy::result_large_err)]
 pub fn merge(work: &JobWork, results: &[Vec<u8>]) -> Result<JobResult, Box<Problem>> {
     match work {
-        JobWork::Evaluate(_) => {
+        JobWork::Evaluate(_) | JobWork::Fit(_) => {
             let r = results.first().ok_or_else(|| corrupt("no result"))?;
             std::str::from_utf8(r)
                 .map(JobResult::from)

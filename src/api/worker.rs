@@ -328,7 +328,9 @@ impl Worker {
 
     fn run_unit(&self, c: &Claim, work: &JobWork) {
         let ctl = Ctl::new();
-        let (out, timed_out) = self.leased(c, &ctl, || units::run_unit(work, c.range, &ctl));
+        let (out, timed_out) = self.leased(c, &ctl, || {
+            units::run_unit(&self.state, work, c.range, &ctl)
+        });
         match out {
             Ok(Ok(bytes)) => {
                 let ok = self.retry("writing a unit's result", || {

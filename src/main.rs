@@ -193,10 +193,7 @@ fn main() -> ExitCode {
         Some(Command::Photometry { file }) => print_result(roadlux::api::cli::photometry(&file)),
         Some(Command::Healthcheck { addr }) => healthcheck(addr),
         Some(Command::Openapi) => match roadlux::api::openapi().to_pretty_json() {
-            Ok(s) => {
-                println!("{s}");
-                ExitCode::SUCCESS
-            }
+            Ok(s) => print_out(&s),
             Err(e) => {
                 eprintln!("roadlux: {e}");
                 ExitCode::FAILURE
@@ -251,13 +248,26 @@ fn worker(cmd: roadlux::api::worker::WorkerCommand) -> ExitCode {
     }
 }
 
+/// Writes `s` and a newline on stdout. A reader that stops early (`roadlux photometry F | head`)
+/// closes the pipe: that ends the output quietly (exit 0, as other Unix tools do), it is not
+/// a panic; any other write error is reported (exit 1).
+fn print_out(s: &str) -> ExitCode {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{s}").and_then(|()| out.flush()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("roadlux: cannot write the output: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 /// Prints `Ok` JSON on stdout (exit 0), or the problem on stderr (exit 1 for bad input).
 fn print_result(r: Result<String, String>) -> ExitCode {
     match r {
-        Ok(s) => {
-            println!("{s}");
-            ExitCode::SUCCESS
-        }
+        Ok(s) => print_out(&s),
         Err(e) => {
             eprintln!("{e}");
             ExitCode::FAILURE

@@ -365,3 +365,22 @@ fn fit_surface_fits_the_fixture_picture_and_names_a_truncated_one() {
     assert_eq!(p["errors"][0]["path"], "images[0].hdr", "{p}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A reader that closes the pipe early (`roadlux openapi | head -c 10`) ends the output
+/// quietly with exit 0, not a panic on the broken pipe.
+#[test]
+fn a_closed_stdout_pipe_is_no_panic() {
+    use std::process::Stdio;
+    let mut child = Command::new(bin())
+        .arg("openapi")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // closed before the first byte is read: the whole document (≈ 200 kB) cannot fit the pipe
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+}

@@ -204,29 +204,20 @@ fn main() -> ExitCode {
 
 fn serve(config: ServeConfig) -> ExitCode {
     let format = config.log_format;
-    roadlux::telemetry::init(format);
-    let rt = match tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .thread_name("roadlux-io")
-        .build()
-    {
-        Ok(rt) => rt,
-        Err(e) => {
-            roadlux::telemetry::fatal(format, &format!("cannot start the runtime: {e}"));
-            return ExitCode::FAILURE;
-        }
-    };
-    match rt.block_on(roadlux::startup::run(config)) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            roadlux::telemetry::fatal(format, &e);
-            ExitCode::FAILURE
-        }
-    }
+    on_runtime(format, roadlux::startup::run(config))
 }
 
 fn worker(cmd: roadlux::api::worker::WorkerCommand) -> ExitCode {
     let format = cmd.log_format;
+    on_runtime(format, roadlux::startup::run_worker(cmd))
+}
+
+/// Logging in `format`, then `task` on a multi-threaded tokio runtime; a failure to start the
+/// runtime or the task's error is logged as fatal (exit 1).
+fn on_runtime(
+    format: roadlux::config::LogFormat,
+    task: impl std::future::Future<Output = Result<(), String>>,
+) -> ExitCode {
     roadlux::telemetry::init(format);
     let rt = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
@@ -239,7 +230,7 @@ fn worker(cmd: roadlux::api::worker::WorkerCommand) -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    match rt.block_on(roadlux::startup::run_worker(cmd)) {
+    match rt.block_on(task) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             roadlux::telemetry::fatal(format, &e);

@@ -108,6 +108,11 @@ async fn another_token_gets_404_on_get_and_delete_and_cannot_cancel() {
     ]);
     let id = submit_as(&s, A, &heavy_scheme(20_000, 40), None).await;
     problem(job_as(&s, B, &id).await, 404).await;
+    only_the_owner_cancels(&s, &id).await;
+}
+
+/// B's DELETE of A's job `id` is 404 and leaves it running; A's cancels it.
+async fn only_the_owner_cancels(s: &Server, id: &str) {
     let del = s
         .delete(&format!("/v1/jobs/{id}"))
         .bearer_auth(B)
@@ -115,7 +120,7 @@ async fn another_token_gets_404_on_get_and_delete_and_cannot_cancel() {
         .await
         .unwrap();
     problem(del, 404).await;
-    let mine: Value = job_as(&s, A, &id).await.json().await.unwrap();
+    let mine: Value = job_as(s, A, id).await.json().await.unwrap();
     assert_ne!(mine["status"], "cancelled", "{mine}");
     let del = s
         .delete(&format!("/v1/jobs/{id}"))
@@ -125,7 +130,7 @@ async fn another_token_gets_404_on_get_and_delete_and_cannot_cancel() {
         .unwrap();
     assert_eq!(del.status(), 200);
     let v: Value = del.json().await.unwrap();
-    assert_eq!(v["status"], "cancelled");
+    assert_eq!(v["status"], "cancelled", "{v}");
 }
 
 #[tokio::test]
@@ -245,23 +250,6 @@ async fn with_the_shared_queue_a_job_is_its_tokens_on_every_replica() {
     // the other token: not found on either replica, and its DELETE cancels nothing
     problem(job_as(&b, B, &id).await, 404).await;
     problem(job_as(&a, B, &id).await, 404).await;
-    let del = b
-        .delete(&format!("/v1/jobs/{id}"))
-        .bearer_auth(B)
-        .send()
-        .await
-        .unwrap();
-    problem(del, 404).await;
-    let mine: Value = job_as(&b, A, &id).await.json().await.unwrap();
-    assert_ne!(mine["status"], "cancelled", "{mine}");
-    // the owner, through the other replica
-    let del = b
-        .delete(&format!("/v1/jobs/{id}"))
-        .bearer_auth(A)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(del.status(), 200);
-    let v: Value = del.json().await.unwrap();
-    assert_eq!(v["status"], "cancelled", "{v}");
+    // cancelled through the other replica, by its owner only
+    only_the_owner_cancels(&b, &id).await;
 }

@@ -54,6 +54,22 @@ async fn upload_truth(s: &Server) -> String {
     v["id"].as_str().unwrap().to_string()
 }
 
+/// A fit job submitted on `on`, polled on `poll` until it ends; it must end `done`.
+async fn fit_job(on: &Server, poll: &Server, body: &Value) -> Value {
+    let res = on.post_json("/v1/surfaces/fit", body).send().await.unwrap();
+    assert_eq!(res.status().as_u16(), 202, "{}", res.text().await.unwrap());
+    let id = res.json::<Value>().await.unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let job = wait_job(poll, &id, Duration::from_secs(300), |st| {
+        st == "done" || st == "failed"
+    })
+    .await;
+    assert_eq!(job["status"], "done", "{job}");
+    job
+}
+
 /// The fixture picture (2.5 m eye, α ≥ 3°) fitted as a job: a report with its pixels and one
 /// plane, a stored table whose id evaluates as a scheme's surface and downloads as CSV and as
 /// a Radiance data file.
@@ -66,17 +82,7 @@ async fn a_picture_fits_to_a_stored_surface_with_its_report() {
         "carriageway": "c",
         "images": [{"hdr": b64(&picture())}]
     });
-    let res = s.post_json("/v1/surfaces/fit", &body).send().await.unwrap();
-    assert_eq!(res.status().as_u16(), 202, "{}", res.text().await.unwrap());
-    let id = res.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
-    let job = wait_job(&s, &id, Duration::from_secs(300), |st| {
-        st == "done" || st == "failed"
-    })
-    .await;
-    assert_eq!(job["status"], "done", "{job}");
+    let job = fit_job(&s, &s, &body).await;
     let rep = &job["result"];
     let im = &rep["images"][0];
     assert_eq!(
@@ -324,17 +330,7 @@ async fn a_fit_through_the_shared_queue_is_seen_by_every_replica() {
         "carriageway": "c",
         "images": [{"hdr": b64(&picture())}]
     });
-    let res = a.post_json("/v1/surfaces/fit", &body).send().await.unwrap();
-    assert_eq!(res.status().as_u16(), 202, "{}", res.text().await.unwrap());
-    let id = res.json::<Value>().await.unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
-    let job = wait_job(&b, &id, Duration::from_secs(300), |st| {
-        st == "done" || st == "failed"
-    })
-    .await;
-    assert_eq!(job["status"], "done", "{job}");
+    let job = fit_job(&a, &b, &body).await;
     let sid = job["result"]["surface"].as_str().unwrap();
     let ev = b
         .post_json("/v1/evaluate", &scheme(sid))

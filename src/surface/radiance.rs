@@ -385,6 +385,22 @@ pub fn write_radiance(t: &RTable, keep_padding_planes: bool) -> String {
 mod tests {
     use super::*;
 
+    /// Under a set cancel flag (crate::cancel) the reader stops with an error saying so;
+    /// the same text reads without it.
+    #[test]
+    fn a_cancelled_read_stops() {
+        use std::sync::Arc;
+        use std::sync::atomic::AtomicBool;
+        let Some(crate::surface::Surface::Table(t)) = crate::surface::Surface::builtin("R3") else {
+            panic!("R3 is built in");
+        };
+        let text = write_radiance(&t, false);
+        assert!(read_radiance(&text).is_ok());
+        let e = crate::cancel::with_flag(Arc::new(AtomicBool::new(true)), || read_radiance(&text))
+            .unwrap_err();
+        assert!(e.to_string().contains("cancelled"), "{e}");
+    }
+
     #[test]
     fn printed_degrees_recover_the_standard_tan_grid() {
         // The RoadRad files print atan(tan ε) with two decimals.

@@ -46,7 +46,11 @@ pub(crate) struct Token<'a> {
 /// Tokens of the given lines; with `comments`, everything from `#` to the end of a line is skipped.
 pub(crate) fn tokens<'a>(lines: &[(usize, &'a str)], comments: bool) -> Vec<Token<'a>> {
     let mut out = Vec::new();
-    for &(line, l) in lines {
+    for (k, &(line, l)) in lines.iter().enumerate() {
+        // a cancelled read stops here (crate::cancel); the cursor then reports it
+        if k.is_multiple_of(crate::cancel::EVERY) && crate::cancel::cancelled() {
+            break;
+        }
         let l = if comments {
             l.split('#').next().unwrap_or("")
         } else {
@@ -95,6 +99,12 @@ impl<'a> Cursor<'a> {
         &mut self,
         what: impl FnOnce() -> String,
     ) -> Result<Token<'a>, SurfaceParseError> {
+        if self.pos.is_multiple_of(crate::cancel::EVERY) && crate::cancel::cancelled() {
+            return Err(SurfaceParseError::new(
+                self.toks.get(self.pos).map_or(self.last_line, |t| t.line),
+                "reading was cancelled (the request's time limit passed or the client left)",
+            ));
+        }
         match self.toks.get(self.pos) {
             Some(t) => {
                 self.pos += 1;

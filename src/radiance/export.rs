@@ -71,8 +71,53 @@ pub fn luminance_run_name(carriageway: &str, observer: usize) -> String {
     format!("L_{}_obs{}", safe_name(carriageway), observer)
 }
 
-/// Build the scene description of `scheme` (no files yet).
+/// Build the scene description of `scheme` (no files yet). Stages: options, strips,
+/// luminaires (every one any window of the engine can include), luminance runs, the moving
+/// TI observer's veiling runs, illuminance runs, notes; the x range covers all of them.
 pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, ExportError> {
+    check_options(opt)?;
+    let field = scheme.field;
+    let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+    let ti = TiPath::of(scheme);
+    let (photometries, luminaires, extra_files) = scene_luminaires(scheme, opt, &ti)?;
+    let luminance = luminance_runs(scheme, opt, &xs);
+    let veiling = if scheme.rules.ti.enabled {
+        veiling_runs(scheme, &ti)
+    } else {
+        Vec::new()
+    };
+    let (xmin, xmax) = x_extent(
+        (field.x0, field.x1()),
+        luminaires
+            .iter()
+            .map(|l| l.placed.position[0])
+            .chain(luminance.iter().map(|r| r.eye[0]))
+            .chain(veiling.iter().flat_map(|v| v.eyes.iter().map(|e| e[0]))),
+    );
+    let kinds: Vec<&str> = scheme
+        .strips
+        .iter()
+        .map(|s| match s.kind {
+            StripKind::Carriageway => "carriageway",
+            k => k.name(),
+        })
+        .collect();
+    Ok(SceneSpec {
+        title: format!("roadlux scheme ({})", kinds.join(", ")),
+        x_range: (xmin - opt.margin_m, xmax + opt.margin_m),
+        strips: scene_strips(scheme, opt),
+        photometries,
+        luminaires,
+        luminance,
+        illuminance: illuminance_runs(scheme, opt, &xs),
+        veiling,
+        source_radius_m: opt.source_radius_m,
+        notes: scene_notes(scheme, opt),
+        extra_files,
+    })
+}
+
+fn check_options(opt: &ExportOptions) -> Result<(), ExportError> {
     if !(opt.source_radius_m.is_finite() && opt.source_radius_m > 0.0 && opt.source_radius_m < 1.0)
     {
         return Err(ExportError {
@@ -86,11 +131,18 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             message: format!("must lie in [0, 1], got {}", opt.default_reflectance),
         });
     }
-    let rules = &scheme.rules;
-    let field = scheme.field;
-    let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
+    Ok(())
+}
 
-    // ---- strips
+/// The smallest and largest of `start` and every x of `xs`.
+fn x_extent(start: (f64, f64), xs: impl Iterator<Item = f64>) -> (f64, f64) {
+    xs.fold(start, |(lo, hi), x| (lo.min(x), hi.max(x)))
+}
+
+/// Each strip's material: its r-table, a Lambertian road (q = ρ/π), or the default
+/// reflectance for strips without a surface.
+fn scene_strips(scheme: &Scheme, opt: &ExportOptions) -> Vec<SceneStrip> {
+    let rules = &scheme.rules;
     let mut strips = Vec::new();
     for s in &scheme.strips {
         let material = match &s.surface {
@@ -115,19 +167,57 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         });
     }
 
-    // ---- luminaires: every one that any window of the engine can include
+    strips
+}
+
+/// The moving TI observer's path (STANDARDS.md §4.6): the first eye factor·(H_ref − eye)
+/// before the field start, then `positions` steps of `step` in the viewing direction.
+struct TiPath {
+    h_ref: f64,
+    step: f64,
+    positions: usize,
+    /// How far before the field the path can start (m).
+    back: f64,
+}
+
+impl TiPath {
+    fn of(scheme: &Scheme) -> TiPath {
+        let rules = &scheme.rules;
+        let h_ref = scheme.rows[rules.reference_row].spec.height_m;
+        let step = rules.ti.step_m.unwrap_or(scheme.field.d);
+        let positions = rules.ti.positions.unwrap_or(scheme.field.n);
+        let back = rules.ti.first_position_factor * (h_ref - rules.eye_height_m).max(0.0)
+            + step * positions as f64;
+        TiPath {
+            h_ref,
+            step,
+            positions,
+            back,
+        }
+    }
+}
+
+/// The scene's photometries (one per distinct table, each also written as an IES file for
+/// ies2rad users), its luminaires and those files.
+type SceneLuminaires = (
+    Vec<(String, crate::photometry::IntensityTable)>,
+    Vec<SceneLuminaire>,
+    Vec<(String, Vec<u8>)>,
+);
+
+/// Every luminaire that any window of the engine can include, row by row; bounded by the
+/// luminaire limit per row and in total.
+fn scene_luminaires(
+    scheme: &Scheme,
+    opt: &ExportOptions,
+    ti: &TiPath,
+) -> Result<SceneLuminaires, ExportError> {
+    let rules = &scheme.rules;
+    let field = scheme.field;
     let mut photometries: Vec<(String, crate::photometry::IntensityTable)> = Vec::new();
     let mut extra_files = Vec::new();
     let mut phot_ptrs: Vec<*const Photometry> = Vec::new();
     let mut luminaires = Vec::new();
-    let (mut xmin, mut xmax) = (field.x0, field.x1());
-    // TI path (STANDARDS.md §4.6): first eye factor·(H_ref − eye) before the field start, then
-    // `positions` steps of `step` in the viewing direction
-    let h_ref = scheme.rows[rules.reference_row].spec.height_m;
-    let ti_step = rules.ti.step_m.unwrap_or(field.d);
-    let ti_positions = rules.ti.positions.unwrap_or(field.n);
-    let ti_back = rules.ti.first_position_factor * (h_ref - rules.eye_height_m).max(0.0)
-        + ti_step * ti_positions as f64;
     for (ri, row) in scheme.rows.iter().enumerate() {
         let spec = &row.spec;
         let ptr = Arc::as_ptr(&spec.photometry);
@@ -160,7 +250,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         let (mut lo, mut hi) = (field.x0 - reach, field.x1() + reach);
         if rules.ti.enabled {
             // the moving TI observer counts luminaires up to max_distance ahead of its eye
-            let back = rules.observer_distance_m.max(ti_back);
+            let back = rules.observer_distance_m.max(ti.back);
             lo = lo.min(field.x0 - back - rules.ti.max_distance_m);
             hi = hi.max(field.x1() + back + rules.ti.max_distance_m);
         }
@@ -183,8 +273,6 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         let ti_multiplier = factor(rules.ti.state);
         for k in k0..=k1 {
             let x = spec.x_offset_m + k as f64 * spec.spacing_m;
-            xmin = xmin.min(x);
-            xmax = xmax.max(x);
             luminaires.push(SceneLuminaire {
                 photometry: pi,
                 placed: PlacedLuminaire {
@@ -210,15 +298,20 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             ),
         });
     }
+    Ok((photometries, luminaires, extra_files))
+}
 
-    // ---- luminance runs: per carriageway with a surface, per observer, engine order
+/// Luminance runs: per carriageway with a surface, per observer, in the engine's order (and
+/// a real-α twin of each for tables with several α planes).
+fn luminance_runs(scheme: &Scheme, opt: &ExportOptions, xs: &[f64]) -> Vec<LuminanceRun> {
+    let rules = &scheme.rules;
     let window = opt.engine_windows.then_some(LuminanceWindow {
         towards_h: rules.window_towards_h,
         beyond_h: rules.window_beyond_h,
         lateral_h: rules.window_lateral_h,
     });
     let mut luminance = Vec::new();
-    for (si, strip) in scheme.carriageways() {
+    for (_, strip) in scheme.carriageways() {
         let Some((_, surface)) = &strip.surface else {
             continue;
         };
@@ -229,8 +322,6 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             .collect();
         let multi_alpha = matches!(surface, Surface::Table(t) if t.planes().len() > 1);
         for (o, obs) in observers_of(scheme, strip).iter().enumerate() {
-            xmin = xmin.min(obs.x);
-            xmax = xmax.max(obs.x);
             let base = LuminanceRun {
                 name: luminance_run_name(&strip.id, o),
                 eye: [obs.x, obs.y, obs.z],
@@ -251,50 +342,54 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             }
             luminance.push(base);
         }
-        let _ = si;
     }
 
-    // ---- veiling luminance of the moving TI observer, per luminance observer
+    luminance
+}
+
+/// Veiling luminance of the moving TI observer, per luminance observer (STANDARDS.md §5).
+fn veiling_runs(scheme: &Scheme, ti: &TiPath) -> Vec<VeilingRun> {
+    let rules = &scheme.rules;
+    let field = scheme.field;
     let mut veiling = Vec::new();
-    if rules.ti.enabled {
-        let vr = VeilingRules {
-            k_age: crate::calc::age_factor(rules.ti.age_years),
-            theta_min_deg: rules.ti.theta_min_deg,
-            theta_max_deg: rules.ti.theta_max_deg,
-            screen_angle_deg: rules.ti.screen_angle_deg,
-            true_elevation: rules.ti.screening == Screening::TrueElevation,
-            max_distance_m: rules.ti.max_distance_m,
-            sight_down_deg: rules.ti.sight_down_deg,
-        };
-        for (_, strip) in scheme.carriageways() {
-            if strip.surface.is_none() {
-                continue;
-            }
-            for (o, obs) in observers_of(scheme, strip).iter().enumerate() {
-                let sigma = obs.direction.sign();
-                let start = match obs.direction {
-                    Direction::PosX => field.x0,
-                    Direction::NegX => field.x1(),
-                };
-                let first = start - sigma * rules.ti.first_position_factor * (h_ref - obs.z);
-                let eyes: Vec<[f64; 3]> = (0..ti_positions)
-                    .map(|i| [first + sigma * ti_step * i as f64, obs.y, obs.z])
-                    .collect();
-                for e in &eyes {
-                    xmin = xmin.min(e[0]);
-                    xmax = xmax.max(e[0]);
-                }
-                veiling.push(VeilingRun {
-                    name: format!("TI_{}_obs{o}", safe_name(&strip.id)),
-                    eyes,
-                    direction: sigma,
-                    rules: vr,
-                });
-            }
+    let vr = VeilingRules {
+        k_age: crate::calc::age_factor(rules.ti.age_years),
+        theta_min_deg: rules.ti.theta_min_deg,
+        theta_max_deg: rules.ti.theta_max_deg,
+        screen_angle_deg: rules.ti.screen_angle_deg,
+        true_elevation: rules.ti.screening == Screening::TrueElevation,
+        max_distance_m: rules.ti.max_distance_m,
+        sight_down_deg: rules.ti.sight_down_deg,
+    };
+    for (_, strip) in scheme.carriageways() {
+        if strip.surface.is_none() {
+            continue;
+        }
+        for (o, obs) in observers_of(scheme, strip).iter().enumerate() {
+            let sigma = obs.direction.sign();
+            let start = match obs.direction {
+                Direction::PosX => field.x0,
+                Direction::NegX => field.x1(),
+            };
+            let first = start - sigma * rules.ti.first_position_factor * (ti.h_ref - obs.z);
+            let eyes: Vec<[f64; 3]> = (0..ti.positions)
+                .map(|i| [first + sigma * ti.step * i as f64, obs.y, obs.z])
+                .collect();
+            veiling.push(VeilingRun {
+                name: format!("TI_{}_obs{o}", safe_name(&strip.id)),
+                eyes,
+                direction: sigma,
+                rules: vr,
+            });
         }
     }
+    veiling
+}
 
-    // ---- illuminance runs: E_h per strip (and E_v at the vertical-plane height), EIR strips
+/// Illuminance runs: E_h per strip (and E_v at the vertical-plane height), and the EIR strips
+/// of every carriageway (STANDARDS.md §6).
+fn illuminance_runs(scheme: &Scheme, opt: &ExportOptions, xs: &[f64]) -> Vec<IlluminanceRun> {
+    let rules = &scheme.rules;
     let reach_h = opt.engine_windows.then_some(rules.illum_window_h);
     let mut illuminance = Vec::new();
     let grid = |y0: f64, w: f64, n: usize| -> Vec<[f64; 2]> {
@@ -343,7 +438,14 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
         }
     }
 
-    let notes = vec![
+    illuminance
+}
+
+/// What the scene assumes: state, windows, interpolation, undefined cells, the field.
+fn scene_notes(scheme: &Scheme, opt: &ExportOptions) -> Vec<String> {
+    let rules = &scheme.rules;
+    let field = scheme.field;
+    let mut notes = vec![
         format!(
             "State: {}. Windows: {}. r-table interpolation: bilinear in (tan eps, beta) \
              (engine rule {:?}); undefined cells: {:?}.",
@@ -376,7 +478,6 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
             field.d
         ),
     ];
-    let mut notes = notes;
     if rules.interpolation != crate::surface::RInterpolation::Bilinear {
         // Radiance's data files interpolate linearly; the scene stays valid but run.sh then
         // gives the bilinear values, not the engine's quadratic ones.
@@ -387,27 +488,7 @@ pub fn scene_of(scheme: &Scheme, opt: &ExportOptions) -> Result<SceneSpec, Expor
                 .into(),
         );
     }
-    let kinds: Vec<&str> = scheme
-        .strips
-        .iter()
-        .map(|s| match s.kind {
-            StripKind::Carriageway => "carriageway",
-            k => k.name(),
-        })
-        .collect();
-    Ok(SceneSpec {
-        title: format!("roadlux scheme ({})", kinds.join(", ")),
-        x_range: (xmin - opt.margin_m, xmax + opt.margin_m),
-        strips,
-        photometries,
-        luminaires,
-        luminance,
-        illuminance,
-        veiling,
-        source_radius_m: opt.source_radius_m,
-        notes,
-        extra_files,
-    })
+    notes
 }
 
 /// Export `scheme` as a Radiance scene: (relative path, contents) for every file, to be written

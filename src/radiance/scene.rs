@@ -171,23 +171,46 @@ fn reach_tag(r: Option<f64>) -> String {
     }
 }
 
-/// Write every file of the scene: (relative path, contents).
+/// Write every file of the scene: (relative path, contents). Stages, in file order: the .cal
+/// files, road geometry and surfaces, photometry data, one luminaire file per window variant,
+/// then the points and views of every run with run.sh and the manifest, the README.
 pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     files.push((RTABLE_CAL.into(), rtable_cal().into_bytes()));
     files.push((LUMINAIRE_CAL.into(), luminaire_cal().into_bytes()));
+    write_road_files(s, &mut files);
+    let phot_files = write_photometry_files(s, &mut files);
+    write_luminaire_variants(s, &phot_files, &mut files);
 
-    // ---- surfaces and road geometry
+    let mut script = RunScript::new();
+    script.octree("road", "all");
+    write_luminance_runs(s, &mut script, &mut files);
+    write_illuminance_runs(s, &mut script, &mut files);
+    write_veiling_runs(s, &mut script, &mut files);
+    files.push(("run.sh".into(), script.run.into_bytes()));
+    files.push(("manifest.txt".into(), script.manifest.into_bytes()));
+    files.push(("README.txt".into(), readme(s).into_bytes()));
+    files.extend(s.extra_files.iter().cloned());
+    files
+}
+
+/// road.rad (and road_alpha.rad when a run uses r at the real α), with the surfaces' data
+/// files.
+fn write_road_files(s: &SceneSpec, files: &mut Vec<(String, Vec<u8>)>) {
     let mut tables: Vec<(Arc<RTable>, UndefinedCells, String)> = Vec::new();
-    let road = road_file(s, None, &mut tables, &mut files);
+    let road = road_file(s, None, &mut tables, files);
     files.push(("road.rad".into(), road.into_bytes()));
-    let needs_alpha = s.luminance.iter().any(|l| l.real_alpha);
-    if needs_alpha {
-        let road = road_file(s, Some(AlphaMode::Real), &mut tables, &mut files);
+    if s.luminance.iter().any(|l| l.real_alpha) {
+        let road = road_file(s, Some(AlphaMode::Real), &mut tables, files);
         files.push(("road_alpha.rad".into(), road.into_bytes()));
     }
+}
 
-    // ---- photometry data files
+/// A photometry data file: its path, its γ range (degrees) and whether it is 1-D (one γ).
+type PhotFile = (String, (f64, f64), bool);
+
+/// One intensity data file per photometry.
+fn write_photometry_files(s: &SceneSpec, files: &mut Vec<(String, Vec<u8>)>) -> Vec<PhotFile> {
     let mut phot_files = Vec::new();
     for (name, t) in &s.photometries {
         let f = format!("photometry/{}.dat", safe_name(name));
@@ -195,29 +218,42 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
         let g = t.gamma_angles();
         phot_files.push((f, (g[0], g[g.len() - 1]), g.len() == 1));
     }
+    phot_files
+}
 
-    // ---- luminaire files, one per window variant
-    let luminaire_file = |w: &dyn Fn(&SceneLuminaire) -> Window| -> String {
-        let mut out =
-            String::from("# luminaires (brightdata over the engine's intensity tables)\n");
-        for (k, l) in s.luminaires.iter().enumerate() {
-            let (file, gr, one_d) = &phot_files[l.photometry];
-            out.push_str(&luminaire_primitives(
-                &format!("lum{k}"),
-                &l.placed,
-                file,
-                *gr,
-                *one_d,
-                s.source_radius_m,
-                w(l),
-            ));
-        }
-        out
-    };
+/// Every luminaire of the scene under the window `w` gives it.
+fn luminaire_file(
+    s: &SceneSpec,
+    phot_files: &[PhotFile],
+    w: &dyn Fn(&SceneLuminaire) -> Window,
+) -> String {
+    let mut out = String::from("# luminaires (brightdata over the engine's intensity tables)\n");
+    for (k, l) in s.luminaires.iter().enumerate() {
+        let (file, gr, one_d) = &phot_files[l.photometry];
+        out.push_str(&luminaire_primitives(
+            &format!("lum{k}"),
+            &l.placed,
+            file,
+            *gr,
+            *one_d,
+            s.source_radius_m,
+            w(l),
+        ));
+    }
+    out
+}
+
+/// luminaires/<variant>.rad, one per window the runs use: all, each luminance window and
+/// direction, each illuminance reach, each set of veiling rules.
+fn write_luminaire_variants(
+    s: &SceneSpec,
+    phot_files: &[PhotFile],
+    files: &mut Vec<(String, Vec<u8>)>,
+) {
     let mut variants: Vec<String> = Vec::new();
     files.push((
         "luminaires/all.rad".into(),
-        luminaire_file(&|_| Window::All).into_bytes(),
+        luminaire_file(s, phot_files, &|_| Window::All).into_bytes(),
     ));
     variants.push("all".into());
     for run in &s.luminance {
@@ -229,7 +265,7 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
         let dir = run.direction;
         files.push((
             format!("luminaires/{tag}.rad"),
-            luminaire_file(&|l: &SceneLuminaire| {
+            luminaire_file(s, phot_files, &|l: &SceneLuminaire| {
                 let (lo, hi) = if dir > 0.0 {
                     (-w.towards_h * l.height_m, w.beyond_h * l.height_m)
                 } else {
@@ -253,67 +289,110 @@ pub fn write_scene(s: &SceneSpec) -> Vec<(String, Vec<u8>)> {
         let k = run.reach_h.unwrap();
         files.push((
             format!("luminaires/{tag}.rad"),
-            luminaire_file(&|l: &SceneLuminaire| Window::Radial {
+            luminaire_file(s, phot_files, &|l: &SceneLuminaire| Window::Radial {
                 reach: k * l.height_m,
             })
             .into_bytes(),
         ));
         variants.push(tag);
     }
-    let veil_tag = |v: &VeilingRun| {
-        format!(
-            "TI_{}_{}_{}_{}_{}_{}_{}_{}",
-            if v.direction > 0.0 { "pos" } else { "neg" },
-            num(v.rules.k_age),
-            num(v.rules.theta_min_deg),
-            num(v.rules.theta_max_deg),
-            num(v.rules.screen_angle_deg),
-            v.rules.true_elevation as u8,
-            num(v.rules.max_distance_m),
-            num(v.rules.sight_down_deg)
-        )
-        .replace('.', "p")
-        .replace('-', "m")
-    };
     for v in &s.veiling {
         let tag = veil_tag(v);
         if variants.contains(&tag) {
             continue;
         }
-        let r = v.rules;
-        let sigma = v.direction;
-        let mut out =
-            String::from("# luminaires weighted for the veiling luminance (STANDARDS.md 4.6, 5)\n");
-        for (k, l) in s.luminaires.iter().enumerate() {
-            let (file, gr, one_d) = &phot_files[l.photometry];
-            let placed = PlacedLuminaire {
-                multiplier: l.ti_multiplier,
-                ..l.placed.clone()
-            };
-            out.push_str(&luminaire_primitives(
-                &format!("lum{k}"),
-                &placed,
-                file,
-                *gr,
-                *one_d,
-                s.source_radius_m,
-                Window::Veiling {
-                    sigma,
-                    k_age: r.k_age,
-                    theta_min_deg: r.theta_min_deg,
-                    theta_max_deg: r.theta_max_deg,
-                    tan_screen: r.screen_angle_deg.to_radians().tan(),
-                    true_elevation: r.true_elevation,
-                    max_distance_m: r.max_distance_m,
-                    sight_down_deg: r.sight_down_deg,
-                },
-            ));
-        }
-        files.push((format!("luminaires/{tag}.rad"), out.into_bytes()));
+        files.push((
+            format!("luminaires/{tag}.rad"),
+            veiling_luminaire_file(s, phot_files, v).into_bytes(),
+        ));
         variants.push(tag);
     }
+}
 
-    // ---- points, views, run.sh
+/// The name of a set of veiling rules (direction and every parameter).
+fn veil_tag(v: &VeilingRun) -> String {
+    format!(
+        "TI_{}_{}_{}_{}_{}_{}_{}_{}",
+        if v.direction > 0.0 { "pos" } else { "neg" },
+        num(v.rules.k_age),
+        num(v.rules.theta_min_deg),
+        num(v.rules.theta_max_deg),
+        num(v.rules.screen_angle_deg),
+        v.rules.true_elevation as u8,
+        num(v.rules.max_distance_m),
+        num(v.rules.sight_down_deg)
+    )
+    .replace('.', "p")
+    .replace('-', "m")
+}
+
+/// Every luminaire weighted for the veiling luminance of the TI observer (STANDARDS.md 4.6,
+/// 5), at the TI state's flux.
+fn veiling_luminaire_file(s: &SceneSpec, phot_files: &[PhotFile], v: &VeilingRun) -> String {
+    let r = v.rules;
+    let sigma = v.direction;
+    let mut out =
+        String::from("# luminaires weighted for the veiling luminance (STANDARDS.md 4.6, 5)\n");
+    for (k, l) in s.luminaires.iter().enumerate() {
+        let (file, gr, one_d) = &phot_files[l.photometry];
+        let placed = PlacedLuminaire {
+            multiplier: l.ti_multiplier,
+            ..l.placed.clone()
+        };
+        out.push_str(&luminaire_primitives(
+            &format!("lum{k}"),
+            &placed,
+            file,
+            *gr,
+            *one_d,
+            s.source_radius_m,
+            Window::Veiling {
+                sigma,
+                k_age: r.k_age,
+                theta_min_deg: r.theta_min_deg,
+                theta_max_deg: r.theta_max_deg,
+                tan_screen: r.screen_angle_deg.to_radians().tan(),
+                true_elevation: r.true_elevation,
+                max_distance_m: r.max_distance_m,
+                sight_down_deg: r.sight_down_deg,
+            },
+        ));
+    }
+    out
+}
+
+/// run.sh as it is written, the manifest, and the octrees already built (road, luminaires).
+struct RunScript {
+    run: String,
+    manifest: String,
+    octrees: Vec<(String, String)>,
+}
+
+impl RunScript {
+    fn new() -> RunScript {
+        RunScript {
+            run: run_script_header(),
+            manifest: String::from("# kind name octree points\n"),
+            octrees: Vec::new(),
+        }
+    }
+
+    /// The octree of `road` with `lum`; its oconv line is written the first time.
+    fn octree(&mut self, road: &str, lum: &str) -> String {
+        let name = format!("{road}_{lum}");
+        if !self.octrees.iter().any(|(r, l)| r == road && l == lum) {
+            let _ = writeln!(
+                self.run,
+                "oconv {road}.rad luminaires/{lum}.rad > octrees/{name}.oct"
+            );
+            self.octrees.push((road.to_string(), lum.to_string()));
+        }
+        name
+    }
+}
+
+/// The start of run.sh: tool checks, RAYPATH, rtrace options, the RGB → luminance formula.
+fn run_script_header() -> String {
     let mut run = String::new();
     let _ = write!(
         run,
@@ -339,20 +418,11 @@ mkdir -p octrees results
 "#,
         opts = RTRACE_OPTIONS,
     );
-    let mut octrees: Vec<(String, String)> = Vec::new();
-    let mut octree = |run: &mut String, road: &str, lum: &str| -> String {
-        let name = format!("{road}_{lum}");
-        if !octrees.iter().any(|(r, l)| r == road && l == lum) {
-            let _ = writeln!(
-                run,
-                "oconv {road}.rad luminaires/{lum}.rad > octrees/{name}.oct"
-            );
-            octrees.push((road.to_string(), lum.to_string()));
-        }
-        name
-    };
-    octree(&mut run, "road", "all");
-    let mut manifest = String::from("# kind name octree points\n");
+    run
+}
+
+/// Points, a view and an rtrace line per luminance run.
+fn write_luminance_runs(s: &SceneSpec, script: &mut RunScript, files: &mut Vec<(String, Vec<u8>)>) {
     for l in &s.luminance {
         let name = safe_name(&l.name);
         let mut pts = String::new();
@@ -370,16 +440,12 @@ mkdir -p octrees results
         }
         files.push((format!("points/{name}.pts"), pts.into_bytes()));
         let tag = window_tag(&l.window, l.direction);
-        let oct = octree(
-            &mut run,
-            if l.real_alpha { "road_alpha" } else { "road" },
-            &tag,
-        );
+        let oct = script.octree(if l.real_alpha { "road_alpha" } else { "road" }, &tag);
         let _ = writeln!(
-            run,
+            script.run,
             "rtrace $RTOPTS -opv octrees/{oct}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
         );
-        let _ = writeln!(manifest, "luminance {name} {tag} {}", l.points.len());
+        let _ = writeln!(script.manifest, "luminance {name} {tag} {}", l.points.len());
         // a view file per observer: towards the middle of its points
         let (mut cx, mut cy) = (0.0, 0.0);
         for p in &l.points {
@@ -402,6 +468,14 @@ mkdir -p octrees results
             .into_bytes(),
         ));
     }
+}
+
+/// Points and an `rtrace -I` line per illuminance run.
+fn write_illuminance_runs(
+    s: &SceneSpec,
+    script: &mut RunScript,
+    files: &mut Vec<(String, Vec<u8>)>,
+) {
     for e in &s.illuminance {
         let name = safe_name(&e.name);
         let mut pts = String::new();
@@ -419,13 +493,21 @@ mkdir -p octrees results
         }
         files.push((format!("points/{name}.pts"), pts.into_bytes()));
         let tag = reach_tag(e.reach_h);
-        let oct = octree(&mut run, "road", &tag);
+        let oct = script.octree("road", &tag);
         let _ = writeln!(
-            run,
+            script.run,
             "rtrace -I $RTOPTS -opv octrees/{oct}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
         );
-        let _ = writeln!(manifest, "illuminance {name} {tag} {}", e.points.len());
+        let _ = writeln!(
+            script.manifest,
+            "illuminance {name} {tag} {}",
+            e.points.len()
+        );
     }
+}
+
+/// The TI observer's eyes and an `rtrace -I` line per veiling run.
+fn write_veiling_runs(s: &SceneSpec, script: &mut RunScript, files: &mut Vec<(String, Vec<u8>)>) {
     for v in &s.veiling {
         let name = safe_name(&v.name);
         let (sd, cd) = v.rules.sight_down_deg.to_radians().sin_cos();
@@ -443,16 +525,17 @@ mkdir -p octrees results
         }
         files.push((format!("points/{name}.pts"), pts.into_bytes()));
         let tag = veil_tag(v);
-        let oct = octree(&mut run, "road", &tag);
+        let oct = script.octree("road", &tag);
         let _ = writeln!(
-            run,
+            script.run,
             "rtrace -I $RTOPTS -opv octrees/{oct}.oct < points/{name}.pts | rcalc -e \"$TO_PHOT\" > results/{name}.txt"
         );
-        let _ = writeln!(manifest, "veiling {name} {tag} {}", v.eyes.len());
+        let _ = writeln!(script.manifest, "veiling {name} {tag} {}", v.eyes.len());
     }
-    files.push(("run.sh".into(), run.into_bytes()));
-    files.push(("manifest.txt".into(), manifest.into_bytes()));
+}
 
+/// README.txt: how to run and render, what each file is, and the scene's notes.
+fn readme(s: &SceneSpec) -> String {
     let mut readme = format!(
         "Radiance model of \"{}\" exported by roadlux.\n\n\
          Run:   sh run.sh  (rtrace, oconv, rcalc on PATH; RAYPATH if rayinit.cal is not found)\n\
@@ -482,9 +565,7 @@ mkdir -p octrees results
         readme.push_str(n);
         readme.push('\n');
     }
-    files.push(("README.txt".into(), readme.into_bytes()));
-    files.extend(s.extra_files.iter().cloned());
-    files
+    readme
 }
 
 /// road.rad: one polygon per strip and its material; r-table data files are added to `files`

@@ -52,4 +52,6 @@ done
 echo "== health (HEALTHCHECK CMD /roadlux healthcheck): $health"
 [ "$health" = healthy ]
 echo "== logs (JSON):"
-docker logs roadlux-demo 2>&1 | head -3
+# sed reads to the end: with `head` and pipefail, docker logs could die of SIGPIPE (exit 141)
+# whenever the container has written more lines than are shown
+docker logs roadlux-demo 2>&1 | sed -n '1,5p'

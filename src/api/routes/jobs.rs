@@ -327,26 +327,8 @@ pub(crate) async fn enqueue(
         }
         Err(Refused::Key(KeyMatch::Same(id))) => Ok(accepted_again(s, id)),
         Err(Refused::Key(_)) => Err(key_conflict()),
-        Err(Refused::Full(full)) if full.active == usize::MAX => Err(ApiError::new(
-            StatusCode::SERVICE_UNAVAILABLE,
-            "shutdown",
-            "The service is shutting down",
-            "no new jobs are accepted while the service shuts down",
-        )
-        .retry_after(5)),
-        Err(Refused::Full(full)) => {
-            s.metrics.record_busy_rejection();
-            Err(ApiError::new(
-                StatusCode::TOO_MANY_REQUESTS,
-                "queue-full",
-                "The job queue is full",
-                format!(
-                    "{} jobs are queued or running, the limit is {}; retry after the Retry-After delay",
-                    full.active, s.limits.job_queue_len
-                ),
-            )
-            .retry_after(2))
-        }
+        Err(Refused::Full(full)) if full.active == usize::MAX => Err(shutting_down()),
+        Err(Refused::Full(full)) => Err(queue_full(s, full.active as u64)),
     }
 }
 
@@ -569,8 +551,18 @@ pub async fn cancel(
     lookup(&id, l, Page::default())
 }
 
-// ---- the shared job queue (PostgreSQL): jobs as work units, their state read from the store
+/// 503 while the service shuts down: no new jobs.
+fn shutting_down() -> ApiError {
+    ApiError::new(
+        StatusCode::SERVICE_UNAVAILABLE,
+        "shutdown",
+        "The service is shutting down",
+        "no new jobs are accepted while the service shuts down",
+    )
+    .retry_after(5)
+}
 
+/// 429 when `active` jobs fill the queue (counted as a busy rejection).
 fn queue_full(s: &AppState, active: u64) -> ApiError {
     s.metrics.record_busy_rejection();
     ApiError::new(
@@ -584,6 +576,8 @@ fn queue_full(s: &AppState, active: u64) -> ApiError {
     )
     .retry_after(2)
 }
+
+// ---- the shared job queue (PostgreSQL): jobs as work units, their state read from the store
 
 /// Runs a store call off the runtime; a store that does not answer is 503.
 async fn blocking<T: Send + 'static>(
@@ -610,13 +604,7 @@ async fn submit_shared(
     key: Option<(String, String)>,
 ) -> Result<Response, ApiError> {
     if !s.ready.load(std::sync::atomic::Ordering::SeqCst) {
-        return Err(ApiError::new(
-            StatusCode::SERVICE_UNAVAILABLE,
-            "shutdown",
-            "The service is shutting down",
-            "no new jobs are accepted while the service shuts down",
-        )
-        .retry_after(5));
+        return Err(shutting_down());
     }
     let (sh1, k1) = (sh.clone(), key.clone());
     let (found, active) = blocking(move || {

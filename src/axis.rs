@@ -4,6 +4,18 @@
 //! optimiser scores thousands of layouts with the same photometry and surface) does not
 //! rebuild them.
 
+/// `(v as usize).min(top)` (NaN → 0, below 0 → 0) by one truncating conversion: Rust's
+/// saturating `f64 as usize` costs a compare-and-fix sequence on x86-64, and it runs several
+/// times per luminaire·point on the hot path (docs/PERFORMANCE.md). Clamping to
+/// [0, top] first (`max` takes the number when v is NaN) leaves a value that truncates the
+/// same way; `top` beyond `i32::MAX` is capped there (no axis is that long).
+#[inline(always)]
+pub(crate) fn floor_index(v: f64, top: usize) -> usize {
+    let v = v.max(0.0).min(top.min(i32::MAX as usize) as f64);
+    // SAFETY: v is in [0, i32::MAX], so the truncation is in range.
+    unsafe { v.to_int_unchecked::<i32>() as usize }
+}
+
 /// Equidistant step of an axis (nodes within 1e-9·step of a0 + i·step), if it is one.
 pub(crate) fn uniform_step(v: &[f64]) -> Option<f64> {
     if v.len() < 2 {
@@ -85,7 +97,7 @@ impl Bucket {
     #[inline(always)]
     pub(crate) fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
         let n = axis.len();
-        let b = (((x - self.first) * self.inv_w) as usize).min(self.start.len() - 1);
+        let b = floor_index((x - self.first) * self.inv_w, self.start.len() - 1);
         let s = self.start[b] as usize;
         let i = s - (s > 0 && axis[s] > x) as usize;
         let i = i + (i + 2 < n && axis[i + 1] <= x) as usize;
@@ -97,6 +109,34 @@ impl Bucket {
 mod tests {
     use super::*;
     use crate::surface::{Surface, builtin_names};
+
+    /// `floor_index` is the saturating cast it replaces, clamped to `top`: NaN, infinities,
+    /// negatives, values just below and above integers and beyond `top`.
+    #[test]
+    fn floor_index_is_the_saturating_cast() {
+        let mut vs = vec![
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            -0.0,
+            0.0,
+            -1e300,
+            1e300,
+        ];
+        for k in -3..=40 {
+            let k = k as f64;
+            vs.extend([k, k.next_up(), k.next_down(), k + 0.5, k - 1e-9]);
+        }
+        for top in [0usize, 1, 7, 8, 35, i32::MAX as usize] {
+            for &v in &vs {
+                assert_eq!(
+                    floor_index(v, top),
+                    (v as usize).min(top),
+                    "v = {v:e}, top = {top}"
+                );
+            }
+        }
+    }
 
     /// The bucket cell is the binary-search cell on every axis of the built-in tables and the
     /// fixture photometry, at nodes, one ulp either side of them, between them and at random.

@@ -116,9 +116,10 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     }
     let (mut c, mut base) = ([0.0; N], [0.0; N]);
     for l in 0..N {
-        let k = (a[l] / b[l] * 8.0 + 0.5) as i32; // 0..=8
-        c[l] = k as f64 * 0.125;
-        base[l] = ATAN_EIGHTHS[k as usize & 15];
+        // a/b in [0, 1] (regular lanes), so k = round(8·a/b) in 0..=8
+        let k = crate::axis::floor_index(a[l] / b[l] * 8.0 + 0.5, 8);
+        c[l] = k as i32 as f64 * 0.125; // via i32: one conversion instruction
+        base[l] = ATAN_EIGHTHS[k & 15];
     }
     let mut r = [0.0; N];
     for l in 0..N {

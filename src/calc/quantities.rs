@@ -1,7 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
-use crate::axis::{Bucket, uniform_step};
+use crate::axis::{Bucket, floor_index, uniform_step};
 use crate::calc::frame::{Aim, Attitude, atan2_deg, atan2_deg_lanes};
 use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
@@ -51,7 +51,7 @@ pub(crate) struct ITable<'a> {
 fn locate_axis(axis: &[f64], inv_gap: &[f64], inv_step: Option<f64>, x: f64) -> (usize, f64) {
     let n = axis.len();
     let i = match inv_step {
-        Some(s) => (((x - axis[0]) * s) as usize).min(n - 2),
+        Some(s) => floor_index((x - axis[0]) * s, n - 2),
         None => axis
             .partition_point(|&a| a <= x)
             .saturating_sub(1)

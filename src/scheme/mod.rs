@@ -300,7 +300,8 @@ fn floor_fast(v: f64) -> f64 {
     if v.is_nan() || v.abs() >= 4.0e15 {
         return v.floor();
     }
-    let t = v as i64 as f64;
+    // SAFETY: |v| < 4e15 and v is not NaN, so the truncation is in range of i64.
+    let t = unsafe { v.to_int_unchecked::<i64>() } as f64;
     if t > v { t - 1.0 } else { t }
 }
 
@@ -310,7 +311,8 @@ fn ceil_fast(v: f64) -> f64 {
     if v.is_nan() || v.abs() >= 4.0e15 {
         return v.ceil();
     }
-    let t = v as i64 as f64;
+    // SAFETY: |v| < 4e15 and v is not NaN, so the truncation is in range of i64.
+    let t = unsafe { v.to_int_unchecked::<i64>() } as f64;
     if t < v { t + 1.0 } else { t }
 }
 

@@ -228,6 +228,14 @@ impl Resolver for Recording<'_> {
         self.note(BlobKind::Surface, name);
         Some(Surface::Table(s.table.clone()))
     }
+
+    fn inline_photometry(
+        &self,
+        text: &str,
+        opts: &ParseOptions,
+    ) -> Result<Arc<crate::api::inline_cache::InlineParse>, photometry::ParseFailure> {
+        self.catalog.inline_photometry(text, opts)
+    }
 }
 
 /// Records an accepted job durably (nothing in memory mode). Blocking.

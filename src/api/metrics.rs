@@ -65,6 +65,8 @@ pub struct JobGauges {
     pub connections_open: u64,
     pub connections_refused: u64,
     pub connections_max: u64,
+    /// The cache of parsed inline photometry texts.
+    pub inline_photometry: crate::api::inline_cache::CacheStats,
 }
 
 impl Metrics {
@@ -236,7 +238,42 @@ impl Metrics {
             jobs.job_result_bytes
         ));
         render_connections(&mut out, jobs);
+        render_inline_cache(&mut out, &jobs.inline_photometry);
         out
+    }
+}
+
+/// The cache of parsed inline photometry (`api::inline_cache`): look-ups by outcome, entries,
+/// held bytes and the byte budget.
+fn render_inline_cache(out: &mut String, c: &crate::api::inline_cache::CacheStats) {
+    out.push_str("# HELP roadlux_inline_photometry_cache_total Inline photometry texts answered from the parse cache (hit) or parsed (miss).\n");
+    out.push_str("# TYPE roadlux_inline_photometry_cache_total counter\n");
+    let _ = writeln!(
+        out,
+        "roadlux_inline_photometry_cache_total{{outcome=\"hit\"}} {}",
+        c.hits
+    );
+    let _ = writeln!(
+        out,
+        "roadlux_inline_photometry_cache_total{{outcome=\"miss\"}} {}",
+        c.misses
+    );
+    for (name, help, v) in [
+        ("entries", "Parsed inline photometry texts held.", c.entries),
+        (
+            "bytes",
+            "Bytes held by the inline photometry cache (texts and parsed tables).",
+            c.bytes,
+        ),
+        (
+            "budget_bytes",
+            "Byte budget of the inline photometry cache (then least recently used entries are evicted).",
+            c.budget_bytes,
+        ),
+    ] {
+        let _ = writeln!(out, "# HELP roadlux_inline_photometry_cache_{name} {help}");
+        let _ = writeln!(out, "# TYPE roadlux_inline_photometry_cache_{name} gauge");
+        let _ = writeln!(out, "roadlux_inline_photometry_cache_{name} {v}");
     }
 }
 
@@ -346,8 +383,19 @@ mod tests {
             connections_open: 0,
             connections_refused: 0,
             connections_max: 0,
+            inline_photometry: crate::api::inline_cache::CacheStats {
+                hits: 7,
+                misses: 2,
+                entries: 1,
+                bytes: 4096,
+                budget_bytes: 8192,
+            },
         };
         let t = m.render(&g);
+        assert!(t.contains("roadlux_inline_photometry_cache_total{outcome=\"hit\"} 7\n"));
+        assert!(t.contains("roadlux_inline_photometry_cache_total{outcome=\"miss\"} 2\n"));
+        assert!(t.contains("roadlux_inline_photometry_cache_bytes 4096\n"));
+        assert!(t.contains("roadlux_inline_photometry_cache_budget_bytes 8192\n"));
         // 3 ms lies above 2.5 ms and below 5 ms.
         assert!(t.contains("route=\"/healthz\",le=\"0.0025\"} 0"));
         assert!(t.contains("route=\"/healthz\",le=\"0.005\"} 1"));

@@ -10,6 +10,7 @@ pub mod error;
 pub mod extract;
 pub mod finite;
 pub mod hygiene;
+pub mod inline_cache;
 pub mod metrics;
 pub mod middleware;
 pub mod openapi;
@@ -134,6 +135,7 @@ impl AppState {
             connections_open: self.connections.open.load(Relaxed),
             connections_refused: self.connections.refused.load(Relaxed),
             connections_max: self.connections.max.load(Relaxed),
+            inline_photometry: self.catalog.inline.stats(),
         }
     }
 }

@@ -10,12 +10,13 @@ use crate::api::dto::photometry::PhotometrySummary;
 use crate::api::dto::result::{self, ComplianceDto, CriterionDto, EvaluationResult};
 use crate::api::dto::scheme::{IncludePart, Resolver, SchemeRequest, json_path_of_engine, to_spec};
 use crate::api::error::FieldError;
+use crate::api::inline_cache::{InlineParse, InlinePhotometryCache};
 use crate::api::store::LruStore;
 use crate::calc::{self, Control};
 use crate::compliance::{self, AssessOptions, CriteriaSet};
 use crate::config::Limits;
 use crate::jobs::Ctl;
-use crate::photometry::Photometry;
+use crate::photometry::{ParseFailure, ParseOptions, Photometry};
 use crate::radiance;
 use crate::scheme::{self, Scheme, StripKind};
 use crate::surface::{self, RTable, Surface};
@@ -54,6 +55,8 @@ pub struct Catalog {
     /// Where uploads are kept beyond this process (None: in memory only); the LRU stores
     /// above are then its cache (see `api::durable`).
     pub durable: Option<Arc<dyn crate::persist::Durable>>,
+    /// Parsed inline photometry texts (bounded, LRU; see `api::inline_cache`).
+    pub inline: InlinePhotometryCache,
 }
 
 impl Catalog {
@@ -62,6 +65,7 @@ impl Catalog {
             photometry: LruStore::new(limits.photometry_store_max, limits.photometry_store_bytes),
             surfaces: LruStore::new(limits.surface_store_max, limits.surface_store_bytes),
             durable: None,
+            inline: InlinePhotometryCache::default(),
         }
     }
 
@@ -78,6 +82,14 @@ impl Resolver for Catalog {
 
     fn surface(&self, name: &str) -> Option<Surface> {
         self.table(name).map(Surface::Table)
+    }
+
+    fn inline_photometry(
+        &self,
+        text: &str,
+        opts: &ParseOptions,
+    ) -> Result<Arc<InlineParse>, ParseFailure> {
+        self.inline.parse(text, opts)
     }
 }
 

@@ -9,6 +9,7 @@ use serde::Deserialize;
 use utoipa::ToSchema;
 
 use crate::api::error::FieldError;
+use crate::api::inline_cache::InlineParse;
 use crate::photometry::{self, ParseOptions, Photometry};
 use crate::scheme::{
     self, Arrangement, ArrangementKind, Direction, ObserverSpec, Orientation, RowSpec, Rules,
@@ -541,6 +542,20 @@ pub trait Resolver {
     fn photometry(&self, id: &str) -> Option<Arc<Photometry>>;
     /// A built-in table or an uploaded one, by name or id.
     fn surface(&self, name: &str) -> Option<Surface>;
+    /// Inline photometry text, parsed (the service answers repeated texts from its cache,
+    /// see `api::inline_cache`; by default every call parses).
+    fn inline_photometry(
+        &self,
+        text: &str,
+        opts: &ParseOptions,
+    ) -> Result<Arc<InlineParse>, photometry::ParseFailure> {
+        photometry::parse(text, opts).map(|p| {
+            Arc::new(InlineParse {
+                photometry: Arc::new(p.photometry),
+                report: p.report,
+            })
+        })
+    }
 }
 
 /// Stands in for photometry that could not be resolved, so that the engine can still validate
@@ -791,7 +806,7 @@ pub(crate) fn photometry_of(
         tilt_data: r.tilt_data.clone(),
         tilt_angle_deg: r.lamp_tilt,
     };
-    match photometry::parse(text, &opts) {
+    match res.inline_photometry(text, &opts) {
         Ok(parsed) if parsed.photometry.format != want => {
             errors.push(FieldError::new(
                 format!("{p}.{key}"),
@@ -804,7 +819,7 @@ pub(crate) fn photometry_of(
             ));
             None
         }
-        Ok(parsed) => Some(Arc::new(parsed.photometry)),
+        Ok(parsed) => Some(parsed.photometry.clone()),
         Err(f) => {
             for i in f.report.errors {
                 errors.push(FieldError {

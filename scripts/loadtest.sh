@@ -5,7 +5,9 @@
 #
 # Builds the release binary (or uses $ROADLUX_BIN), starts it on 127.0.0.1 with the default
 # limits, runs `hey` (installed from Debian when missing), prints requests/s, latency
-# percentiles, the status codes and the server's peak RSS, then stops the server it started.
+# percentiles, the status codes, the CPU time per request of the server and of `hey` (user +
+# system, from /proc and time(1): on a shared host they vary less than requests/s), the load
+# average and the server's peak RSS, then stops the server it started.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -41,11 +43,29 @@ code=$(curl -s -o /dev/null -w '%{http_code}' -H 'content-type: application/json
     --data-binary "@$BODY" "http://127.0.0.1:$PORT/v1/evaluate")
 [ "$code" = 200 ] || { echo "loadtest: warm-up request answered $code" >&2; exit 1; }
 
+# CPU seconds (user + system) the server has used so far, from /proc/PID/stat (fields 14, 15).
+server_cpu_s() {
+    awk -v hz="$(getconf CLK_TCK)" '{ printf "%.3f", ($14 + $15) / hz }' "/proc/$SERVER/stat"
+}
+
+OUT="${TMPDIR:-/tmp}/roadlux-loadtest.txt"
+echo "== load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "== hey -z $DURATION -c $CONC POST /v1/evaluate ($BODY)"
-hey -z "$DURATION" -c "$CONC" -m POST -T application/json -D "$BODY" \
-    "http://127.0.0.1:$PORT/v1/evaluate" | tee "${TMPDIR:-/tmp}/roadlux-loadtest.txt" \
-    | sed -n '/Summary/,/Latency distribution/p;/Latency distribution/,/Details/p;/Status code/,$p'
+cpu0=$(server_cpu_s)
+TIMEFORMAT='%U %S'
+{ time hey -z "$DURATION" -c "$CONC" -m POST -T application/json -D "$BODY" \
+    "http://127.0.0.1:$PORT/v1/evaluate" >"$OUT"; } 2>"$OUT.time"
+cpu1=$(server_cpu_s)
+sed -n '/Summary/,/Requests\/sec/p;/Latency distribution/,/99%/p;/Status code/,$p' "$OUT"
+answered=$(awk '/^  \[[0-9]+\]/ { n += $2 } END { print n + 0 }' "$OUT")
+if [ "$answered" -gt 0 ]; then
+    awk -v a="$cpu0" -v b="$cpu1" -v n="$answered" -v t="$(cat "$OUT.time")" 'BEGIN {
+        split(t, h, " ");
+        printf "== CPU per request: server %.0f µs, hey %.0f µs (user + system, %d answers)\n",
+            (b - a) / n * 1e6, (h[1] + h[2]) / n * 1e6, n }'
+fi
+echo "== load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 
 rss_kb=$(awk '/VmHWM/ {print $2}' "/proc/$SERVER/status")
 echo "== server peak RSS: $((rss_kb / 1024)) MiB ($rss_kb kB)"
-curl -s "http://127.0.0.1:$PORT/metrics" | grep -E '^roadlux_(evaluations_total|rejected_busy_total)' || true
+curl -s "http://127.0.0.1:$PORT/metrics" | grep -E '^roadlux_(evaluations_total|rejected_busy_total|inline_photometry_cache_total)' || true

@@ -3,6 +3,7 @@
 //! walks any `Serialize` value with a serializer that writes nothing and stops at the first
 //! NaN or infinity, giving its JSON path; the routes answer 422 instead of the result.
 
+use std::borrow::Cow;
 use std::fmt;
 
 use serde::Serialize;
@@ -55,8 +56,10 @@ pub fn check<T: Serialize + ?Sized>(value: &T) -> Result<(), NonFinite> {
     }
 }
 
+/// A step of the path. Struct fields (all but map keys) are `&'static str`: no allocation
+/// per field walked.
 enum Seg {
-    Key(String),
+    Key(Cow<'static, str>),
     Index(usize),
 }
 
@@ -173,7 +176,7 @@ impl<'a> ser::Serializer for Walker<'a> {
         variant: &'static str,
         v: &T,
     ) -> Result<(), WalkError> {
-        self.path.push(Seg::Key(variant.to_string()));
+        self.path.push(Seg::Key(Cow::Borrowed(variant)));
         let r = v.serialize(Walker { path: self.path });
         self.path.pop();
         r
@@ -275,7 +278,7 @@ impl ser::SerializeMap for Compound<'_> {
     }
     fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), WalkError> {
         let k = self.key.take().unwrap_or_default();
-        self.element(Seg::Key(k), v)
+        self.element(Seg::Key(Cow::Owned(k)), v)
     }
     fn end(self) -> Result<(), WalkError> {
         Ok(())
@@ -290,7 +293,7 @@ impl ser::SerializeStruct for Compound<'_> {
         key: &'static str,
         v: &T,
     ) -> Result<(), WalkError> {
-        self.element(Seg::Key(key.to_string()), v)
+        self.element(Seg::Key(Cow::Borrowed(key)), v)
     }
     fn end(self) -> Result<(), WalkError> {
         Ok(())
@@ -305,7 +308,7 @@ impl ser::SerializeStructVariant for Compound<'_> {
         key: &'static str,
         v: &T,
     ) -> Result<(), WalkError> {
-        self.element(Seg::Key(key.to_string()), v)
+        self.element(Seg::Key(Cow::Borrowed(key)), v)
     }
     fn end(self) -> Result<(), WalkError> {
         Ok(())
@@ -340,6 +343,228 @@ pub fn problem(n: &NonFinite) -> super::error::ApiError {
         )],
     )
     .kind("non-finite-result")
+}
+
+/// Why [`to_json`] gave no JSON.
+#[derive(Debug)]
+pub enum ToJsonError {
+    /// A non-finite number, with its path (from [`check`]).
+    NonFinite(NonFinite),
+    /// serde_json failed (a custom error of a `Serialize` impl).
+    Json(serde_json::Error),
+}
+
+/// The compact JSON of `value`, written into a buffer of `capacity` bytes, or the first
+/// non-finite number in it. One pass: the numbers are checked as they are written (by
+/// [`Guard`]); only when one is not finite is the value walked again by [`check`] for the
+/// path. The same answer as [`check`] followed by `serde_json::to_vec`, at the cost of one
+/// serialisation.
+pub fn to_json<T: Serialize + ?Sized>(value: &T, capacity: usize) -> Result<Vec<u8>, ToJsonError> {
+    let mut out = Vec::with_capacity(capacity);
+    let mut ser = serde_json::Serializer::new(&mut out);
+    match value.serialize(Guard(&mut ser)) {
+        Ok(()) => Ok(out),
+        Err(e) if e.to_string().starts_with(NON_FINITE) => match check(value) {
+            Err(n) => Err(ToJsonError::NonFinite(n)),
+            // Not reached: the guard and the walk see the same numbers.
+            Ok(()) => Err(ToJsonError::Json(e)),
+        },
+        Err(e) => Err(ToJsonError::Json(e)),
+    }
+}
+
+/// The message of the guard's error (never sent: [`to_json`] turns it into the path).
+const NON_FINITE: &str = "roadlux: non-finite number";
+
+/// A serializer that forwards to `S` and fails at the first NaN or infinity, which serde_json
+/// would write as `null`.
+struct Guard<S>(S);
+
+/// A value serialised through [`Guard`].
+struct Guarded<'a, T: ?Sized>(&'a T);
+
+impl<T: Serialize + ?Sized> Serialize for Guarded<'_, T> {
+    fn serialize<S: ser::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(Guard(s))
+    }
+}
+
+fn finite_or<E: ser::Error>(v: f64) -> Result<(), E> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(E::custom(NON_FINITE))
+    }
+}
+
+macro_rules! forward {
+    ($($name:ident: $t:ty),*) => {
+        $(fn $name(self, v: $t) -> Result<S::Ok, S::Error> { self.0.$name(v) })*
+    };
+}
+
+impl<S: ser::Serializer> ser::Serializer for Guard<S> {
+    type Ok = S::Ok;
+    type Error = S::Error;
+    type SerializeSeq = Guard<S::SerializeSeq>;
+    type SerializeTuple = Guard<S::SerializeTuple>;
+    type SerializeTupleStruct = Guard<S::SerializeTupleStruct>;
+    type SerializeTupleVariant = Guard<S::SerializeTupleVariant>;
+    type SerializeMap = Guard<S::SerializeMap>;
+    type SerializeStruct = Guard<S::SerializeStruct>;
+    type SerializeStructVariant = Guard<S::SerializeStructVariant>;
+
+    forward!(serialize_bool: bool, serialize_i8: i8, serialize_i16: i16, serialize_i32: i32,
+        serialize_i64: i64, serialize_i128: i128, serialize_u8: u8, serialize_u16: u16,
+        serialize_u32: u32, serialize_u64: u64, serialize_u128: u128, serialize_char: char,
+        serialize_str: &str, serialize_bytes: &[u8], serialize_unit_struct: &'static str);
+
+    fn serialize_f32(self, v: f32) -> Result<S::Ok, S::Error> {
+        finite_or(f64::from(v))?;
+        self.0.serialize_f32(v)
+    }
+    fn serialize_f64(self, v: f64) -> Result<S::Ok, S::Error> {
+        finite_or(v)?;
+        self.0.serialize_f64(v)
+    }
+    fn serialize_none(self) -> Result<S::Ok, S::Error> {
+        self.0.serialize_none()
+    }
+    fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<S::Ok, S::Error> {
+        self.0.serialize_some(&Guarded(v))
+    }
+    fn serialize_unit(self) -> Result<S::Ok, S::Error> {
+        self.0.serialize_unit()
+    }
+    fn serialize_unit_variant(
+        self,
+        name: &'static str,
+        index: u32,
+        variant: &'static str,
+    ) -> Result<S::Ok, S::Error> {
+        self.0.serialize_unit_variant(name, index, variant)
+    }
+    fn serialize_newtype_struct<T: Serialize + ?Sized>(
+        self,
+        name: &'static str,
+        v: &T,
+    ) -> Result<S::Ok, S::Error> {
+        self.0.serialize_newtype_struct(name, &Guarded(v))
+    }
+    fn serialize_newtype_variant<T: Serialize + ?Sized>(
+        self,
+        name: &'static str,
+        index: u32,
+        variant: &'static str,
+        v: &T,
+    ) -> Result<S::Ok, S::Error> {
+        self.0
+            .serialize_newtype_variant(name, index, variant, &Guarded(v))
+    }
+    fn serialize_seq(self, len: Option<usize>) -> Result<Self::SerializeSeq, S::Error> {
+        self.0.serialize_seq(len).map(Guard)
+    }
+    fn serialize_tuple(self, len: usize) -> Result<Self::SerializeTuple, S::Error> {
+        self.0.serialize_tuple(len).map(Guard)
+    }
+    fn serialize_tuple_struct(
+        self,
+        name: &'static str,
+        len: usize,
+    ) -> Result<Self::SerializeTupleStruct, S::Error> {
+        self.0.serialize_tuple_struct(name, len).map(Guard)
+    }
+    fn serialize_tuple_variant(
+        self,
+        name: &'static str,
+        index: u32,
+        variant: &'static str,
+        len: usize,
+    ) -> Result<Self::SerializeTupleVariant, S::Error> {
+        self.0
+            .serialize_tuple_variant(name, index, variant, len)
+            .map(Guard)
+    }
+    fn serialize_map(self, len: Option<usize>) -> Result<Self::SerializeMap, S::Error> {
+        self.0.serialize_map(len).map(Guard)
+    }
+    fn serialize_struct(
+        self,
+        name: &'static str,
+        len: usize,
+    ) -> Result<Self::SerializeStruct, S::Error> {
+        self.0.serialize_struct(name, len).map(Guard)
+    }
+    fn serialize_struct_variant(
+        self,
+        name: &'static str,
+        index: u32,
+        variant: &'static str,
+        len: usize,
+    ) -> Result<Self::SerializeStructVariant, S::Error> {
+        self.0
+            .serialize_struct_variant(name, index, variant, len)
+            .map(Guard)
+    }
+    fn is_human_readable(&self) -> bool {
+        self.0.is_human_readable()
+    }
+}
+
+/// The compound serializers: each element or field goes through the guard; `end` as is.
+macro_rules! guard_compound {
+    ($trait:ident, $method:ident) => {
+        impl<C: ser::$trait> ser::$trait for Guard<C> {
+            type Ok = C::Ok;
+            type Error = C::Error;
+            fn $method<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), C::Error> {
+                self.0.$method(&Guarded(v))
+            }
+            fn end(self) -> Result<C::Ok, C::Error> {
+                self.0.end()
+            }
+        }
+    };
+    ($trait:ident, $method:ident, keyed) => {
+        impl<C: ser::$trait> ser::$trait for Guard<C> {
+            type Ok = C::Ok;
+            type Error = C::Error;
+            fn $method<T: Serialize + ?Sized>(
+                &mut self,
+                key: &'static str,
+                v: &T,
+            ) -> Result<(), C::Error> {
+                self.0.$method(key, &Guarded(v))
+            }
+            fn skip_field(&mut self, key: &'static str) -> Result<(), C::Error> {
+                self.0.skip_field(key)
+            }
+            fn end(self) -> Result<C::Ok, C::Error> {
+                self.0.end()
+            }
+        }
+    };
+}
+
+guard_compound!(SerializeSeq, serialize_element);
+guard_compound!(SerializeTuple, serialize_element);
+guard_compound!(SerializeTupleStruct, serialize_field);
+guard_compound!(SerializeTupleVariant, serialize_field);
+guard_compound!(SerializeStruct, serialize_field, keyed);
+guard_compound!(SerializeStructVariant, serialize_field, keyed);
+
+impl<C: ser::SerializeMap> ser::SerializeMap for Guard<C> {
+    type Ok = C::Ok;
+    type Error = C::Error;
+    fn serialize_key<T: Serialize + ?Sized>(&mut self, k: &T) -> Result<(), C::Error> {
+        self.0.serialize_key(&Guarded(k))
+    }
+    fn serialize_value<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), C::Error> {
+        self.0.serialize_value(&Guarded(v))
+    }
+    fn end(self) -> Result<C::Ok, C::Error> {
+        self.0.end()
+    }
 }
 
 #[cfg(test)]
@@ -405,6 +630,48 @@ mod tests {
             by_name: BTreeMap::from([("lav".into(), f32::NEG_INFINITY)]),
         };
         assert_eq!(check(&r).unwrap_err().path, "by_name.lav");
+    }
+
+    #[test]
+    fn to_json_writes_what_serde_json_writes() {
+        let r = Result_ {
+            areas: vec![ok_area(), ok_area()],
+            by_name: BTreeMap::from([("a".into(), 1.5), ("b".into(), -0.25)]),
+        };
+        let want = serde_json::to_vec(&r).unwrap();
+        assert_eq!(to_json(&r, 0).unwrap(), want);
+        let v = serde_json::json!({"a": [1.0, 2.5, null, "x"], "b": {"c": true}});
+        assert_eq!(to_json(&v, 16).unwrap(), serde_json::to_vec(&v).unwrap());
+    }
+
+    #[test]
+    fn to_json_refuses_a_non_finite_number_with_its_path() {
+        let mut bad = ok_area();
+        bad.grid = vec![vec![1.0], vec![2.0, f64::NEG_INFINITY]];
+        let r = Result_ {
+            areas: vec![ok_area(), bad],
+            by_name: BTreeMap::new(),
+        };
+        match to_json(&r, 0) {
+            Err(ToJsonError::NonFinite(n)) => {
+                assert_eq!(
+                    (n.path.as_str(), n.value),
+                    ("areas[1].grid[1][1]", f64::NEG_INFINITY)
+                )
+            }
+            other => panic!("{other:?}"),
+        }
+        let r = Result_ {
+            areas: vec![],
+            by_name: BTreeMap::from([("lav".into(), f32::NAN)]),
+        };
+        assert!(
+            matches!(to_json(&r, 0), Err(ToJsonError::NonFinite(n)) if n.path == "by_name.lav")
+        );
+        assert!(matches!(
+            to_json(&Some(f64::NAN), 0),
+            Err(ToJsonError::NonFinite(_))
+        ));
     }
 
     #[test]

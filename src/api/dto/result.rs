@@ -332,7 +332,95 @@ pub struct ConventionsDto {
     pub i_table_beyond: String,
     /// Every rule value used (EN 13201-3 defaults unless overridden).
     #[schema(value_type = Object)]
-    pub rules: serde_json::Value,
+    pub rules: RulesUsedDto,
+}
+
+/// Every rule value used, with the request's field names (`rules` of a scheme), written in
+/// the alphabetical order of its names (the order this object had as a JSON map).
+#[derive(Debug, Clone, Serialize)]
+pub struct RulesUsedDto {
+    d: Option<f64>,
+    d_max: f64,
+    eir_max_width: f64,
+    eye_height: f64,
+    field_length: Option<f64>,
+    illuminance_d_max: f64,
+    illuminance_min_points: usize,
+    illuminance_points_across: Option<usize>,
+    illuminance_window: f64,
+    n: Option<usize>,
+    n_default: usize,
+    n_threshold: f64,
+    observer_distance: f64,
+    points_per_lane: usize,
+    reference_row: usize,
+    ti: TiRulesUsedDto,
+    two_way_observers: String,
+    undefined_cells: String,
+    vertical_plane_height: f64,
+    window_beyond: f64,
+    window_lateral: Option<f64>,
+    window_towards: f64,
+}
+
+/// The TI rules used (`rules.ti`), names in alphabetical order.
+#[derive(Debug, Clone, Serialize)]
+pub struct TiRulesUsedDto {
+    age: f64,
+    enabled: bool,
+    first_position_factor: f64,
+    max_distance: f64,
+    positions: Option<usize>,
+    screen_angle: f64,
+    screening: String,
+    sight_down: f64,
+    state: String,
+    step: Option<f64>,
+    theta_max: f64,
+    theta_min: f64,
+}
+
+impl From<&crate::scheme::Rules> for RulesUsedDto {
+    fn from(r: &crate::scheme::Rules) -> Self {
+        let t = &r.ti;
+        RulesUsedDto {
+            d: r.d_m,
+            d_max: r.d_max_m,
+            eir_max_width: r.eir_max_width_m,
+            eye_height: r.eye_height_m,
+            field_length: r.field_length_m,
+            illuminance_d_max: r.illum_d_max_m,
+            illuminance_min_points: r.illum_n_min,
+            illuminance_points_across: r.illum_points_across,
+            illuminance_window: r.illum_window_h,
+            n: r.n,
+            n_default: r.n_default,
+            n_threshold: r.n_threshold_m,
+            observer_distance: r.observer_distance_m,
+            points_per_lane: r.points_per_lane,
+            reference_row: r.reference_row,
+            ti: TiRulesUsedDto {
+                age: t.age_years,
+                enabled: t.enabled,
+                first_position_factor: t.first_position_factor,
+                max_distance: t.max_distance_m,
+                positions: t.positions,
+                screen_angle: t.screen_angle_deg,
+                screening: format!("{:?}", t.screening),
+                sight_down: t.sight_down_deg,
+                state: format!("{:?}", t.state),
+                step: t.step_m,
+                theta_max: t.theta_max_deg,
+                theta_min: t.theta_min_deg,
+            },
+            two_way_observers: format!("{:?}", r.two_way_observers),
+            undefined_cells: format!("{:?}", r.undefined_cells),
+            vertical_plane_height: r.vertical_plane_height_m,
+            window_beyond: r.window_beyond_h,
+            window_lateral: r.window_lateral_h,
+            window_towards: r.window_towards_h,
+        }
+    }
 }
 
 /// Result of one evaluation.
@@ -350,6 +438,34 @@ pub struct EvaluationResult {
     pub energy: Option<super::compliance::EnergyDto>,
     /// Non-fatal remarks (ambiguous street side …).
     pub warnings: Vec<String>,
+}
+
+impl GridDto {
+    /// Numbers in the grid (coordinates and values).
+    fn numbers(&self) -> usize {
+        self.x.len() + self.y.len() + self.values.flat.len()
+    }
+}
+
+impl EvaluationResult {
+    /// About the length of this result's compact JSON, bytes: the capacity of the buffer it
+    /// is written into, so that the buffer is not grown (and copied) several times. The
+    /// figures and texts take a few kB; a number of a grid at most ~24 bytes, a TI position
+    /// ~200 bytes.
+    pub fn json_size_hint(&self) -> usize {
+        let mut numbers = 0usize;
+        let mut positions = 0usize;
+        for a in &self.areas {
+            if let Some(g) = a.illuminance.as_ref().and_then(|i| i.grid.as_ref()) {
+                numbers += g.numbers();
+            }
+            for o in a.luminance.iter().flat_map(|l| &l.observers) {
+                numbers += o.grid.as_ref().map_or(0, GridDto::numbers);
+                positions += o.ti_positions.as_ref().map_or(0, Vec::len);
+            }
+        }
+        8192 + 2048 * self.areas.len() + 24 * numbers + 200 * positions
+    }
 }
 
 pub fn kind_name(k: StripKind) -> &'static str {
@@ -370,193 +486,258 @@ fn dir_name(d: Direction) -> &'static str {
     }
 }
 
-/// Builds the result (without compliance, which the caller adds).
+/// Builds the result (without compliance, which the caller adds): an area per strip with
+/// the luminance of each carriageway and the illuminance of each strip, the rows used and the
+/// conventions. `include_grids` / `include_ti_positions` leave those arrays out when false.
 pub fn from_evaluation(
     name: Option<String>,
     scheme: &crate::scheme::Scheme,
     ev: &Evaluation,
     (include_grids, include_ti_positions): (bool, bool),
 ) -> EvaluationResult {
-    let mut areas: Vec<AreaDto> = scheme
-        .strips
-        .iter()
-        .map(|s| AreaDto {
-            id: s.id.clone(),
-            kind: kind_name(s.kind).into(),
-            class: s.class.clone(),
-            y0: s.y0,
-            y1: s.y1,
-            luminance: None,
-            illuminance: None,
-            compliance: None,
-        })
-        .collect();
+    let mut areas: Vec<AreaDto> = scheme.strips.iter().map(area_of).collect();
     let informative = crate::calc::informative::informative_observers(scheme, ev);
     for (ci, c) in ev.carriageways.iter().enumerate() {
         let informative_observers = informative
             .iter()
             .filter(|(k, _)| *k == ci)
             .flat_map(|(_, v)| v)
-            .map(|o| InformativeObserverDto {
-                name: o.profile.name.into(),
-                eye_height: o.profile.eye_height_m,
-                distance: o.profile.distance_m,
-                lav: o.lav,
-                uo: o.uo,
-                ul: o.ul,
-                alpha_min: o.alpha_min_deg,
-                alpha_max: o.alpha_max_deg,
-            })
+            .map(informative_observer_of)
             .collect();
         let observers = c
             .observers
             .iter()
-            .map(|o| ObserverResultDto {
-                position: [o.observer.x, o.observer.y, o.observer.z],
-                direction: dir_name(o.observer.direction).into(),
-                lane: o.observer.lane,
-                lav: o.metrics.lav,
-                lmin: o.metrics.lmin,
-                lmax: o.metrics.lmax,
-                uo: o.metrics.uo,
-                ul: o.metrics.ul,
-                ti: o.ti.as_ref().and_then(|t| t.ti),
-                lv: o.ti.as_ref().map(|t| t.lv),
-                lav_initial: o.metrics_initial.lav,
-                ti_positions: o.ti.as_ref().filter(|_| include_ti_positions).map(|t| {
-                    t.positions
-                        .iter()
-                        .map(|p| TiPositionDto {
-                            eye: [p.x, p.y, p.z],
-                            lv: p.lv,
-                            ti: p.ti,
-                            counted: p.counted,
-                            screened: p
-                                .screened
-                                .iter()
-                                .map(|l| ScreenedLuminaireDto {
-                                    row: l.row,
-                                    k: l.k,
-                                    x: l.x,
-                                    y: l.y,
-                                })
-                                .collect(),
-                        })
-                        .collect()
-                }),
-                grid: include_grids.then(|| GridDto::from(&o.grid)),
-            })
+            .map(|o| observer_of(o, include_grids, include_ti_positions))
             .collect();
-        let edge = |e: &calc::EirEdge| EirEdgeDto {
-            edge_y: e.edge_y,
-            width: e.width_m,
-            e_outside: e.e_outside,
-            e_inside: e.e_inside,
-            eir: e.eir,
-            adjacent_strip: e.adjacent_strip.clone(),
-            adjacent_class: e.adjacent_class.clone(),
-        };
         if let Some(a) = areas.get_mut(c.strip) {
-            a.luminance = Some(LuminanceDto {
-                lav: c.worst.lav,
-                uo: c.worst.uo,
-                ul: c.worst.ul,
-                ti: c.worst.ti,
-                eir: c.eir.low_y.eir.min(c.eir.high_y.eir),
-                sr: c.eir.sr,
-                eir_edges: vec![edge(&c.eir.low_y), edge(&c.eir.high_y)],
-                surface: c.surface.clone(),
-                observers,
-                informative_observers,
-            });
+            a.luminance = Some(luminance_of(c, observers, informative_observers));
         }
     }
     for s in &ev.strips {
         if let Some(a) = areas.get_mut(s.strip) {
-            let m = &s.metrics;
-            a.illuminance = Some(IlluminanceDto {
-                eav: m.eav,
-                emin: m.emin,
-                emax: m.emax,
-                uo: m.uo,
-                ehs_av: m.ehs_av,
-                ehs_min: m.ehs_min,
-                esc_min: m.esc_min,
-                ev_min: m.ev_min,
-                eav_initial: s.metrics_initial.eav,
-                grid: include_grids.then(|| GridDto::from(&s.grids.eh)),
-            });
+            a.illuminance = Some(illuminance_of(s, include_grids));
         }
     }
-    let r = &ev.rules;
     EvaluationResult {
         name,
         areas,
-        rows: ev
-            .rows
-            .iter()
-            .map(|r| RowUsedDto {
-                origin: r.origin.clone(),
-                y: r.y_m,
-                x_offset: r.x_offset_m,
-                spacing: r.spacing_m,
-                height: r.height_m,
-                rotation: r.rotation_deg,
-                street_side_c: r.street_side_c_deg,
-                street_side_azimuth: r.street_side_azimuth_deg,
-                tilt_applied: r.tilt_delta_deg,
-                tilt_axis_azimuth: r.tilt_axis_azimuth_deg,
-                roll: r.roll_deg,
-                flux_factor: r.flux_factor,
-                maintenance_factor: r.maintenance_factor,
-                power_w: r.power_w,
-                photometry: r.photometry.clone(),
-            })
-            .collect(),
-        conventions: ConventionsDto {
-            frame: ev.conventions.to_string(),
-            units: "lengths m, angles degrees, intensity cd, illuminance lx, luminance cd/m², TI %, power W".into(),
-            field: FieldDto {
-                x0: r.field_x0,
-                length: r.field_length_m,
-                n: r.n,
-                d: r.d_m,
-                ti_step: r.ti_step_m,
-                ti_positions: r.ti_positions,
-            },
-            r_table_interpolation: format!("{:?}", r.rules.interpolation).to_lowercase(),
-            r_table_beyond: r.r_table_beyond.to_string(),
-            i_table_interpolation: r.i_table_interpolation.to_string(),
-            i_table_beyond: r.i_table_beyond.to_string(),
-            rules: rules_json(&r.rules),
-        },
+        rows: ev.rows.iter().map(row_of).collect(),
+        conventions: conventions_of(ev),
         energy: None,
         warnings: ev.warnings.clone(),
     }
 }
 
-/// Every rule value, with the request's field names.
-fn rules_json(r: &crate::scheme::Rules) -> serde_json::Value {
-    let t = &r.ti;
-    serde_json::json!({
-        "n": r.n, "d": r.d_m, "n_default": r.n_default, "n_threshold": r.n_threshold_m,
-        "d_max": r.d_max_m, "field_length": r.field_length_m, "reference_row": r.reference_row,
-        "points_per_lane": r.points_per_lane,
-        "illuminance_points_across": r.illum_points_across,
-        "illuminance_min_points": r.illum_n_min, "illuminance_d_max": r.illum_d_max_m,
-        "observer_distance": r.observer_distance_m, "eye_height": r.eye_height_m,
-        "two_way_observers": format!("{:?}", r.two_way_observers),
-        "window_towards": r.window_towards_h, "window_beyond": r.window_beyond_h,
-        "window_lateral": r.window_lateral_h, "illuminance_window": r.illum_window_h,
-        "vertical_plane_height": r.vertical_plane_height_m, "eir_max_width": r.eir_max_width_m,
-        "undefined_cells": format!("{:?}", r.undefined_cells),
-        "ti": {
-            "enabled": t.enabled, "age": t.age_years,
-            "first_position_factor": t.first_position_factor, "step": t.step_m,
-            "positions": t.positions, "screen_angle": t.screen_angle_deg,
-            "screening": format!("{:?}", t.screening), "sight_down": t.sight_down_deg,
-            "theta_min": t.theta_min_deg, "theta_max": t.theta_max_deg,
-            "max_distance": t.max_distance_m, "state": format!("{:?}", t.state),
+/// A strip's area, before its luminance, illuminance and compliance are filled in.
+fn area_of(s: &crate::scheme::Strip) -> AreaDto {
+    AreaDto {
+        id: s.id.clone(),
+        kind: kind_name(s.kind).into(),
+        class: s.class.clone(),
+        y0: s.y0,
+        y1: s.y1,
+        luminance: None,
+        illuminance: None,
+        compliance: None,
+    }
+}
+
+fn informative_observer_of(
+    o: &crate::calc::informative::InformativeObserver,
+) -> InformativeObserverDto {
+    InformativeObserverDto {
+        name: o.profile.name.into(),
+        eye_height: o.profile.eye_height_m,
+        distance: o.profile.distance_m,
+        lav: o.lav,
+        uo: o.uo,
+        ul: o.ul,
+        alpha_min: o.alpha_min_deg,
+        alpha_max: o.alpha_max_deg,
+    }
+}
+
+fn observer_of(
+    o: &calc::ObserverResult,
+    include_grids: bool,
+    include_ti_positions: bool,
+) -> ObserverResultDto {
+    ObserverResultDto {
+        position: [o.observer.x, o.observer.y, o.observer.z],
+        direction: dir_name(o.observer.direction).into(),
+        lane: o.observer.lane,
+        lav: o.metrics.lav,
+        lmin: o.metrics.lmin,
+        lmax: o.metrics.lmax,
+        uo: o.metrics.uo,
+        ul: o.metrics.ul,
+        ti: o.ti.as_ref().and_then(|t| t.ti),
+        lv: o.ti.as_ref().map(|t| t.lv),
+        lav_initial: o.metrics_initial.lav,
+        ti_positions: o
+            .ti
+            .as_ref()
+            .filter(|_| include_ti_positions)
+            .map(|t| t.positions.iter().map(ti_position_of).collect()),
+        grid: include_grids.then(|| GridDto::from(&o.grid)),
+    }
+}
+
+fn ti_position_of(p: &calc::TiPosition) -> TiPositionDto {
+    TiPositionDto {
+        eye: [p.x, p.y, p.z],
+        lv: p.lv,
+        ti: p.ti,
+        counted: p.counted,
+        screened: p
+            .screened
+            .iter()
+            .map(|l| ScreenedLuminaireDto {
+                row: l.row,
+                k: l.k,
+                x: l.x,
+                y: l.y,
+            })
+            .collect(),
+    }
+}
+
+fn eir_edge_of(e: &calc::EirEdge) -> EirEdgeDto {
+    EirEdgeDto {
+        edge_y: e.edge_y,
+        width: e.width_m,
+        e_outside: e.e_outside,
+        e_inside: e.e_inside,
+        eir: e.eir,
+        adjacent_strip: e.adjacent_strip.clone(),
+        adjacent_class: e.adjacent_class.clone(),
+    }
+}
+
+/// A carriageway's luminance figures: the worst over its observers, EIR and SR, and each
+/// observer's own.
+fn luminance_of(
+    c: &calc::CarriagewayResult,
+    observers: Vec<ObserverResultDto>,
+    informative_observers: Vec<InformativeObserverDto>,
+) -> LuminanceDto {
+    LuminanceDto {
+        lav: c.worst.lav,
+        uo: c.worst.uo,
+        ul: c.worst.ul,
+        ti: c.worst.ti,
+        eir: c.eir.low_y.eir.min(c.eir.high_y.eir),
+        sr: c.eir.sr,
+        eir_edges: vec![eir_edge_of(&c.eir.low_y), eir_edge_of(&c.eir.high_y)],
+        surface: c.surface.clone(),
+        observers,
+        informative_observers,
+    }
+}
+
+fn illuminance_of(s: &calc::StripIlluminance, include_grids: bool) -> IlluminanceDto {
+    let m = &s.metrics;
+    IlluminanceDto {
+        eav: m.eav,
+        emin: m.emin,
+        emax: m.emax,
+        uo: m.uo,
+        ehs_av: m.ehs_av,
+        ehs_min: m.ehs_min,
+        esc_min: m.esc_min,
+        ev_min: m.ev_min,
+        eav_initial: s.metrics_initial.eav,
+        grid: include_grids.then(|| GridDto::from(&s.grids.eh)),
+    }
+}
+
+fn row_of(r: &calc::RowUsed) -> RowUsedDto {
+    RowUsedDto {
+        origin: r.origin.clone(),
+        y: r.y_m,
+        x_offset: r.x_offset_m,
+        spacing: r.spacing_m,
+        height: r.height_m,
+        rotation: r.rotation_deg,
+        street_side_c: r.street_side_c_deg,
+        street_side_azimuth: r.street_side_azimuth_deg,
+        tilt_applied: r.tilt_delta_deg,
+        tilt_axis_azimuth: r.tilt_axis_azimuth_deg,
+        roll: r.roll_deg,
+        flux_factor: r.flux_factor,
+        maintenance_factor: r.maintenance_factor,
+        power_w: r.power_w,
+        photometry: r.photometry.clone(),
+    }
+}
+
+/// The conventions and rules the evaluation used.
+fn conventions_of(ev: &Evaluation) -> ConventionsDto {
+    let r = &ev.rules;
+    ConventionsDto {
+        frame: ev.conventions.to_string(),
+        units: "lengths m, angles degrees, intensity cd, illuminance lx, luminance cd/m², TI %, power W".into(),
+        field: FieldDto {
+            x0: r.field_x0,
+            length: r.field_length_m,
+            n: r.n,
+            d: r.d_m,
+            ti_step: r.ti_step_m,
+            ti_positions: r.ti_positions,
+        },
+        r_table_interpolation: format!("{:?}", r.rules.interpolation).to_lowercase(),
+        r_table_beyond: r.r_table_beyond.to_string(),
+        i_table_interpolation: r.i_table_interpolation.to_string(),
+        i_table_beyond: r.i_table_beyond.to_string(),
+        rules: RulesUsedDto::from(&r.rules),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The `rules` object as it was first written: a JSON map (keys in alphabetical order).
+    fn rules_json(r: &crate::scheme::Rules) -> serde_json::Value {
+        let t = &r.ti;
+        serde_json::json!({
+            "n": r.n, "d": r.d_m, "n_default": r.n_default, "n_threshold": r.n_threshold_m,
+            "d_max": r.d_max_m, "field_length": r.field_length_m, "reference_row": r.reference_row,
+            "points_per_lane": r.points_per_lane,
+            "illuminance_points_across": r.illum_points_across,
+            "illuminance_min_points": r.illum_n_min, "illuminance_d_max": r.illum_d_max_m,
+            "observer_distance": r.observer_distance_m, "eye_height": r.eye_height_m,
+            "two_way_observers": format!("{:?}", r.two_way_observers),
+            "window_towards": r.window_towards_h, "window_beyond": r.window_beyond_h,
+            "window_lateral": r.window_lateral_h, "illuminance_window": r.illum_window_h,
+            "vertical_plane_height": r.vertical_plane_height_m, "eir_max_width": r.eir_max_width_m,
+            "undefined_cells": format!("{:?}", r.undefined_cells),
+            "ti": {
+                "enabled": t.enabled, "age": t.age_years,
+                "first_position_factor": t.first_position_factor, "step": t.step_m,
+                "positions": t.positions, "screen_angle": t.screen_angle_deg,
+                "screening": format!("{:?}", t.screening), "sight_down": t.sight_down_deg,
+                "theta_min": t.theta_min_deg, "theta_max": t.theta_max_deg,
+                "max_distance": t.max_distance_m, "state": format!("{:?}", t.state),
+            }
+        })
+    }
+
+    #[test]
+    fn rules_used_write_the_same_json_as_the_map() {
+        let mut set = crate::scheme::Rules {
+            n: Some(12),
+            d_m: Some(2.5),
+            field_length_m: Some(60.0),
+            illum_points_across: Some(4),
+            window_lateral_h: Some(3.0),
+            ..Default::default()
+        };
+        set.ti.step_m = Some(1.25);
+        set.ti.positions = Some(7);
+        for r in [crate::scheme::Rules::default(), set] {
+            let typed = serde_json::to_string(&RulesUsedDto::from(&r)).unwrap();
+            assert_eq!(typed, serde_json::to_string(&rules_json(&r)).unwrap());
         }
-    })
+    }
 }

@@ -88,11 +88,13 @@ pub async fn evaluate(
             };
             st.metrics.record_evaluation(outcome);
             // Check and serialise on the pool too: large grids make this measurable work.
-            r.map(|v| match finite::check(&v) {
-                Ok(()) => serde_json::to_vec(&v).map_err(|e| {
-                    ApiError::internal(format!("could not serialise the result: {e}"))
-                }),
-                Err(n) => Err(finite::problem(&n)),
+            r.map(|v| {
+                finite::to_json(&v, v.json_size_hint()).map_err(|e| match e {
+                    finite::ToJsonError::NonFinite(n) => finite::problem(&n),
+                    finite::ToJsonError::Json(e) => {
+                        ApiError::internal(format!("could not serialise the result: {e}"))
+                    }
+                })
             })
         })
         .await;

@@ -1,13 +1,22 @@
 //! Layouts scored per second for the standard two-lane M-class case (2 × 3.5 m lanes, 2 m
 //! footways, S 30 m, H 10 m, AEC Italo 1 IES, R3, class M4): one layout = build and validate
 //! the scheme, grid-free evaluation, compliance checks with margins, EN 13201-5 energy.
+//!
+//! The plain figures after the criterion runs include an A/B of early rejection
+//! (docs/OPTIMISE.md) on max-spacing searches, on and off interleaved. For callgrind,
+//! `ROADLUX_OPTIMISE_BENCH="sweep|lumen on|off N"` runs one such search over N heights (`lumen`:
+//! × 7 flux factors) and exits
+//! (instructions per layout = the difference of two N over the difference of their layouts,
+//! docs/PERFORMANCE.md).
 
 use std::time::Instant;
 
-use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use criterion::{Criterion, Throughput, criterion_group};
 use roadlux::calc;
 use roadlux::optimise::fast::{Needs, evaluate_metrics};
-use roadlux::optimise::{Control, Request, Spacing, Values, Vary, optimise, plan};
+use roadlux::optimise::{
+    Control, Outcome, Request, Spacing, SpacingSearch, Values, Vary, optimise, plan,
+};
 use roadlux::scheme::Scheme;
 use roadlux::surface::Surface;
 
@@ -28,6 +37,69 @@ fn request(n: usize) -> Request {
         vary: Vary::default(),
         ..Request::default()
     }
+}
+
+/// A designer's search: the largest spacing 20–50 m in 2 m steps, refined to 0.5 m around each
+/// change of verdict, for `heights` mounting heights 8 m + 4 m·i/`heights` × tilts 0, 5, 10
+/// and 15°. Above ≈ 33 m at 10 m (M4) L̄ fails: those layouts are rejected early.
+fn sweep_request(heights: usize) -> Request {
+    Request {
+        base: support::standard("M4"),
+        vary: Vary {
+            height_m: Values::List(
+                (0..heights)
+                    .map(|i| 8.0 + 4.0 * i as f64 / heights as f64)
+                    .collect(),
+            ),
+            tilt_deg: Values::List(vec![0.0, 5.0, 10.0, 15.0]),
+            ..Vary::default()
+        },
+        spacing: Spacing::Max(SpacingSearch {
+            min_m: 20.0,
+            max_m: 50.0,
+            step_m: 2.0,
+            refine_m: Some(0.5),
+        }),
+        ..Request::default()
+    }
+}
+
+/// [`sweep_request`] over lumen packages: flux factors 0.8, 1.0, …, 2.0 per height and tilt
+/// (groups of 7 layouts sharing their geometry). L̄ binds the low factors; for the high ones a
+/// ratio (Uo, Ul) binds, at the same spacing for each, so their refinement values coincide and
+/// are scored once per geometry.
+fn lumen_request(heights: usize) -> Request {
+    let mut req = sweep_request(heights);
+    req.vary.flux_factor = Values::List((4..=10).map(|i| 0.2 * i as f64).collect());
+    req
+}
+
+fn run_sweep(req: &Request, early: bool) -> Outcome {
+    let p = plan(req).unwrap().with_early_rejection(early);
+    roadlux::optimise::run(&p, &Control::none()).unwrap()
+}
+
+/// `ROADLUX_OPTIMISE_BENCH="sweep on|off N"`: one search (for callgrind), then exit.
+fn callgrind_mode() -> bool {
+    let Ok(mode) = std::env::var("ROADLUX_OPTIMISE_BENCH") else {
+        return false;
+    };
+    let w: Vec<&str> = mode.split_whitespace().collect();
+    let [what, on, n] = w[..] else {
+        panic!("ROADLUX_OPTIMISE_BENCH=\"sweep|lumen on|off N\", got {mode:?}");
+    };
+    let n = n.parse().unwrap();
+    let req = match what {
+        "sweep" => sweep_request(n),
+        "lumen" => lumen_request(n),
+        _ => panic!("ROADLUX_OPTIMISE_BENCH: sweep or lumen, got {what:?}"),
+    };
+    let out = run_sweep(&req, on == "on");
+    println!(
+        "{} layouts, {} re-verified",
+        out.layouts_evaluated, out.layouts_verified
+    );
+    true
 }
 
 fn bench(c: &mut Criterion) {
@@ -95,6 +167,30 @@ fn bench(c: &mut Criterion) {
     let mut req = request(4_000);
     req.vary.flux_factor = Values::List(vec![0.6, 0.7, 0.8, 0.9, 1.0]);
     run("4 000 spacings × 5 flux factors", &req);
+
+    // early rejection A/B, interleaved: the same searches with the gate on and off
+    let req = sweep_request(40);
+    for round in 1..=3 {
+        for early in [true, false] {
+            let cpu0 = process_cpu_ns();
+            let t = Instant::now();
+            let out = run_sweep(&req, early);
+            let dt = t.elapsed().as_secs_f64();
+            let cpu = process_cpu_ns()
+                .zip(cpu0)
+                .map(|(b, a)| (b - a) as f64 * 1e-9);
+            let n = out.layouts_evaluated as f64;
+            println!(
+                "max-spacing searches (160 combinations), round {round}, early rejection {}: \
+                 {} layouts in {dt:.3} s = {:.0} layouts/s{}",
+                if early { "on " } else { "off" },
+                out.layouts_evaluated,
+                n / dt,
+                cpu.map(|c| format!(", {:.0} layouts per CPU-second", n / c))
+                    .unwrap_or_default(),
+            );
+        }
+    }
 }
 
 /// On-CPU time of every thread of this process, ns (Linux /proc/self/task/*/schedstat, first
@@ -110,4 +206,11 @@ fn process_cpu_ns() -> Option<u64> {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+fn main() {
+    if callgrind_mode() {
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -4,6 +4,11 @@
 //! `calc`, `compliance`. Shell: `jobs` (rayon pool, job store), `api` (axum, serde, utoipa).
 //! See ARCHITECTURE.md for the code map and invariants.
 
+// The crate's own unit tests may include the integration tests' shared builders, which name
+// the crate `roadlux`.
+#[cfg(test)]
+extern crate self as roadlux;
+
 pub mod api;
 mod axis;
 pub mod calc;

@@ -16,9 +16,10 @@
 //! the rows in scheme order — exactly the evaluator's `sum · (1/H²) · f` accumulation. Layouts
 //! that differ only in flux factors share one [`Raw`] (`search::score_group`). The intensity
 //! towards a luminance point is computed once for all observers. The luminance part can be had
-//! alone ([`Raw::luminance`], [`Raw::luminance_worst`]); the optimiser does not reject layouts
-//! on it early, because a rejection is never re-verified and must be exactly the verdict of
-//! `compliance::assess`.
+//! alone ([`Raw::luminance`], [`Raw::luminance_worst_maintained`]): the optimiser rejects
+//! layouts on it early (`search::LuminanceGate`, docs/OPTIMISE.md), and the gate's verdict
+//! is exactly that of `compliance::assess` on the same figures (a rejection is never
+//! re-verified).
 //!
 //! The kernels run compiled for AVX2 when the CPU has it ([`Isa`]; the same numbers, ≈ 7 %
 //! faster): [`Raw::luminance`] and [`Raw::complete`] dispatch once per layout.
@@ -783,4 +784,43 @@ fn strip_finish(
         }
     };
     (m(&acc[1]), m(&acc[0]))
+}
+
+// ---- Early rejection (the optimiser's search::LuminanceGate, docs/OPTIMISE.md), kept apart
+// from the kernels above.
+
+impl Raw<'_> {
+    /// The maintained worst L̄, Uo and Ul of every carriageway, as [`Raw::luminance_worst`] and
+    /// [`Raw::finish`] give them, without the initial-state figures that compliance does not
+    /// read: each point's Σ_r raw_r·f_Φ·MF in the same order (rows ascending), the same
+    /// `lum_metrics` and `worst_of`. The TI fields are `None`.
+    pub fn luminance_worst_maintained(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
+        let rules = &self.scheme.rules;
+        let nr = self.calc.rows.len();
+        let mut lm = Vec::new();
+        let mut out = Vec::with_capacity(self.cws.len());
+        for cw in &self.cws {
+            let no = cw.observers.len();
+            let (nx, ny) = (self.xs.len(), cw.ny);
+            lm.resize(nx * ny, 0.0);
+            let mut obs = Vec::with_capacity(no);
+            for (o, ob) in cw.observers.iter().enumerate() {
+                for (p, l) in lm.iter_mut().enumerate() {
+                    let base = (p * no + o) * nr;
+                    let mut b = 0.0;
+                    for (r, f) in factors.iter().enumerate() {
+                        b += cw.lum[base + r] * f.1;
+                    }
+                    *l = b;
+                }
+                let ul_col = ob
+                    .lane
+                    .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+                let m = lum_metrics(&lm, nx, ny, ul_col);
+                obs.push(observer_result(*ob, m, m, None));
+            }
+            out.push((cw.si, worst_of(&obs)));
+        }
+        out
+    }
 }

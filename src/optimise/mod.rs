@@ -13,7 +13,9 @@
 //! formulas and summation order, no grids, bit-identical metrics) and the compliance checks of
 //! [`crate::compliance`]; combinations that differ only in the flux factor share one set of
 //! geometry sums ([`fast::Raw`], finished per f_Φ, same numbers); per-photometry work that does not depend on the layout (the street
-//! side detected from the throw direction) is done once per candidate. Combinations run in
+//! side detected from the throw direction) is done once per candidate. A layout that fails a
+//! luminance criterion (L̄, Uo, Ul) after the luminance pass is rejected without its TI, EIR and
+//! illuminance sums ([`search`], "Early rejection"; same outcome, docs/OPTIMISE.md). Combinations run in
 //! parallel on the current rayon pool, merged in combination order, so results are identical
 //! whatever the thread count. Returned options are re-evaluated with [`crate::calc::evaluate`]
 //! and re-assessed; an option that fails its re-verification is dropped and counted.

@@ -3,14 +3,14 @@
 
 use std::collections::HashMap;
 
-use crate::compliance::{self, Metric, Problem, resolve_classes};
+use crate::compliance::{self, Metric, Problem, ResolvedClass, resolve_classes};
 use crate::scheme::{
     self, ArrangementKind, RowSpec, Scheme, SchemeSpec, SurfaceRef, default_street_side_c,
 };
 use crate::surface::Surface;
 
 use super::fast::Needs;
-use super::{Combination, Request, RequestError, Spacing, SpacingSearch, Values};
+use super::{Candidate, Combination, Request, RequestError, Spacing, SpacingSearch, Values};
 
 /// A validated request, ready to [`super::run`].
 #[derive(Debug, Clone)]
@@ -30,6 +30,9 @@ pub struct Plan {
     /// The base spec with every row's street side made explicit.
     pub(crate) base_spec: SchemeSpec,
     pub(crate) needs: Needs,
+    /// Reject layouts after the luminance pass when a luminance criterion fails
+    /// (`search::LuminanceGate`); the answers are the same without it.
+    pub(crate) early_rejection: bool,
     pub(crate) total: u64,
     pub(crate) layouts: u64,
     pub(crate) notes: Vec<String>,
@@ -39,6 +42,12 @@ impl Plan {
     /// Combinations per group sharing one geometry (the flux-factor values).
     pub(crate) fn group_size(&self) -> u64 {
         self.fluxes.len() as u64
+    }
+    /// The same plan with early rejection on or off (on by default). Off scores every layout
+    /// in full; the outcome is the same bit for bit (`tests/optimise_early.rs`), only slower.
+    pub fn with_early_rejection(mut self, on: bool) -> Self {
+        self.early_rejection = on;
+        self
     }
     /// Number of combinations.
     pub fn total(&self) -> u64 {
@@ -272,31 +281,108 @@ fn fix_street_side(row: &mut RowSpec, c: f64) {
 }
 
 /// Validate `request`, expand its variables, count the combinations and check the limits.
+/// Stages: the variables, the spacing, the ranking and limits; then (when those are valid)
+/// the first layout with its classes, which says what the scorer needs, the extremes of
+/// the ranges, and the combination limits.
 pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
-    let mut ps = Vec::new();
     let req = request;
+    let mut ps = Vec::new();
+    let axes = expand_variables(req, &mut ps);
+    let (spacings, samples) = expand_spacing(&req.spacing, &mut ps);
+    check_ranking(req, &mut ps);
+    if !ps.is_empty() {
+        return Err(RequestError::Invalid(ps));
+    }
+    let total = [
+        axes.heights.len(),
+        axes.overhangs.len(),
+        axes.row_ys.len(),
+        axes.tilts.len(),
+        axes.photometry.len(),
+        axes.fluxes.len(),
+        axes.arrangements.len(),
+        spacings.len(),
+    ]
+    .iter()
+    .fold(1u64, |a, &n| a.saturating_mul(n as u64));
+    let layouts = total.saturating_mul(samples as u64);
+    let (street_side, notes) = street_sides(&req.vary.photometry);
+    let mut p = super::Plan {
+        request: req.clone(),
+        heights: axes.heights,
+        overhangs: axes.overhangs,
+        row_ys: axes.row_ys,
+        tilts: axes.tilts,
+        photometry: axes.photometry,
+        fluxes: axes.fluxes,
+        arrangements: axes.arrangements,
+        spacings,
+        street_side,
+        base_spec: prepared_base(req),
+        needs: Needs {
+            vertical: false,
+            ti: false,
+            skip_strips: 0,
+        },
+        early_rejection: true,
+        total,
+        layouts,
+        notes: Vec::new(),
+    };
+    let c = p.combination(0);
+    check_first_layout(&mut p, &c, &mut ps);
+    if ps.is_empty() {
+        check_extremes(&p, &c, &mut ps);
+    }
+    if !ps.is_empty() {
+        return Err(RequestError::Invalid(ps));
+    }
+    if total > req.limits.max_combinations || layouts > req.limits.max_layouts {
+        return Err(RequestError::TooManyCombinations {
+            combinations: total,
+            layouts,
+            max_combinations: req.limits.max_combinations,
+            max_layouts: req.limits.max_layouts,
+        });
+    }
+    p.notes = notes;
+    Ok(p)
+}
+
+/// The values of every varied parameter but the spacing (`None` = the base scheme's).
+struct Axes {
+    heights: Vec<Option<f64>>,
+    overhangs: Vec<Option<f64>>,
+    row_ys: Vec<Option<f64>>,
+    tilts: Vec<Option<f64>>,
+    fluxes: Vec<Option<f64>>,
+    photometry: Vec<Option<usize>>,
+    arrangements: Vec<Option<ArrangementKind>>,
+}
+
+/// Variables stage: `vary.*` expanded and checked, in the order of the request's fields.
+fn expand_variables(req: &Request, ps: &mut Vec<Problem>) -> Axes {
     let v = &req.vary;
     let has_rows = !req.base.rows.is_empty();
     let has_arr = !req.base.arrangements.is_empty();
-
     let heights = expand(
         &v.height_m,
         "vary.height_m",
         &|x| (x <= 1.5).then(|| format!("must be above the 1.5 m eye height, got {x} m")),
-        &mut ps,
+        ps,
     );
-    let overhangs = expand(&v.overhang_m, "vary.overhang_m", &|_| None, &mut ps);
+    let overhangs = expand(&v.overhang_m, "vary.overhang_m", &|_| None, ps);
     if v.overhang_m != Values::Base && !has_arr {
         problem(
-            &mut ps,
+            ps,
             "vary.overhang_m",
             "the base scheme has no arrangement to take an overhang",
         );
     }
-    let row_ys = expand(&v.row_y_m, "vary.row_y_m", &|_| None, &mut ps);
+    let row_ys = expand(&v.row_y_m, "vary.row_y_m", &|_| None, ps);
     if v.row_y_m != Values::Base && !has_rows {
         problem(
-            &mut ps,
+            ps,
             "vary.row_y_m",
             "the base scheme has no explicit row to move (use vary.overhang_m for arrangements)",
         );
@@ -305,74 +391,102 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
         &v.tilt_deg,
         "vary.tilt_deg",
         &|x| (x.abs() >= 90.0).then(|| format!("must lie within ±90°, got {x}")),
-        &mut ps,
+        ps,
     );
     let fluxes = expand(
         &v.flux_factor,
         "vary.flux_factor",
         &|x| (x < 0.0).then(|| format!("must be ≥ 0, got {x}")),
-        &mut ps,
+        ps,
     );
-    let photometry: Vec<Option<usize>> = if v.photometry.is_empty() {
-        vec![None]
-    } else {
-        (0..v.photometry.len()).map(Some).collect()
-    };
-    for (i, c) in v.photometry.iter().enumerate() {
-        if let Some(p) = c.power_w
-            && !(p.is_finite() && p >= 0.0)
-        {
-            problem(
-                &mut ps,
-                format!("vary.photometry[{i}].power_w"),
-                format!("must be ≥ 0 W, got {p}"),
-            );
-        }
-        if c.name.trim().is_empty() {
-            problem(
-                &mut ps,
-                format!("vary.photometry[{i}].name"),
-                "must not be empty",
-            );
-        }
-    }
+    let photometry = photometry_candidates(&v.photometry, ps);
     let arrangements: Vec<Option<ArrangementKind>> = if v.arrangement.is_empty() {
         vec![None]
     } else {
         if !has_arr {
             problem(
-                &mut ps,
+                ps,
                 "vary.arrangement",
                 "the base scheme has no arrangement whose kind could vary",
             );
         }
         v.arrangement.iter().copied().map(Some).collect()
     };
-    let mut samples = 1usize;
-    let spacings = match &req.spacing {
-        Spacing::Base => vec![None],
-        Spacing::Values(vals) => expand(
-            vals,
-            "spacing",
-            &|x| (x <= 0.0).then(|| format!("must be > 0 m, got {x}")),
-            &mut ps,
+    Axes {
+        heights,
+        overhangs,
+        row_ys,
+        tilts,
+        fluxes,
+        photometry,
+        arrangements,
+    }
+}
+
+/// `vary.photometry`: each candidate's power and name checked; its index, or `None` for the
+/// base scheme's photometry when none is given.
+fn photometry_candidates(cands: &[Candidate], ps: &mut Vec<Problem>) -> Vec<Option<usize>> {
+    for (i, c) in cands.iter().enumerate() {
+        if let Some(p) = c.power_w
+            && !(p.is_finite() && p >= 0.0)
+        {
+            problem(
+                ps,
+                format!("vary.photometry[{i}].power_w"),
+                format!("must be ≥ 0 W, got {p}"),
+            );
+        }
+        if c.name.trim().is_empty() {
+            problem(
+                ps,
+                format!("vary.photometry[{i}].name"),
+                "must not be empty",
+            );
+        }
+    }
+    if cands.is_empty() {
+        vec![None]
+    } else {
+        (0..cands.len()).map(Some).collect()
+    }
+}
+
+/// Spacing stage: the fixed spacings (`None` = the base's, or searched), and the samples a
+/// "max" search scores per combination at worst (1 otherwise).
+fn expand_spacing(spacing: &Spacing, ps: &mut Vec<Problem>) -> (Vec<Option<f64>>, usize) {
+    match spacing {
+        Spacing::Base => (vec![None], 1),
+        Spacing::Values(vals) => (
+            expand(
+                vals,
+                "spacing",
+                &|x| (x <= 0.0).then(|| format!("must be > 0 m, got {x}")),
+                ps,
+            ),
+            1,
         ),
         Spacing::Max(s) => {
-            samples = check_search(s, "spacing.max", &mut ps).max(1);
-            samples = samples.saturating_add(refinement_worst_case(s, samples));
-            vec![None]
+            let samples = check_search(s, "spacing.max", ps).max(1);
+            (
+                vec![None],
+                samples.saturating_add(refinement_worst_case(s, samples)),
+            )
         }
-    };
+    }
+}
+
+/// Ranking and limits stage: top-K, the Pareto objectives, the front's size.
+fn check_ranking(req: &Request, ps: &mut Vec<Problem>) {
     let r = &req.ranking;
     if r.top_k == 0 {
-        problem(&mut ps, "ranking.top_k", "must be ≥ 1");
+        problem(ps, "ranking.top_k", "must be ≥ 1");
     }
     if !r.pareto.is_empty() {
         let mut seen = Vec::new();
         for (i, o) in r.pareto.iter().enumerate() {
             if seen.contains(o) {
                 problem(
-                    &mut ps,
+                    ps,
                     format!("ranking.pareto[{i}]"),
                     format!("objective {} listed twice", o.name()),
                 );
@@ -381,145 +495,113 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
         }
         if seen.len() < 2 {
             problem(
-                &mut ps,
+                ps,
                 "ranking.pareto",
                 "a Pareto front needs at least 2 distinct objectives (or none)",
             );
         }
     }
     if req.limits.max_front == 0 {
-        problem(&mut ps, "limits.max_front", "must be ≥ 1");
+        problem(ps, "limits.max_front", "must be ≥ 1");
     }
+}
 
-    // street side per candidate, once
-    let street_side: Vec<f64> = v
-        .photometry
-        .iter()
-        .map(|c| default_street_side_c(&c.photometry).0)
-        .collect();
+/// The street side of each candidate, once, and a note for each one found by detection.
+fn street_sides(cands: &[Candidate]) -> (Vec<f64>, Vec<String>) {
     let mut notes = Vec::new();
-    for (i, c) in v.photometry.iter().enumerate() {
-        if let (_, Some(w)) = default_street_side_c(&c.photometry) {
-            notes.push(format!("vary.photometry[{i}] ({}): {w}", c.name));
-        }
-    }
+    let sides = cands
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let (side, warning) = default_street_side_c(&c.photometry);
+            if let Some(w) = warning {
+                notes.push(format!("vary.photometry[{i}] ({}): {w}", c.name));
+            }
+            side
+        })
+        .collect();
+    (sides, notes)
+}
+
+/// The base spec as every layout starts from it: rows' street sides explicit and named
+/// surfaces resolved once, not per layout.
+fn prepared_base(req: &Request) -> SchemeSpec {
     let mut base_spec = req.base.clone();
     for row in rows_mut(&mut base_spec) {
         let (c, _) = default_street_side_c(&row.photometry);
         fix_street_side(row, c);
     }
-    // named surfaces resolved once, not per layout
     resolve_surfaces(&mut base_spec, req);
+    base_spec
+}
 
-    let total = [
-        heights.len(),
-        overhangs.len(),
-        row_ys.len(),
-        tilts.len(),
-        photometry.len(),
-        fluxes.len(),
-        arrangements.len(),
-        spacings.len(),
-    ]
-    .iter()
-    .fold(1u64, |a, &n| a.saturating_mul(n as u64));
-    let layouts = total.saturating_mul(samples as u64);
+/// First-layout stage: combination `c` (at the search's smallest spacing) must be a valid
+/// scheme with resolvable classes; from those classes, what the scorer needs (`p.needs`).
+fn check_first_layout(p: &mut super::Plan, c: &Combination, ps: &mut Vec<Problem>) {
+    let req = &p.request;
+    let s0 = match &req.spacing {
+        Spacing::Max(s) => Some(s.min_m),
+        _ => None,
+    };
+    let spec = p.spec_for(c, s0);
+    let profile = spec.profile.clone();
+    let scheme = match p.scheme(spec) {
+        Ok(scheme) => scheme,
+        Err(es) => {
+            for e in es {
+                // the first layout takes the search's smallest spacing
+                let path = if s0.is_some() && e.path.ends_with(".spacing") {
+                    "spacing.max.min".to_string()
+                } else {
+                    format!("base.{}", e.path)
+                };
+                problem(ps, path, e.message);
+            }
+            // the class problems in the same answer, from the profile as given
+            let strips = compliance::ClassedStrip::of_profile(&profile);
+            if let Err(es) = compliance::resolve_strip_classes(&strips, &req.checks.options()) {
+                class_problems(ps, es);
+            }
+            return;
+        }
+    };
+    match resolve_classes(&scheme, &req.checks.options()) {
+        Err(es) => class_problems(ps, es),
+        Ok(classes) if classes.is_empty() => problem(
+            ps,
+            "checks.classes",
+            "no strip has a lighting class: nothing to check the layouts against",
+        ),
+        Ok(classes) => p.needs = needs_of(req, &scheme, &classes),
+    }
+}
 
+/// What the grid-free scorer must compute for these classes: strips without a class are read
+/// by nothing unless every strip is a lit area of the energy indicators; vertical
+/// illuminances only for E_sc/E_v criteria, TI only for a TI criterion.
+fn needs_of(req: &Request, scheme: &Scheme, classes: &[ResolvedClass]) -> Needs {
     let mut needs = Needs {
         vertical: false,
         ti: false,
         skip_strips: 0,
     };
-    if ps.is_empty() {
-        // the first combination must be a valid scheme with resolvable classes
-        let mut p = super::Plan {
-            request: req.clone(),
-            heights: heights.clone(),
-            overhangs: overhangs.clone(),
-            row_ys: row_ys.clone(),
-            tilts: tilts.clone(),
-            photometry: photometry.clone(),
-            fluxes: fluxes.clone(),
-            arrangements: arrangements.clone(),
-            spacings: spacings.clone(),
-            street_side: street_side.clone(),
-            base_spec: base_spec.clone(),
-            needs,
-            total,
-            layouts,
-            notes: Vec::new(),
-        };
-        let c = p.combination(0);
-        let s0 = match &req.spacing {
-            Spacing::Max(s) => Some(s.min_m),
-            _ => None,
-        };
-        let spec = p.spec_for(&c, s0);
-        let profile = spec.profile.clone();
-        match p.scheme(spec) {
-            Err(es) => {
-                for e in es {
-                    // the first layout takes the search's smallest spacing
-                    let path = if s0.is_some() && e.path.ends_with(".spacing") {
-                        "spacing.max.min".to_string()
-                    } else {
-                        format!("base.{}", e.path)
-                    };
-                    problem(&mut ps, path, e.message);
-                }
-                // the class problems in the same answer, from the profile as given
-                let strips = compliance::ClassedStrip::of_profile(&profile);
-                if let Err(es) = compliance::resolve_strip_classes(&strips, &req.checks.options()) {
-                    class_problems(&mut ps, es);
-                }
+    if req.energy.areas != super::EnergyAreas::All {
+        for si in 0..scheme.strips.len().min(64) {
+            if !classes.iter().any(|rc| rc.strip == si) {
+                needs.skip_strips |= 1 << si;
             }
-            Ok(scheme) => match resolve_classes(&scheme, &req.checks.options()) {
-                Err(es) => class_problems(&mut ps, es),
-                Ok(classes) if classes.is_empty() => problem(
-                    &mut ps,
-                    "checks.classes",
-                    "no strip has a lighting class: nothing to check the layouts against",
-                ),
-                Ok(classes) => {
-                    // strips without a class are read by nothing unless every strip is a
-                    // lit area of the energy indicators
-                    if req.energy.areas != super::EnergyAreas::All {
-                        for si in 0..scheme.strips.len().min(64) {
-                            if !classes.iter().any(|rc| rc.strip == si) {
-                                needs.skip_strips |= 1 << si;
-                            }
-                        }
-                    }
-                    for rc in &classes {
-                        for cr in &rc.class.criteria {
-                            match cr.metric {
-                                Metric::EscMin | Metric::EvMin => needs.vertical = true,
-                                Metric::Ti => needs.ti = true,
-                                _ => {}
-                            }
-                        }
-                    }
-                }
-            },
-        }
-        p.needs = needs;
-        if ps.is_empty() {
-            check_extremes(&p, &c, &mut ps);
-        }
-        if ps.is_empty() {
-            if total > req.limits.max_combinations || layouts > req.limits.max_layouts {
-                return Err(RequestError::TooManyCombinations {
-                    combinations: total,
-                    layouts,
-                    max_combinations: req.limits.max_combinations,
-                    max_layouts: req.limits.max_layouts,
-                });
-            }
-            p.notes = notes;
-            return Ok(p);
         }
     }
-    Err(RequestError::Invalid(ps))
+    for rc in classes {
+        for cr in &rc.class.criteria {
+            match cr.metric {
+                Metric::EscMin | Metric::EvMin => needs.vertical = true,
+                Metric::Ti => needs.ti = true,
+                _ => {}
+            }
+        }
+    }
+    needs
 }
 
 impl Plan {
@@ -581,13 +663,15 @@ impl Plan {
                 a.kind = k;
             }
         }
-        let user_fixed: Vec<bool> = req
-            .base
-            .rows
-            .iter()
-            .chain(req.base.arrangements.iter().map(|a| &a.row))
-            .map(|r| r.street_side_c_deg.is_some())
-            .collect();
+        // a street side the user gave for row template `ri` (rows, then arrangements)
+        let user_fixed = |ri: usize| {
+            req.base
+                .rows
+                .iter()
+                .chain(req.base.arrangements.iter().map(|a| &a.row))
+                .nth(ri)
+                .is_some_and(|r| r.street_side_c_deg.is_some())
+        };
         for (ri, row) in rows_mut(&mut spec).enumerate() {
             if let Some(h) = c.height_m {
                 row.height_m = h;
@@ -608,7 +692,7 @@ impl Plan {
                     row.power_w = p;
                 }
                 // the candidate's own street side, unless the user fixed one for this row
-                if !user_fixed.get(ri).copied().unwrap_or(false) {
+                if !user_fixed(ri) {
                     row.street_side_c_deg = Some(self.street_side[*i]);
                 }
             }

@@ -19,13 +19,23 @@
 //!
 //! The sweep costs |Σ| layouts per combination; with the grid-free scorer that is ~1 ms for
 //! 20–60 m in 2 m steps.
+//!
+//! # Early rejection
+//!
+//! Scoring is split at the luminance pass (`LuminanceGate`, docs/OPTIMISE.md): a layout
+//! that fails a counting L̄, Uo or Ul criterion fails, so its TI, EIR and illuminance sums
+//! are not computed. The search and the ranking read only verdicts and the objectives of
+//! passing layouts, which stay exact; a rejected sample's `min_margin` is the bound of the
+//! luminance criteria until [`finish`] scores the failing samples of every returned trace
+//! again in full, so every returned number is the one an exhaustive scoring gives.
 
 use rayon::prelude::*;
 
 use crate::calc;
+use crate::calc::Worst;
 use crate::compliance::{
-    self, AreaCompliance, ArrangementEnergyInput, AssessOptions, EnergyInput, EnergyReport,
-    LitArea, Problem,
+    self, AreaCompliance, ArrangementEnergyInput, AssessOptions, Class, ClassedStrip,
+    CriterionKind, EnergyInput, EnergyReport, Family, LitArea, Metric, MetricValues, Problem,
 };
 use crate::scheme::{Scheme, SchemeSpec};
 
@@ -42,7 +52,10 @@ use super::{
 pub struct SpacingSample {
     pub spacing_m: f64,
     pub pass: bool,
-    /// Smallest margin over the counting criteria (`None` when a value is missing).
+    /// Smallest margin over the counting criteria (`None` when a value is missing). Inside a
+    /// [`Partial`], a failing sample may carry the early-rejection bound instead (the margin
+    /// of its luminance criteria, never below the exact value); [`finish`] and
+    /// [`max_spacing`] return exact values only.
     pub min_margin: Option<f64>,
     /// Scored by the refinement (not a value of the sweep).
     pub refined: bool,
@@ -67,6 +80,111 @@ pub(crate) struct Ctx<'a> {
     pub checks: AssessOptions<'a>,
     pub energy: &'a EnergySettings,
     pub needs: Needs,
+    /// Early rejection on the luminance criteria (`None` = score every layout in full).
+    pub gate: Option<LuminanceGate>,
+}
+
+impl<'a> Ctx<'a> {
+    /// The context of `plan`'s layouts, with early rejection when the plan allows it.
+    pub(crate) fn of(plan: &'a Plan) -> Self {
+        let checks = plan.request.checks.options();
+        let gate = if plan.rejects_early() {
+            LuminanceGate::of(plan, &checks)
+        } else {
+            None
+        };
+        Ctx {
+            checks,
+            energy: &plan.request.energy,
+            needs: plan.needs,
+            gate,
+        }
+    }
+}
+
+/// Early rejection (docs/OPTIMISE.md, "Early rejection"): the classed carriageways with their
+/// class reduced to its counting Lav, Uo and Ul criteria (EN 13201-2 Table 1, STANDARDS.md
+/// §6.1). A layout that fails one of them fails its class, and so the layout, whatever TI, EIR
+/// and the illuminances give: `compliance::check` decides each criterion from its own metric
+/// alone, and a class passes only when every counting criterion passes. The criteria are
+/// checked by `compliance::check` itself on the values `compliance::assess` would give them
+/// (the worst observer's L̄, Uo, Ul of the same luminance sums), so the verdict is the same.
+pub(crate) struct LuminanceGate {
+    /// (strip index, its class with only the counting luminance criteria)
+    classes: Vec<(usize, Class)>,
+    facial_recognition: bool,
+}
+
+/// The criteria a layout can be rejected on after the luminance pass.
+const LUMINANCE_METRICS: [Metric; 3] = [Metric::Lav, Metric::Uo, Metric::Ul];
+
+impl LuminanceGate {
+    /// `None` when nothing can be rejected early: no class with a luminance criterion, classes
+    /// that do not resolve (every layout then reports the same assessment error), or an RP-8
+    /// class (its assessment can fail per layout with an error, which must stay an error).
+    fn of(plan: &Plan, checks: &AssessOptions<'_>) -> Option<Self> {
+        let strips = ClassedStrip::of_profile(&plan.base_spec.profile);
+        let resolved = compliance::resolve_strip_classes(&strips, checks).ok()?;
+        if resolved.iter().any(|r| r.class.family == Family::RP8) {
+            return None;
+        }
+        let classes: Vec<(usize, Class)> = resolved
+            .iter()
+            .filter_map(|r| {
+                let criteria: Vec<_> = r
+                    .class
+                    .criteria
+                    .iter()
+                    .filter(|c| {
+                        LUMINANCE_METRICS.contains(&c.metric) && c.kind != CriterionKind::Advisory
+                    })
+                    .cloned()
+                    .collect();
+                (!criteria.is_empty()).then(|| {
+                    (
+                        r.strip,
+                        Class {
+                            criteria,
+                            ..r.class.clone()
+                        },
+                    )
+                })
+            })
+            .collect();
+        (!classes.is_empty()).then_some(LuminanceGate {
+            classes,
+            facial_recognition: checks.facial_recognition,
+        })
+    }
+
+    /// `Some(bound)` when a luminance criterion fails: the layout fails. `bound` is the smallest
+    /// margin of the luminance criteria (`None` when one has no value), an upper bound of the
+    /// layout's `min_margin` over all criteria (a minimum over a superset is never larger).
+    /// `None` when every luminance criterion passes: the layout must be scored in full.
+    fn rejects(&self, worst: &[(usize, Worst)]) -> Option<Option<f64>> {
+        let mut fails = false;
+        let mut bound = Some(f64::INFINITY);
+        for (strip, class) in &self.classes {
+            let Some((_, w)) = worst.iter().find(|(s, _)| s == strip) else {
+                continue;
+            };
+            // as `compliance::assess` sets them (worst observer of the carriageway)
+            let mut values = MetricValues::new();
+            values.facial_recognition = self.facial_recognition;
+            values
+                .set_worst(Metric::Lav, w.lav, w.lav_observer)
+                .set_worst(Metric::Uo, w.uo, w.uo_observer);
+            if let (Some(ul), Some(o)) = (w.ul, w.ul_observer) {
+                values.set_worst(Metric::Ul, ul, o);
+            }
+            let c = compliance::check(class, &values);
+            fails |= !c.pass;
+            for cr in c.criteria.iter().filter(|c| c.counts) {
+                bound = bound.zip(cr.margin).map(|(a, b)| a.min(b));
+            }
+        }
+        fails.then(|| bound.filter(|m| m.is_finite()))
+    }
 }
 
 /// Fast verdict of one layout.
@@ -167,7 +285,13 @@ pub(crate) fn score(plan: &Plan, ctx: &Ctx<'_>, spec: SchemeSpec) -> Result<Scor
             .map(|e| e.to_string())
             .unwrap_or_else(|| "invalid scheme".into())
     })?;
-    let ev = fast::evaluate_metrics(&scheme, ctx.needs);
+    let factors = fast::factors_of(&scheme);
+    let mut raw = fast::Raw::luminance(&scheme, ctx.needs);
+    if let Some(r) = rejected(ctx, &raw, &scheme, &factors) {
+        return Ok(r);
+    }
+    raw.complete();
+    let ev = raw.finish(&factors);
     let areas = compliance::assess(&scheme, &ev, &ctx.checks).map_err(|es| {
         es.first()
             .map(|e| e.to_string())
@@ -178,6 +302,26 @@ pub(crate) fn score(plan: &Plan, ctx: &Ctx<'_>, spec: SchemeSpec) -> Result<Scor
         pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
         min_margin: min_margin(&areas),
         objectives: objectives_of(&scheme, energy.as_ref()),
+    })
+}
+
+/// The score of a layout that fails a luminance criterion ([`LuminanceGate`]), from its
+/// luminance sums alone; `None` when it must be scored in full. Its `min_margin` is the
+/// gate's bound; [`finish`] replaces it by the exact value in every trace it returns.
+fn rejected(
+    ctx: &Ctx<'_>,
+    raw: &fast::Raw<'_>,
+    scheme: &Scheme,
+    factors: &[(f64, f64)],
+) -> Option<Score> {
+    let bound = ctx
+        .gate
+        .as_ref()?
+        .rejects(&raw.luminance_worst_maintained(factors))?;
+    Some(Score {
+        pass: false,
+        min_margin: bound,
+        objectives: objectives_of(scheme, None),
     })
 }
 
@@ -262,30 +406,40 @@ pub(crate) fn score_group(
         }
     };
     let mut raw = fast::Raw::luminance(&scheme, ctx.needs);
-    raw.complete();
-    fluxes
-        .iter()
-        .map(|f| {
-            let mut sc = scheme.clone();
-            if let Some(f) = f {
-                for r in &mut sc.rows {
-                    r.spec.flux_factor = *f;
-                }
+    let mut out = Vec::with_capacity(fluxes.len());
+    for f in fluxes {
+        let mut sc = scheme.clone();
+        if let Some(f) = f {
+            for r in &mut sc.rows {
+                r.spec.flux_factor = *f;
             }
-            let ev = raw.finish(&fast::factors_of(&sc));
-            let areas = compliance::assess(&sc, &ev, &ctx.checks).map_err(|es| {
-                es.first()
-                    .map(|e| e.to_string())
-                    .unwrap_or_else(|| "assessment failed".into())
-            })?;
-            let energy = energy_of(&sc, &ev, &areas, poles, ctx.energy).ok();
-            Ok(Score {
-                pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
-                min_margin: min_margin(&areas),
-                objectives: objectives_of(&sc, energy.as_ref()),
-            })
-        })
-        .collect()
+        }
+        let factors = fast::factors_of(&sc);
+        if let Some(r) = rejected(ctx, &raw, &sc, &factors) {
+            out.push(Ok(r));
+            continue;
+        }
+        // the TI, EIR and illuminance sums once, for the first flux factor that needs them
+        raw.complete();
+        let ev = raw.finish(&factors);
+        out.push(
+            compliance::assess(&sc, &ev, &ctx.checks)
+                .map_err(|es| {
+                    es.first()
+                        .map(|e| e.to_string())
+                        .unwrap_or_else(|| "assessment failed".into())
+                })
+                .map(|areas| {
+                    let energy = energy_of(&sc, &ev, &areas, poles, ctx.energy).ok();
+                    Score {
+                        pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
+                        min_margin: min_margin(&areas),
+                        objectives: objectives_of(&sc, energy.as_ref()),
+                    }
+                }),
+        );
+    }
+    out
 }
 
 fn sample_of(s: f64, refined: bool, r: Result<Score, String>) -> (SpacingSample, Option<Score>) {
@@ -360,43 +514,57 @@ pub(crate) fn search_max_group(
         sweep.iter().map(|&s| group(s)).collect::<Option<_>>()
     }
     .ok_or(())?;
-    let mut out = Vec::with_capacity(combos.len());
-    for (ci, c) in combos.iter().enumerate() {
-        let one = |s: f64| -> Option<(SpacingSample, Option<Score>)> {
+    // the refinement values of each combination; a value that several combinations of the
+    // group need (the same sweep interval changes verdict for several flux factors) is scored
+    // once for all of them, sharing its geometry sums like a sweep value
+    let mut refined: Vec<Vec<(SpacingSample, Option<Score>)>> = vec![Vec::new(); combos.len()];
+    if let Some(r) = search.refine_m {
+        let mut wanted: Vec<(f64, usize)> = Vec::new();
+        for ci in 0..combos.len() {
             if control.cancelled() {
-                return None;
+                return Err(());
             }
-            let r = score(plan, ctx, plan.spec_for(c, Some(s)));
-            control.add_layouts(1);
-            Some(sample_of(s, true, r))
-        };
+            let column: Vec<&SpacingSample> = swept.iter().map(|v| &v[ci].0).collect();
+            wanted.extend(refinement_values(&column, r).into_iter().map(|s| (s, ci)));
+        }
+        wanted.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let shared: Vec<(f64, Vec<usize>)> = wanted
+            .chunk_by(|x, y| x.0.to_bits() == y.0.to_bits())
+            .map(|c| (c[0].0, c.iter().map(|&(_, ci)| ci).collect()))
+            .collect();
+        let at =
+            |(s, cis): &(f64, Vec<usize>)| -> Option<Vec<(usize, SpacingSample, Option<Score>)>> {
+                if control.cancelled() {
+                    return None;
+                }
+                let fl: Vec<Option<f64>> = cis.iter().map(|&ci| fluxes[ci]).collect();
+                let r = score_group(plan, ctx, plan.spec_for(&combos[cis[0]], Some(*s)), &fl);
+                control.add_layouts(r.len() as u64);
+                Some(
+                    cis.iter()
+                        .zip(r)
+                        .map(|(&ci, r)| {
+                            let (sample, score) = sample_of(*s, true, r);
+                            (ci, sample, score)
+                        })
+                        .collect(),
+                )
+            };
+        let scored: Vec<Vec<(usize, SpacingSample, Option<Score>)>> = if parallel {
+            shared.par_iter().map(at).collect::<Option<_>>()
+        } else {
+            shared.iter().map(at).collect::<Option<_>>()
+        }
+        .ok_or(())?;
+        for (ci, sample, score) in scored.into_iter().flatten() {
+            refined[ci].push((sample, score));
+        }
+    }
+    let mut out = Vec::with_capacity(combos.len());
+    for (ci, more) in refined.into_iter().enumerate() {
         let mut all: Vec<(SpacingSample, Option<Score>)> =
             swept.iter().map(|v| v[ci].clone()).collect();
-        if let Some(r) = search.refine_m {
-            let mut fine = Vec::new();
-            for w in all.windows(2) {
-                if control.cancelled() {
-                    return Err(());
-                }
-                let (a, b) = (&w[0].0, &w[1].0);
-                if a.pass != b.pass {
-                    let mut j = 1u64;
-                    loop {
-                        let s = a.spacing_m + j as f64 * r;
-                        if s >= b.spacing_m - 1e-9 * r {
-                            break;
-                        }
-                        fine.push(s);
-                        j += 1;
-                    }
-                }
-            }
-            let more: Vec<(SpacingSample, Option<Score>)> = if parallel {
-                fine.par_iter().map(|&s| one(s)).collect::<Option<_>>()
-            } else {
-                fine.iter().map(|&s| one(s)).collect::<Option<_>>()
-            }
-            .ok_or(())?;
+        if !more.is_empty() {
             all.extend(more);
             all.sort_by(|x, y| x.0.spacing_m.total_cmp(&y.0.spacing_m));
         }
@@ -413,6 +581,39 @@ pub(crate) fn search_max_group(
         ));
     }
     Ok(out)
+}
+
+impl Plan {
+    /// Whether the sweep rejects layouts early ([`LuminanceGate`]). A max-spacing trace of a
+    /// returned option has its failing samples scored again in full ([`exact_traces`]), so
+    /// when the options returned can be most of the combinations (no more than 2·K of them)
+    /// early rejection would save nothing and cost a second luminance pass: it is off.
+    fn rejects_early(&self) -> bool {
+        let few = matches!(self.request.spacing, Spacing::Max(_))
+            && self.total <= 2 * self.request.ranking.top_k as u64;
+        self.early_rejection && !few
+    }
+}
+
+/// The refinement values of one combination's sweep (ascending in S): every
+/// S_i + j·`refine` strictly inside each interval [S_i, S_i+1] whose ends differ in verdict.
+fn refinement_values(sweep: &[&SpacingSample], refine: f64) -> Vec<f64> {
+    let mut fine = Vec::new();
+    for w in sweep.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if a.pass != b.pass {
+            let mut j = 1u64;
+            loop {
+                let s = a.spacing_m + j as f64 * refine;
+                if s >= b.spacing_m - 1e-9 * refine {
+                    break;
+                }
+                fine.push(s);
+                j += 1;
+            }
+        }
+    }
+    fine
 }
 
 /// Outcome of one combination in the sweep.
@@ -548,11 +749,7 @@ impl Plan {
 /// A set cancel flag stops the sweep within milliseconds; the partial is marked `cancelled`.
 pub fn run_groups(plan: &Plan, control: &Control<'_>, lo: u64, hi: u64) -> Partial {
     let req = &plan.request;
-    let ctx = Ctx {
-        checks: req.checks.options(),
-        energy: &req.energy,
-        needs: plan.needs,
-    };
+    let ctx = Ctx::of(plan);
     let hi = hi.min(plan.groups());
     let rank_by = req.ranking.rank_by;
     let objectives = &req.ranking.pareto;
@@ -764,6 +961,7 @@ pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled
         }
         out.pareto = members;
     }
+    exact_traces(plan, &mut out);
     if out.cancelled {
         Err(Cancelled {
             partial: Box::new(out),
@@ -771,6 +969,58 @@ pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled
     } else {
         Ok(out)
     }
+}
+
+/// The max-spacing traces of the returned options as an exhaustive scoring gives them
+/// ([`exact_trace`]), each distinct combination once (an option can be in both lists).
+fn exact_traces(plan: &Plan, out: &mut Outcome) {
+    if !plan.rejects_early() {
+        return;
+    }
+    let exact = Ctx {
+        gate: None,
+        ..Ctx::of(plan)
+    };
+    let mut todo: Vec<(u64, &MaxSpacing)> = out
+        .top
+        .iter()
+        .chain(&out.pareto)
+        .filter_map(|o| o.max_spacing.as_ref().map(|m| (o.combination.index, m)))
+        .collect();
+    todo.sort_by_key(|(i, _)| *i);
+    todo.dedup_by_key(|(i, _)| *i);
+    let fixed: Vec<(u64, MaxSpacing)> = todo
+        .par_iter()
+        .map(|&(i, m)| (i, exact_trace(plan, &exact, &plan.combination(i), m)))
+        .collect();
+    for o in out.top.iter_mut().chain(out.pareto.iter_mut()) {
+        if let Some((_, m)) = fixed.iter().find(|(i, _)| *i == o.combination.index) {
+            o.max_spacing = Some(m.clone());
+        }
+    }
+}
+
+/// The trace of a max-spacing search as an exhaustive scoring gives it: every failing sample
+/// scored again in full (`exact` has no gate), so that its `min_margin` is the margin over all
+/// criteria, not the bound of an early rejection. Passing samples were scored in full already;
+/// the verdicts do not change (the gate's verdict is exact).
+fn exact_trace(
+    plan: &Plan,
+    exact: &Ctx<'_>,
+    c: &super::Combination,
+    trace: &MaxSpacing,
+) -> MaxSpacing {
+    let mut out = trace.clone();
+    for s in out
+        .samples
+        .iter_mut()
+        .filter(|s| !s.pass && s.error.is_none())
+    {
+        if let Ok(sc) = score(plan, exact, plan.spec_for(c, Some(s.spacing_m))) {
+            s.min_margin = sc.min_margin;
+        }
+    }
+    out
 }
 
 /// The largest spacing of `search` at which every requirement of `checks` holds for `base`
@@ -791,12 +1041,12 @@ pub fn max_spacing(
         },
         ..Request::default()
     };
-    let plan = super::plan(&req).map_err(Error::Request)?;
-    let ctx = Ctx {
-        checks: req.checks.options(),
-        energy: &req.energy,
-        needs: plan.needs,
-    };
+    // the whole trace is the answer: every failing sample would be scored again in full
+    // (`exact_trace`), so early rejection could only add work
+    let plan = super::plan(&req)
+        .map_err(Error::Request)?
+        .with_early_rejection(false);
+    let ctx = Ctx::of(&plan);
     let c = plan.combination(0);
     let (mut ms, _) = search_max(&plan, &ctx, &c, &search, control, true).map_err(|_| {
         Error::Cancelled(Cancelled {
@@ -816,3 +1066,7 @@ pub fn max_spacing(
     }
     Ok(ms)
 }
+
+#[cfg(test)]
+#[path = "search_tests.rs"]
+mod tests;

@@ -85,6 +85,16 @@ fn optimisation(top_k: u64) -> Value {
     r
 }
 
+/// [`optimisation`] with units that run far longer than a worker takes to see a cancel (its
+/// lease renewal, every 250 ms): the spacing swept in 0.5 m steps instead of 5 m. Units of the
+/// plain one end within ≈ 0.25 s, so one could end normally between both workers taking a
+/// unit and the cancel arriving, and never log that it stopped.
+fn long_optimisation() -> Value {
+    let mut r = optimisation(6);
+    r["spacing"]["max"]["step"] = json!(0.5);
+    r
+}
+
 async fn held_units(s: &Server) -> f64 {
     s.metric("roadlux_units{status=\"running\"}")
         .await
@@ -199,7 +209,7 @@ async fn replicas_and_workers_share_jobs_and_survive_a_killed_worker() {
 
     // a second job cancelled through B: every worker holding one of its units stops it
     let w3 = Worker::start(&common);
-    let id2 = submit(&a, &optimisation(6)).await;
+    let id2 = submit(&a, &long_optimisation()).await;
     both_busy(&b, &id2).await;
     let r = b.delete(&format!("/v1/jobs/{id2}")).send().await.unwrap();
     assert_eq!(r.status(), 200);

@@ -131,6 +131,10 @@ impl Browser {
         let base = format!("http://127.0.0.1:{port}");
         let http = reqwest::Client::builder()
             .timeout(Duration::from_secs(60))
+            // the server closes a keep-alive connection idle for its header-read timeout
+            // (10 s); a pooled connection reused just then fails (IncompleteMessage), so
+            // idle connections are dropped well before (README, "Connections")
+            .pool_idle_timeout(Duration::from_secs(5))
             .build()
             .unwrap();
         let t0 = Instant::now();

@@ -95,6 +95,10 @@ impl Server {
         });
         let client = reqwest::Client::builder()
             .timeout(Duration::from_secs(30))
+            // the server closes a keep-alive connection idle for its header-read timeout
+            // (10 s); a pooled connection reused just then fails (IncompleteMessage), so
+            // idle connections are dropped well before (README, "Connections")
+            .pool_idle_timeout(Duration::from_secs(5))
             .build()
             .unwrap();
         Server {

@@ -342,172 +342,307 @@ pub fn evaluate_on(
     control: &Control<'_>,
 ) -> Result<Evaluation, Cancelled> {
     let calc = Calculator::new(scheme);
-    let rules = &scheme.rules;
     let field = scheme.field;
-    let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
-    let xs_shared: Arc<[f64]> = xs.as_slice().into();
-    let ref_row = &scheme.rows[rules.reference_row];
-    let ti_step = rules.ti.step_m.unwrap_or(field.d);
-    let ti_positions = rules.ti.positions.unwrap_or(field.n);
-
-    // ---- luminance per carriageway
+    let xs: Arc<[f64]> = (0..field.n).map(|i| field.x(i)).collect();
     let mut carriageways = Vec::new();
     for (si, strip) in scheme.carriageways() {
-        let Some((surface_name, surface)) = &strip.surface else {
-            continue;
-        };
-        let observers = observers_of(scheme, strip);
-        let ys = luminance_points_across(strip, rules);
-        let ny = ys.len();
-        let no = observers.len();
-        let with_alpha = matches!(surface, Surface::Table(t) if t.planes().len() > 1);
-        // EIR strips whose points are lane points (the inner strips of a two-lane road whose
-        // strip width is the lane width): their E_h comes from the luminance pass
-        let (eir_ys, eir_from_lum) = eir_points_and_lane_columns(strip, rules, &ys);
-        let with_eh = eir_from_lum.iter().any(Option::is_some);
-        // per point: for each observer [initial, maintained, maintained at real α], then the
-        // maintained E_h
-        let stride = 3 * no + 1;
-        let mut flat = vec![0.0; xs.len() * ny * stride];
-        let look = RLookup::new(surface, calc.lookup);
-        let per_point = no as f64 * calc.luminance_window_luminaires();
-        fill(&mut flat, stride, per_point, control, |p, out| {
-            let (x, y) = (xs[p / ny], ys[p % ny]);
-            let (lum, eh) = out.split_at_mut(3 * no);
-            let eh = with_eh.then_some(&mut eh[0]);
-            on_isa!(isa, (
-                calc: &Calculator<'_> = &calc,
-                look: &RLookup<'_> = &look,
-                x: f64 = x,
-                y: f64 = y,
-                observers: &[Observer] = &observers,
-                with_alpha: bool = with_alpha,
-                lum: &mut [f64] = lum,
-                eh: Option<&mut f64> = eh,
-            ) -> () {
-                calc.luminance_multi(look, x, y, observers, with_alpha, lum, eh)
-            });
-        });
-        if control.cancelled() {
-            return Err(Cancelled);
+        if let Some(c) = carriageway_of(isa, scheme, &calc, &xs, si, strip, control)? {
+            carriageways.push(c);
         }
-        let mut results = Vec::with_capacity(no);
-        let ys_shared: Arc<[f64]> = ys.as_slice().into();
-        for (o, obs) in observers.iter().enumerate() {
-            let grid = to_grid(&xs_shared, &ys_shared, &flat, stride, 3 * o + 1);
-            let grid_initial = to_grid(&xs_shared, &ys_shared, &flat, stride, 3 * o);
-            let grid_real_alpha =
-                with_alpha.then(|| to_grid(&xs_shared, &ys_shared, &flat, stride, 3 * o + 2));
-            let ul_col = obs
-                .lane
-                .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
-            let metrics = LuminanceMetrics::of(&grid, ul_col);
-            let metrics_initial = LuminanceMetrics::of(&grid_initial, ul_col);
-            let ti = if rules.ti.enabled {
-                if control.cancelled() {
-                    return Err(Cancelled);
-                }
-                let lav = match rules.ti.state {
-                    State::Initial => metrics_initial.lav,
-                    State::Maintained => metrics.lav,
-                };
-                let start = match obs.direction {
-                    Direction::PosX => field.x0,
-                    Direction::NegX => field.x1(),
-                };
-                let path = TiPath {
-                    field_start: start,
-                    h_ref: ref_row.spec.height_m,
-                    step: ti_step,
-                    positions: ti_positions,
-                };
-                let ti =
-                    moving_observer_ti_on(isa, &calc, obs, path, lav, &rules.ti, control.cancel);
-                Some(ti.ok_or(Cancelled)?)
-            } else {
-                None
-            };
-            results.push(ObserverResult {
-                observer: *obs,
-                grid,
-                grid_initial,
-                grid_real_alpha,
-                metrics,
-                metrics_initial,
-                ti,
-            });
-        }
-        let worst = worst_of(&results);
-        let lum_eh = LumEh {
-            index: &eir_from_lum,
-            ny,
-            flat: &flat,
-            stride,
-        };
-        let eir = eir_of(isa, scheme, &calc, si, strip, &xs, &eir_ys, lum_eh, control)?;
-        carriageways.push(CarriagewayResult {
-            strip: si,
-            id: strip.id.clone(),
-            surface: surface_name.clone(),
-            observers: results,
-            worst,
-            eir,
-        });
     }
-
-    // ---- illuminance per strip
     let mut strips = Vec::with_capacity(scheme.strips.len());
     for (si, strip) in scheme.strips.iter().enumerate() {
-        let ys = centred_points(
-            strip.y0,
-            strip.width(),
-            illuminance_n_across(strip.width(), rules),
-        );
-        let ny = ys.len();
-        let mut pts = vec![PointIlluminance::default(); xs.len() * ny];
-        fill(
-            &mut pts,
-            1,
-            calc.illuminance_window_luminaires(),
-            control,
-            |p, out| {
-                let (x, y) = (xs[p / ny], ys[p % ny]);
-                out[0] = on_isa!(isa, (calc: &Calculator<'_> = &calc, x: f64 = x, y: f64 = y)
-                    -> PointIlluminance {
-                    calc.illuminance(x, y)
-                });
-            },
-        );
-        if control.cancelled() {
-            return Err(Cancelled);
+        strips.push(strip_illuminance(
+            isa, scheme, &calc, &xs, si, strip, control,
+        )?);
+    }
+    Ok(Evaluation {
+        conventions: CONVENTIONS,
+        rules: rules_used(scheme),
+        rows: rows_used(scheme),
+        carriageways,
+        strips,
+        warnings: scheme.warnings.clone(),
+    })
+}
+
+/// What the luminance pass of one carriageway computes at each of its points (STANDARDS.md
+/// §4.4–§4.5): the points across, the observers, and where E_h of an EIR strip is taken
+/// from the same pass.
+struct LuminancePoints {
+    ys: Arc<[f64]>,
+    observers: Vec<Observer>,
+    /// The surface has planes at several α: each observer's luminance at its real α too.
+    with_alpha: bool,
+    /// EIR strips whose points are lane points (the inner strips of a two-lane road whose
+    /// strip width is the lane width) take their E_h from the luminance pass: per EIR point,
+    /// the lane column it is, if any.
+    eir_ys: Vec<f64>,
+    eir_from_lum: Vec<Option<usize>>,
+}
+
+impl LuminancePoints {
+    fn of(scheme: &Scheme, strip: &Strip, surface: &Surface) -> Self {
+        let rules = &scheme.rules;
+        let ys = luminance_points_across(strip, rules);
+        let (eir_ys, eir_from_lum) = eir_points_and_lane_columns(strip, rules, &ys);
+        LuminancePoints {
+            ys: ys.as_slice().into(),
+            observers: observers_of(scheme, strip),
+            with_alpha: matches!(surface, Surface::Table(t) if t.planes().len() > 1),
+            eir_ys,
+            eir_from_lum,
         }
-        let ys_shared: Arc<[f64]> = ys.as_slice().into();
-        let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
-            x: xs_shared.clone(),
-            y: ys_shared.clone(),
-            values: pts.iter().map(f).collect(),
-        };
-        let grids = IlluminanceGrids {
-            eh: g(&|p| p.eh[1]),
-            ehs: g(&|p| p.ehs[1]),
-            esc_facing_pos_x: g(&|p| p.esc_facing_pos_x[1]),
-            esc_facing_neg_x: g(&|p| p.esc_facing_neg_x[1]),
-            ev_facing_pos_x: g(&|p| p.ev_facing_pos_x[1]),
-            ev_facing_neg_x: g(&|p| p.ev_facing_neg_x[1]),
-        };
-        strips.push(StripIlluminance {
-            strip: si,
-            id: strip.id.clone(),
-            kind: strip.kind,
-            class: strip.class.clone(),
-            metrics: IlluminanceMetrics::of_points(&pts, 1),
-            metrics_initial: IlluminanceMetrics::of_points(&pts, 0),
-            eh_initial: g(&|p| p.eh[0]),
-            grids,
-        });
     }
 
-    let rows = scheme
+    fn with_eh(&self) -> bool {
+        self.eir_from_lum.iter().any(Option::is_some)
+    }
+
+    /// Values per point in the pass's flat vector: for each observer [initial, maintained,
+    /// maintained at real α], then the maintained E_h.
+    fn stride(&self) -> usize {
+        3 * self.observers.len() + 1
+    }
+}
+
+/// Luminance, TI and EIR of one carriageway (STANDARDS.md §4.4–§4.6, §5); `None` when it
+/// has no surface.
+fn carriageway_of(
+    isa: Isa,
+    scheme: &Scheme,
+    calc: &Calculator<'_>,
+    xs: &Arc<[f64]>,
+    si: usize,
+    strip: &Strip,
+    control: &Control<'_>,
+) -> Result<Option<CarriagewayResult>, Cancelled> {
+    let Some((surface_name, surface)) = &strip.surface else {
+        return Ok(None);
+    };
+    let pts = LuminancePoints::of(scheme, strip, surface);
+    let flat = luminance_pass(
+        isa,
+        calc,
+        &RLookup::new(surface, calc.lookup),
+        xs,
+        &pts,
+        control,
+    )?;
+    let observers = observer_results(isa, scheme, calc, xs, &pts, &flat, control)?;
+    let lum_eh = LumEh {
+        index: &pts.eir_from_lum,
+        ny: pts.ys.len(),
+        flat: &flat,
+        stride: pts.stride(),
+    };
+    let eir = eir_of(
+        isa,
+        scheme,
+        calc,
+        si,
+        strip,
+        xs,
+        &pts.eir_ys,
+        lum_eh,
+        control,
+    )?;
+    Ok(Some(CarriagewayResult {
+        strip: si,
+        id: strip.id.clone(),
+        surface: surface_name.clone(),
+        worst: worst_of(&observers),
+        observers,
+        eir,
+    }))
+}
+
+/// The luminance kernel at every point of the carriageway ([`Calculator::luminance_multi`]),
+/// into one flat vector laid out as [`LuminancePoints::stride`] says.
+fn luminance_pass(
+    isa: Isa,
+    calc: &Calculator<'_>,
+    look: &RLookup<'_>,
+    xs: &[f64],
+    pts: &LuminancePoints,
+    control: &Control<'_>,
+) -> Result<Vec<f64>, Cancelled> {
+    let (ny, no, stride) = (pts.ys.len(), pts.observers.len(), pts.stride());
+    let (with_alpha, with_eh) = (pts.with_alpha, pts.with_eh());
+    let mut flat = vec![0.0; xs.len() * ny * stride];
+    let per_point = no as f64 * calc.luminance_window_luminaires();
+    fill(&mut flat, stride, per_point, control, |p, out| {
+        let (x, y) = (xs[p / ny], pts.ys[p % ny]);
+        let (lum, eh) = out.split_at_mut(3 * no);
+        let eh = with_eh.then_some(&mut eh[0]);
+        on_isa!(isa, (
+            calc: &Calculator<'_> = calc,
+            look: &RLookup<'_> = look,
+            x: f64 = x,
+            y: f64 = y,
+            observers: &[Observer] = &pts.observers,
+            with_alpha: bool = with_alpha,
+            lum: &mut [f64] = lum,
+            eh: Option<&mut f64> = eh,
+        ) -> () {
+            calc.luminance_multi(look, x, y, observers, with_alpha, lum, eh)
+        });
+    });
+    if control.cancelled() {
+        return Err(Cancelled);
+    }
+    Ok(flat)
+}
+
+/// Each observer's grids and metrics from the luminance pass, and its TI.
+fn observer_results(
+    isa: Isa,
+    scheme: &Scheme,
+    calc: &Calculator<'_>,
+    xs: &Arc<[f64]>,
+    pts: &LuminancePoints,
+    flat: &[f64],
+    control: &Control<'_>,
+) -> Result<Vec<ObserverResult>, Cancelled> {
+    let rules = &scheme.rules;
+    let (ys, stride) = (&pts.ys, pts.stride());
+    let mut results = Vec::with_capacity(pts.observers.len());
+    for (o, obs) in pts.observers.iter().enumerate() {
+        let grid = to_grid(xs, ys, flat, stride, 3 * o + 1);
+        let grid_initial = to_grid(xs, ys, flat, stride, 3 * o);
+        let grid_real_alpha = pts
+            .with_alpha
+            .then(|| to_grid(xs, ys, flat, stride, 3 * o + 2));
+        let ul_col = obs
+            .lane
+            .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+        let metrics = LuminanceMetrics::of(&grid, ul_col);
+        let metrics_initial = LuminanceMetrics::of(&grid_initial, ul_col);
+        let lav = match rules.ti.state {
+            State::Initial => metrics_initial.lav,
+            State::Maintained => metrics.lav,
+        };
+        let ti = observer_ti(isa, scheme, calc, obs, lav, control)?;
+        results.push(ObserverResult {
+            observer: *obs,
+            grid,
+            grid_initial,
+            grid_real_alpha,
+            metrics,
+            metrics_initial,
+            ti,
+        });
+    }
+    Ok(results)
+}
+
+/// TI of one observer moving along the field (STANDARDS.md §4.6) with the Lav of the state
+/// the rules name; `None` when TI is not enabled.
+fn observer_ti(
+    isa: Isa,
+    scheme: &Scheme,
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    lav: f64,
+    control: &Control<'_>,
+) -> Result<Option<TiResult>, Cancelled> {
+    let rules = &scheme.rules;
+    if !rules.ti.enabled {
+        return Ok(None);
+    }
+    if control.cancelled() {
+        return Err(Cancelled);
+    }
+    let field = scheme.field;
+    let (step, positions) = ti_path_of(scheme);
+    let path = TiPath {
+        field_start: match obs.direction {
+            Direction::PosX => field.x0,
+            Direction::NegX => field.x1(),
+        },
+        h_ref: scheme.rows[rules.reference_row].spec.height_m,
+        step,
+        positions,
+    };
+    let ti = moving_observer_ti_on(isa, calc, obs, path, lav, &rules.ti, control.cancel);
+    ti.map(Some).ok_or(Cancelled)
+}
+
+/// The TI observer's step (m) and number of positions: the rules' or the field's spacing
+/// and point count (STANDARDS.md §4.6).
+fn ti_path_of(scheme: &Scheme) -> (f64, usize) {
+    let (rules, field) = (&scheme.rules, &scheme.field);
+    (
+        rules.ti.step_m.unwrap_or(field.d),
+        rules.ti.positions.unwrap_or(field.n),
+    )
+}
+
+/// Illuminances of one strip on its grid (STANDARDS.md §4.2–§4.3): E_h, E_hs, the
+/// semicylindrical and vertical illuminances facing each way, their metrics.
+fn strip_illuminance(
+    isa: Isa,
+    scheme: &Scheme,
+    calc: &Calculator<'_>,
+    xs: &Arc<[f64]>,
+    si: usize,
+    strip: &Strip,
+    control: &Control<'_>,
+) -> Result<StripIlluminance, Cancelled> {
+    let rules = &scheme.rules;
+    let ys: Arc<[f64]> = centred_points(
+        strip.y0,
+        strip.width(),
+        illuminance_n_across(strip.width(), rules),
+    )
+    .into();
+    let ny = ys.len();
+    let mut pts = vec![PointIlluminance::default(); xs.len() * ny];
+    fill(
+        &mut pts,
+        1,
+        calc.illuminance_window_luminaires(),
+        control,
+        |p, out| {
+            let (x, y) = (xs[p / ny], ys[p % ny]);
+            out[0] = on_isa!(isa, (calc: &Calculator<'_> = calc, x: f64 = x, y: f64 = y)
+                -> PointIlluminance {
+                calc.illuminance(x, y)
+            });
+        },
+    );
+    if control.cancelled() {
+        return Err(Cancelled);
+    }
+    let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
+        x: xs.clone(),
+        y: ys.clone(),
+        values: pts.iter().map(f).collect(),
+    };
+    let grids = IlluminanceGrids {
+        eh: g(&|p| p.eh[1]),
+        ehs: g(&|p| p.ehs[1]),
+        esc_facing_pos_x: g(&|p| p.esc_facing_pos_x[1]),
+        esc_facing_neg_x: g(&|p| p.esc_facing_neg_x[1]),
+        ev_facing_pos_x: g(&|p| p.ev_facing_pos_x[1]),
+        ev_facing_neg_x: g(&|p| p.ev_facing_neg_x[1]),
+    };
+    Ok(StripIlluminance {
+        strip: si,
+        id: strip.id.clone(),
+        kind: strip.kind,
+        class: strip.class.clone(),
+        metrics: IlluminanceMetrics::of_points(&pts, 1),
+        metrics_initial: IlluminanceMetrics::of_points(&pts, 0),
+        eh_initial: g(&|p| p.eh[0]),
+        grids,
+    })
+}
+
+/// Each row as evaluated: its placement, the resolved aiming (street side, tilt axis) and
+/// its photometry's luminaire name.
+fn rows_used(scheme: &Scheme) -> Vec<RowUsed> {
+    scheme
         .rows
         .iter()
         .map(|r| (r, Aim::of_row(r)))
@@ -528,27 +663,25 @@ pub fn evaluate_on(
             power_w: r.spec.power_w,
             photometry: r.spec.photometry.meta.luminaire.clone(),
         })
-        .collect();
+        .collect()
+}
 
-    Ok(Evaluation {
-        conventions: CONVENTIONS,
-        rules: RulesUsed {
-            rules: rules.clone(),
-            field_x0: field.x0,
-            field_length_m: field.length,
-            n: field.n,
-            d_m: field.d,
-            ti_step_m: ti_step,
-            ti_positions,
-            i_table_interpolation: "bilinear in (C, γ); C wraps at 360°",
-            r_table_beyond: "r = 0 beyond the last tan ε of the table (12 for the CIE tables); β folded into 0…180°",
-            i_table_beyond: "I = 0 beyond the last measured γ",
-        },
-        rows,
-        carriageways,
-        strips,
-        warnings: scheme.warnings.clone(),
-    })
+/// The rules and field the evaluation used, with the interpolation conventions stated.
+fn rules_used(scheme: &Scheme) -> RulesUsed {
+    let field = &scheme.field;
+    let (ti_step_m, ti_positions) = ti_path_of(scheme);
+    RulesUsed {
+        rules: scheme.rules.clone(),
+        field_x0: field.x0,
+        field_length_m: field.length,
+        n: field.n,
+        d_m: field.d,
+        ti_step_m,
+        ti_positions,
+        i_table_interpolation: "bilinear in (C, γ); C wraps at 360°",
+        r_table_beyond: "r = 0 beyond the last tan ε of the table (12 for the CIE tables); β folded into 0…180°",
+        i_table_beyond: "I = 0 beyond the last measured γ",
+    }
 }
 
 /// Worst values over a carriageway's observers (EN 13201-3: the installation's Lav, Uo, Ul are

@@ -17,7 +17,7 @@ use crate::optimise::{
     self, Candidate, Checks, EnergyAreas, EnergySettings, Objective, ObjectiveValues, Ranking,
     Request, Spacing, SpacingSearch, Values, Vary,
 };
-use crate::scheme::SurfaceRef;
+use crate::scheme::{SchemeSpec, SurfaceRef};
 
 /// Largest `top_k` accepted (each option carries its full compliance checks).
 pub const MAX_TOP_K: usize = 100;
@@ -258,14 +258,54 @@ pub fn plan_request(
     limits: &crate::config::Limits,
     prefix: &str,
 ) -> Result<optimise::Plan, OptimiseRefusal> {
-    let max_combinations = limits.max_optimise_combinations;
     let mut errors = Vec::new();
+    let base = base_spec(req, res, &mut errors);
+    let photometry = candidates_of(req, res, &mut errors);
+    let spacing = spacing_of(&req.spacing, &mut errors);
+    let top_k = top_k_of(req, &mut errors);
+    check_energy(&req.energy, &mut errors);
+    let pre = |mut e: FieldError| {
+        e.path = format!("{prefix}{}", e.path);
+        e
+    };
+    if !errors.is_empty() {
+        return Err(OptimiseRefusal::Invalid(
+            errors.into_iter().map(pre).collect(),
+        ));
+    }
+    let request = Request {
+        base,
+        surfaces: Vec::new(),
+        checks: Checks {
+            standard: req.base.standard.clone(),
+            ..Checks::default()
+        },
+        vary: vary_of(req, photometry),
+        spacing,
+        ranking: ranking_of(req, top_k),
+        energy: energy_settings_of(&req.energy),
+        limits: optimise::Limits {
+            max_combinations: limits.max_optimise_combinations,
+            max_front: MAX_FRONT,
+            scheme: limits.scheme_limits(),
+            ..optimise::Limits::default()
+        },
+    };
+    optimise::plan(&request).map_err(|e| refusal_of(e, &req.spacing, pre))
+}
+
+/// The base scheme's spec (errors under `base.`), its named surfaces resolved: the built-in
+/// tables, else uploaded ones by id.
+fn base_spec(
+    req: &OptimiseRequest,
+    res: &dyn Resolver,
+    errors: &mut Vec<FieldError>,
+) -> SchemeSpec {
     let (mut base, base_errors) = to_spec(&req.base, res);
     errors.extend(base_errors.into_iter().map(|mut e| {
         e.path = format!("base.{}", e.path);
         e
     }));
-    // named surfaces: the built-in tables, else uploaded ones by id
     for s in &mut base.profile {
         if let SurfaceRef::Named(n) = &s.surface
             && let Some(sf) = res.surface(n)
@@ -276,11 +316,20 @@ pub fn plan_request(
             };
         }
     }
+    base
+}
+
+/// The photometry candidates (`vary.photometry[i]`), each resolved; a candidate without a
+/// name is called "candidate i".
+fn candidates_of(
+    req: &OptimiseRequest,
+    res: &dyn Resolver,
+    errors: &mut Vec<FieldError>,
+) -> Vec<Candidate> {
     let mut photometry = Vec::with_capacity(req.vary.photometry.len());
     for (i, c) in req.vary.photometry.iter().enumerate() {
         let p = format!("vary.photometry[{i}]");
-        if let Some(ph) = photometry_of(&c.photometry, &format!("{p}.photometry"), res, &mut errors)
-        {
+        if let Some(ph) = photometry_of(&c.photometry, &format!("{p}.photometry"), res, errors) {
             photometry.push(Candidate {
                 name: c.name.clone().unwrap_or_else(|| format!("candidate {i}")),
                 photometry: ph,
@@ -288,7 +337,11 @@ pub fn plan_request(
             });
         }
     }
-    let sp = &req.spacing;
+    photometry
+}
+
+/// The spacing to try: one fixed value, a list, a largest-passing search, or the base's.
+fn spacing_of(sp: &SpacingDto, errors: &mut Vec<FieldError>) -> Spacing {
     let given = [sp.fixed.is_some(), sp.values.is_some(), sp.max.is_some()]
         .iter()
         .filter(|b| **b)
@@ -299,7 +352,7 @@ pub fn plan_request(
             "give at most one of \"fixed\", \"values\" or \"max\"",
         ));
     }
-    let spacing = if let Some(f) = sp.fixed {
+    if let Some(f) = sp.fixed {
         Spacing::Values(Values::List(vec![f]))
     } else if let Some(v) = &sp.values {
         Spacing::Values(ValuesDto::engine(&Some(v.clone())))
@@ -312,7 +365,11 @@ pub fn plan_request(
         })
     } else {
         Spacing::Base
-    };
+    }
+}
+
+/// `top_k`, default 10, checked against 1 … [`MAX_TOP_K`].
+fn top_k_of(req: &OptimiseRequest, errors: &mut Vec<FieldError>) -> usize {
     let top_k = req.top_k.unwrap_or(10);
     if !(1..=MAX_TOP_K).contains(&top_k) {
         errors.push(FieldError::new(
@@ -320,7 +377,11 @@ pub fn plan_request(
             format!("must be 1 … {MAX_TOP_K}, got {top_k}"),
         ));
     }
-    let e = &req.energy;
+    top_k
+}
+
+/// The energy settings' ranges: hours per year 0 … 8760, poles per spacing ≥ 0.
+fn check_energy(e: &EnergyDto, errors: &mut Vec<FieldError>) {
     if let Some(h) = e.hours_per_year
         && !(h.is_finite() && (0.0..=8760.0).contains(&h))
     {
@@ -337,62 +398,61 @@ pub fn plan_request(
             format!("must be ≥ 0, got {p}"),
         ));
     }
-    let request = Request {
-        base,
-        surfaces: Vec::new(),
-        checks: Checks {
-            standard: req.base.standard.clone(),
-            ..Checks::default()
-        },
-        vary: Vary {
-            height_m: ValuesDto::engine(&req.vary.height),
-            overhang_m: ValuesDto::engine(&req.vary.overhang),
-            row_y_m: ValuesDto::engine(&req.vary.row_y),
-            tilt_deg: ValuesDto::engine(&req.vary.tilt),
-            photometry,
-            flux_factor: ValuesDto::engine(&req.vary.flux_factor),
-            arrangement: req.vary.arrangement.iter().map(|k| (*k).into()).collect(),
-        },
-        spacing,
-        ranking: Ranking {
-            rank_by: req.rank_by.unwrap_or(ObjectiveDto::WPerKm).into(),
-            top_k: top_k.clamp(1, MAX_TOP_K),
-            pareto: req
-                .pareto
-                .clone()
-                .unwrap_or_else(|| vec![ObjectiveDto::Spacing, ObjectiveDto::WPerKm])
-                .into_iter()
-                .map(Objective::from)
-                .collect(),
-        },
-        energy: EnergySettings {
-            profile: OperatingProfile::full_power(e.hours_per_year.unwrap_or(4000.0)),
-            poles_per_spacing: e.poles_per_spacing,
-            power_model: PowerModelDto::engine(e.power_model),
-            areas: match e.areas {
-                Some(EnergyAreasDto::All) => EnergyAreas::All,
-                _ => EnergyAreas::Classed,
-            },
-        },
-        limits: optimise::Limits {
-            max_combinations,
-            max_front: MAX_FRONT,
-            scheme: limits.scheme_limits(),
-            ..optimise::Limits::default()
-        },
-    };
-    let pre = |mut e: FieldError| {
-        e.path = format!("{prefix}{}", e.path);
-        e
-    };
-    if !errors.is_empty() {
-        return Err(OptimiseRefusal::Invalid(
-            errors.into_iter().map(pre).collect(),
-        ));
+}
+
+/// The variables of the search, with the resolved photometry candidates.
+fn vary_of(req: &OptimiseRequest, photometry: Vec<Candidate>) -> Vary {
+    let v = &req.vary;
+    Vary {
+        height_m: ValuesDto::engine(&v.height),
+        overhang_m: ValuesDto::engine(&v.overhang),
+        row_y_m: ValuesDto::engine(&v.row_y),
+        tilt_deg: ValuesDto::engine(&v.tilt),
+        photometry,
+        flux_factor: ValuesDto::engine(&v.flux_factor),
+        arrangement: v.arrangement.iter().map(|k| (*k).into()).collect(),
     }
-    match optimise::plan(&request) {
-        Ok(p) => Ok(p),
-        Err(optimise::RequestError::Invalid(ps)) => Err(OptimiseRefusal::Invalid(
+}
+
+/// Ranking: by W/km unless named, `top_k` options, the Pareto front over spacing and W/km
+/// unless named.
+fn ranking_of(req: &OptimiseRequest, top_k: usize) -> Ranking {
+    Ranking {
+        rank_by: req.rank_by.unwrap_or(ObjectiveDto::WPerKm).into(),
+        top_k: top_k.clamp(1, MAX_TOP_K),
+        pareto: req
+            .pareto
+            .clone()
+            .unwrap_or_else(|| vec![ObjectiveDto::Spacing, ObjectiveDto::WPerKm])
+            .into_iter()
+            .map(Objective::from)
+            .collect(),
+    }
+}
+
+/// EN 13201-5 settings (STANDARDS.md §7): 4 000 h at full power unless given, the classed
+/// areas unless all are asked for.
+fn energy_settings_of(e: &EnergyDto) -> EnergySettings {
+    EnergySettings {
+        profile: OperatingProfile::full_power(e.hours_per_year.unwrap_or(4000.0)),
+        poles_per_spacing: e.poles_per_spacing,
+        power_model: PowerModelDto::engine(e.power_model),
+        areas: match e.areas {
+            Some(EnergyAreasDto::All) => EnergyAreas::All,
+            _ => EnergyAreas::Classed,
+        },
+    }
+}
+
+/// The engine's refusal of a plan as the API's: field errors at their JSON paths, or too
+/// many combinations / layouts for one job.
+fn refusal_of(
+    e: optimise::RequestError,
+    sp: &SpacingDto,
+    pre: impl Fn(FieldError) -> FieldError,
+) -> OptimiseRefusal {
+    match e {
+        optimise::RequestError::Invalid(ps) => OptimiseRefusal::Invalid(
             ps.into_iter()
                 .map(|p| {
                     pre(FieldError::new(
@@ -401,13 +461,13 @@ pub fn plan_request(
                     ))
                 })
                 .collect(),
-        )),
-        Err(optimise::RequestError::TooManyCombinations {
+        ),
+        optimise::RequestError::TooManyCombinations {
             combinations,
             layouts,
             max_combinations,
             max_layouts,
-        }) => {
+        } => {
             let e = if combinations > max_combinations {
                 FieldError::new(
                     "vary",
@@ -426,7 +486,7 @@ pub fn plan_request(
                     ),
                 )
             };
-            Err(OptimiseRefusal::TooMany(pre(e)))
+            OptimiseRefusal::TooMany(pre(e))
         }
     }
 }

@@ -164,9 +164,43 @@ async fn evaluate_on_the_page_equals_the_api() {
         json!(1280),
         "viewport width"
     );
-    upload_ies(&b).await;
+    let scheme = page_scheme_with_the_upload(&b, &s).await;
 
-    // the page's scheme uses the uploaded file: the id POST /v1/photometry gives for it
+    press_evaluate(&b, "done").await;
+    let api: Value = s
+        .post_json("/v1/evaluate", &scheme)
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let compared =
+        page_areas_equal_the_api(&b, &api).await + page_energy_equals_the_api(&b, &api).await;
+    assert!(compared > 30, "compared {compared} figures");
+
+    keyboard_reaches_evaluate(&b).await;
+
+    // the pictures: shown, or a note when this server has no pictures endpoint
+    b.wait_until(
+        "document.querySelector('#pictures figure img, #pictures .picture-missing')",
+        "the plan picture or its note",
+        WAIT,
+    )
+    .await;
+
+    let dir = shots_dir();
+    b.screenshot(&dir.join("1280x800-evaluated.png")).await;
+    drawing_places_the_rows_used(&b, &s, &dir).await;
+    b.quit().await;
+    phone_page_does_not_scroll_sideways(&chromium, &driver, &s, &dir).await;
+    eprintln!("screenshots in {}", dir.display());
+}
+
+/// Uploads the IES file through the page; the page's scheme then names the id that
+/// POST /v1/photometry gives for the same bytes, and shows its flux.
+async fn page_scheme_with_the_upload(b: &Browser, s: &Server) -> Value {
+    upload_ies(b).await;
     let bytes = std::fs::read(repo_file(IES)).unwrap();
     let up: Value = s
         .post("/v1/photometry")
@@ -178,25 +212,21 @@ async fn evaluate_on_the_page_equals_the_api() {
         .json()
         .await
         .unwrap();
-    let scheme = page_scheme(&b).await;
+    let scheme = page_scheme(b).await;
     assert_eq!(scheme["rows"][0]["photometry"], json!({"id": up["id"]}));
     check_number(
-        &b,
+        b,
         "#photometry table.summary tr:nth-child(4) td[data-value]",
         &up["flux_lm"],
         "flux",
     )
     .await;
+    scheme
+}
 
-    press_evaluate(&b, "done").await;
-    let api: Value = s
-        .post_json("/v1/evaluate", &scheme)
-        .send()
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap();
+/// Each area's luminance and illuminance figures, criteria and verdicts on the page equal
+/// the API's answer; returns the number of figures compared.
+async fn page_areas_equal_the_api(b: &Browser, api: &Value) -> usize {
     let areas = api["areas"].as_array().unwrap();
     assert_eq!(areas.len(), 3);
     let mut compared = 0;
@@ -205,13 +235,13 @@ async fn evaluate_on_the_page_equals_the_api() {
         let sec = format!("section.area[data-area='{id}']");
         if let Some(l) = a["luminance"].as_object() {
             for k in ["lav", "uo", "ul", "ti", "eir"] {
-                check_number(&b, &format!("{sec} [data-figure='{k}']"), &l[k], id).await;
+                check_number(b, &format!("{sec} [data-figure='{k}']"), &l[k], id).await;
                 compared += 1;
             }
         }
         let e = &a["illuminance"];
         for (k, key) in [("eav", "eav"), ("emin", "emin"), ("uo_e", "uo")] {
-            check_number(&b, &format!("{sec} [data-figure='{k}']"), &e[key], id).await;
+            check_number(b, &format!("{sec} [data-figure='{k}']"), &e[key], id).await;
             compared += 1;
         }
         for (i, c) in a["compliance"]["criteria"]
@@ -222,9 +252,9 @@ async fn evaluate_on_the_page_equals_the_api() {
         {
             let m = c["metric"].as_str().unwrap();
             let row = format!("{sec} tr[data-criterion='{i}'][data-metric='{m}']");
-            check_number(&b, &format!("{row} [data-field='value']"), &c["value"], m).await;
+            check_number(b, &format!("{row} [data-field='value']"), &c["value"], m).await;
             check_number(
-                &b,
+                b,
                 &format!("{row} [data-field='required']"),
                 &c["required"],
                 m,
@@ -243,6 +273,12 @@ async fn evaluate_on_the_page_equals_the_api() {
         };
         assert_eq!(badge, want, "{id}");
     }
+    compared
+}
+
+/// The energy table (EN 13201-5 figures) equals the API's; returns the number compared.
+async fn page_energy_equals_the_api(b: &Browser, api: &Value) -> usize {
+    let mut compared = 0;
     for (key, field) in [
         ("dp", "dp_w_per_lx_m2"),
         ("de", "de_wh_per_m2"),
@@ -250,7 +286,7 @@ async fn evaluate_on_the_page_equals_the_api() {
         ("poles_per_km", "poles_per_km"),
     ] {
         check_number(
-            &b,
+            b,
             &format!("tr[data-energy='{key}'] td[data-value]"),
             &api["energy"][field],
             key,
@@ -258,9 +294,11 @@ async fn evaluate_on_the_page_equals_the_api() {
         .await;
         compared += 1;
     }
-    assert!(compared > 30, "compared {compared} figures");
+    compared
+}
 
-    // every input and select has a label; the keyboard alone reaches Evaluate and presses it
+/// Every input and select has a label; the keyboard alone reaches Evaluate and presses it.
+async fn keyboard_reaches_evaluate(b: &Browser) {
     let unlabelled = b
         .js(
             "return [...document.querySelectorAll('input, select')].filter(e => e.labels.length === 0).map(e => e.id);",
@@ -288,23 +326,14 @@ async fn evaluate_on_the_page_equals_the_api() {
         WAIT,
     )
     .await;
+}
 
-    // the pictures: shown, or a note when this server has no pictures endpoint
-    b.wait_until(
-        "document.querySelector('#pictures figure img, #pictures .picture-missing')",
-        "the plan picture or its note",
-        WAIT,
-    )
-    .await;
-
-    let dir = shots_dir();
-    b.screenshot(&dir.join("1280x800-evaluated.png")).await;
-
-    // an arrangement example: the drawing places its luminaires as the evaluation used them
-    open(&b, &s, "dual-carriageway-twin-central").await;
-    press_evaluate(&b, "done").await;
+/// An arrangement example: the drawing places its luminaires as the evaluation used them.
+async fn drawing_places_the_rows_used(b: &Browser, s: &Server, dir: &std::path::Path) {
+    open(b, s, "dual-carriageway-twin-central").await;
+    press_evaluate(b, "done").await;
     let api: Value = s
-        .post_json("/v1/evaluate", &page_scheme(&b).await)
+        .post_json("/v1/evaluate", &page_scheme(b).await)
         .send()
         .await
         .unwrap()
@@ -320,12 +349,18 @@ async fn evaluate_on_the_page_equals_the_api() {
     assert_eq!(poles, json!(api["rows"].as_array().unwrap().len()));
     b.screenshot(&dir.join("1280x800-dual-carriageway.png"))
         .await;
-    b.quit().await;
+}
 
-    // the phone-sized viewport: same page, one column, no horizontal scrolling
-    let p = Browser::start(&chromium, &driver, 500, 812).await;
+/// The phone-sized viewport: same page, one column, no horizontal scrolling.
+async fn phone_page_does_not_scroll_sideways(
+    chromium: &std::path::Path,
+    driver: &std::path::Path,
+    s: &Server,
+    dir: &std::path::Path,
+) {
+    let p = Browser::start(chromium, driver, 500, 812).await;
     p.emulate_viewport(375, 812, true).await;
-    open(&p, &s, "two-lane-m-class").await;
+    open(&p, s, "two-lane-m-class").await;
     assert_eq!(p.js("return window.innerWidth;", vec![]).await, json!(375));
     press_evaluate(&p, "done").await;
     let overflow = p
@@ -336,7 +371,6 @@ async fn evaluate_on_the_page_equals_the_api() {
         .await;
     p.screenshot(&dir.join("375x812-evaluated.png")).await;
     assert_eq!(overflow, json!(0), "the page scrolls sideways at 375 px");
-    eprintln!("screenshots in {}", dir.display());
     p.quit().await;
 }
 
@@ -499,8 +533,16 @@ async fn widest_spacing_runs_and_cancels() {
     let s = Server::start();
     let b = Browser::start(&chromium, &driver, 1280, 800).await;
     open(&b, &s, "optimise-two-lane").await;
+    search_refusal_is_shown_at_its_field(&b, &s).await;
+    small_search_runs_to_the_end(&b, &s).await;
+    full_search_is_cancelled(&b, &s).await;
+    b.quit().await;
+}
 
-    // a bad search setting: the API's error appears at that field
+/// A bad search setting (a negative spacing step): the API's error appears at that field,
+/// or in the summary with its path when the page has no such field; the step is then put
+/// back.
+async fn search_refusal_is_shown_at_its_field(b: &Browser, s: &Server) {
     let step = "input[data-path='spacing.max.step']";
     b.clear(step).await;
     b.type_text(step, "-2").await;
@@ -516,7 +558,7 @@ async fn widest_spacing_runs_and_cancels() {
         .await;
     let kept: Value = serde_json::from_str(kept.as_str().unwrap()).unwrap();
     let mut request = kept["opt"].clone();
-    request["base"] = page_scheme(&b).await;
+    request["base"] = page_scheme(b).await;
     let problem: Value = s
         .post_json("/v1/jobs/optimise", &request)
         .send()
@@ -549,8 +591,11 @@ async fn widest_spacing_runs_and_cancels() {
     }
     b.clear(step).await;
     b.type_text(step, "2").await;
+}
 
-    // a small search to the end: one height, one flux factor (3 combinations of row y)
+/// A small search to the end (one height, one flux factor: 3 combinations of row y): the
+/// options, the scatter plot and the progress bar show the job's result.
+async fn small_search_runs_to_the_end(b: &Browser, s: &Server) {
     for (path, v) in [("vary.height", "10"), ("vary.flux_factor", "2")] {
         let sel = format!("input[data-path='{path}']");
         b.clear(&sel).await;
@@ -582,7 +627,7 @@ async fn widest_spacing_runs_and_cancels() {
     assert_eq!(r["total"], 3, "{r}");
     let top = r["top"].as_array().unwrap();
     assert!(!top.is_empty(), "the example has passing options: {r}");
-    let spacings = shown(&b, "#options-table [data-field='spacing']").await;
+    let spacings = shown(b, "#options-table [data-field='spacing']").await;
     assert_eq!(spacings.len(), top.len());
     for (o, (_, v, text)) in top.iter().zip(&spacings) {
         assert!(same_number(v.parse::<f64>().unwrap(), num(&o["spacing"])));
@@ -611,9 +656,12 @@ async fn widest_spacing_runs_and_cancels() {
     assert_eq!(progress, json!(1));
     b.screenshot(&shots_dir().join("1280x800-optimised.png"))
         .await;
+}
 
-    // the full example (27 combinations, seconds of work), cancelled while it runs
-    open(&b, &s, "optimise-two-lane").await;
+/// The full example (27 combinations, seconds of work), cancelled while it runs: the page
+/// and the job both say cancelled.
+async fn full_search_is_cancelled(b: &Browser, s: &Server) {
+    open(b, s, "optimise-two-lane").await;
     b.click("#optimise").await;
     b.wait_until(
         "document.getElementById('optimise-run').dataset.state === 'running' && document.getElementById('optimise-run').dataset.job",
@@ -646,7 +694,6 @@ async fn widest_spacing_runs_and_cancels() {
     assert_eq!(job["status"], "cancelled", "{job}");
     let summary = b.text("#optimise-summary").await;
     assert!(summary.starts_with("cancelled"), "{summary}");
-    b.quit().await;
 }
 
 #[tokio::test]

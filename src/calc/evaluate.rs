@@ -513,9 +513,7 @@ fn observer_results(
         let grid_real_alpha = pts
             .with_alpha
             .then(|| to_grid(xs, ys, flat, stride, 3 * o + 2));
-        let ul_col = obs
-            .lane
-            .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+        let ul_col = ul_column(obs, rules);
         let metrics = LuminanceMetrics::of(&grid, ul_col);
         let metrics_initial = LuminanceMetrics::of(&grid_initial, ul_col);
         let lav = match rules.ti.state {
@@ -682,6 +680,13 @@ fn rules_used(scheme: &Scheme) -> RulesUsed {
         r_table_beyond: "r = 0 beyond the last tan ε of the table (12 for the CIE tables); β folded into 0…180°",
         i_table_beyond: "I = 0 beyond the last measured γ",
     }
+}
+
+/// The column across of an observer's Ul line: the middle point of its lane (Ul along the
+/// lane's centre line, STANDARDS.md §4.5 and §5); `None` for an observer in no lane.
+pub(crate) fn ul_column(obs: &Observer, rules: &Rules) -> Option<usize> {
+    obs.lane
+        .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2)
 }
 
 /// Worst values over a carriageway's observers (EN 13201-3: the installation's Lav, Uo, Ul are

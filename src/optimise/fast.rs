@@ -30,7 +30,7 @@
 
 use crate::calc::Isa;
 use crate::calc::evaluate::eir_points_and_lane_columns;
-use crate::calc::evaluate::worst_of;
+use crate::calc::evaluate::{ul_column, worst_of};
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::quantities::{Calculator, RLookup, RowCalc};
@@ -94,7 +94,11 @@ pub fn factors_of(scheme: &Scheme) -> Vec<(f64, f64)> {
 struct CwRaw {
     si: usize,
     observers: Vec<Observer>,
+    /// The lane points across (`luminance_points_across`).
+    ys: Vec<f64>,
     ny: usize,
+    /// Per column across: whether it is an observer's Ul line (its lane centre).
+    ul_lines: Vec<bool>,
     /// `[(p·no + o)·nr + r]` = Σ_k I·r · (1/H²) of row r.
     lum: Vec<f64>,
     /// The EIR points across (the carriageway's four strips) and for each the lane column
@@ -124,6 +128,9 @@ pub struct Raw<'a> {
     needs: Needs,
     cws: Vec<CwRaw>,
     rest: Option<Rest>,
+    /// Luminance points not computed yet ([`Raw::luminance_ul_lines`] leaves all but the Ul
+    /// lines to [`Raw::luminance_rest`]).
+    pending: Columns,
 }
 
 struct Rest {
@@ -158,6 +165,14 @@ impl<'a> Raw<'a> {
 
     #[inline(always)]
     fn luminance_impl(scheme: &'a Scheme, needs: Needs) -> Self {
+        let mut raw = Self::prepare(scheme, needs);
+        raw.luminance_columns(Columns::All);
+        raw
+    }
+
+    /// The layout's calculator, field points and carriageways with their luminance sums
+    /// still zero ([`Raw::luminance_columns`] fills them).
+    fn prepare(scheme: &'a Scheme, needs: Needs) -> Self {
         let calc = Calculator::new(scheme);
         let field = scheme.field;
         let xs: Vec<f64> = (0..field.n).map(|i| field.x(i)).collect();
@@ -165,57 +180,30 @@ impl<'a> Raw<'a> {
         let nr = calc.rows.len();
         let mut cws = Vec::new();
         for (si, strip) in scheme.carriageways() {
-            let Some((_, surface)) = &strip.surface else {
+            if strip.surface.is_none() {
                 continue;
-            };
-            let look = RLookup::new(surface, calc.lookup);
+            }
             let observers = observers_of(scheme, strip);
             let ys = luminance_points_across(strip, rules);
             let (ny, no) = (ys.len(), observers.len());
-            let mut lum = vec![0.0; xs.len() * ny * no * nr];
             let (eir_ys, eir_from_lum) = eir_points_and_lane_columns(strip, rules, &ys);
             let with_eh = eir_from_lum.iter().any(Option::is_some);
-            let mut eh = vec![0.0; if with_eh { xs.len() * ny * nr } else { 0 }];
-            let mut sums = vec![[0.0f64; 2]; no];
-            let mut span = vec![(0i64, -1i64); no];
-            let mut phi_a = vec![0.0f64; no];
-            for p in 0..xs.len() * ny {
-                let (x, y) = (xs[p / ny], ys[p % ny]);
-                for (o, ob) in observers.iter().enumerate() {
-                    phi_a[o] = atan2_deg(y - ob.y, x - ob.x);
-                }
-                for (ri, row) in calc.rows.iter().enumerate() {
-                    sums.fill([0.0; 2]);
-                    let (computed, e) = row.luminance_row(
-                        &look,
-                        rules,
-                        (x, y),
-                        &observers,
-                        &mut span,
-                        (&phi_a, &[], false),
-                        &mut sums,
-                        with_eh,
-                    );
-                    if with_eh {
-                        eh[p * nr + ri] = e.unwrap_or(0.0);
-                    }
-                    if !computed {
-                        continue;
-                    }
-                    let inv_h2 = 1.0 / (row.h * row.h);
-                    for o in 0..no {
-                        lum[(p * no + o) * nr + ri] = sums[o][0] * inv_h2;
-                    }
+            let mut ul_lines = vec![false; ny];
+            for col in observers.iter().filter_map(|o| ul_column(o, rules)) {
+                if let Some(l) = ul_lines.get_mut(col) {
+                    *l = true;
                 }
             }
             cws.push(CwRaw {
                 si,
                 observers,
+                ys,
                 ny,
-                lum,
+                lum: vec![0.0; xs.len() * ny * no * nr],
+                ul_lines,
                 eir_ys,
                 eir_from_lum,
-                eh,
+                eh: vec![0.0; if with_eh { xs.len() * ny * nr } else { 0 }],
             });
         }
         Raw {
@@ -225,7 +213,24 @@ impl<'a> Raw<'a> {
             needs,
             cws,
             rest: None,
+            pending: Columns::All,
         }
+    }
+
+    /// The luminance sums of the points in `cols` of every carriageway (each point's numbers
+    /// do not depend on which other points are computed, or in which order).
+    #[inline(always)]
+    fn luminance_columns(&mut self, cols: Columns) {
+        let scheme = self.scheme;
+        let Raw { calc, xs, cws, .. } = self;
+        for cw in cws.iter_mut() {
+            let Some((_, surface)) = &scheme.strips[cw.si].surface else {
+                continue;
+            };
+            let look = RLookup::new(surface, calc.lookup);
+            luminance_points(calc, &scheme.rules, xs, &look, cw, cols);
+        }
+        self.pending = self.pending.after(cols);
     }
 
     /// Compute the TI, EIR and illuminance sums (once; later calls do nothing).
@@ -338,6 +343,7 @@ impl<'a> Raw<'a> {
         c: usize,
         factors: &[(f64, f64)],
     ) -> Vec<(LuminanceMetrics, LuminanceMetrics)> {
+        debug_assert_eq!(self.pending, Columns::None, "luminance points left");
         let cw = &self.cws[c];
         let rules = &self.scheme.rules;
         let nr = self.calc.rows.len();
@@ -572,15 +578,7 @@ fn lum_metrics(vals: &[f64], nx: usize, ny: usize, ul_col: Option<usize>) -> Lum
     }
     let lav = a.mean();
     let lmin = a.min();
-    let ul = ul_col.map(|j| {
-        let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
-        for i in 0..nx {
-            let v = vals[i * ny + j];
-            mn = mn.min(v);
-            mx = mx.max(v);
-        }
-        ratio(if mn.is_finite() { mn } else { 0.0 }, mx)
-    });
+    let ul = ul_col.map(|j| ul_of_line(nx, |i| vals[i * ny + j]));
     LuminanceMetrics {
         lav,
         lmin,
@@ -795,6 +793,7 @@ impl Raw<'_> {
     /// read: each point's Σ_r raw_r·f_Φ·MF in the same order (rows ascending), the same
     /// `lum_metrics` and `worst_of`. The TI fields are `None`.
     pub fn luminance_worst_maintained(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
+        debug_assert_eq!(self.pending, Columns::None, "luminance points left");
         let rules = &self.scheme.rules;
         let nr = self.calc.rows.len();
         let mut lm = Vec::new();
@@ -823,4 +822,199 @@ impl Raw<'_> {
         }
         out
     }
+}
+
+/// Which luminance points a pass computes: all of them, the Ul lines (each observer's lane
+/// centre, the points Ul reads; STANDARDS.md §4.5), or the points off those lines.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Columns {
+    All,
+    UlLines,
+    OffUlLines,
+    /// Nothing (what is pending once every point is computed).
+    None,
+}
+
+impl Columns {
+    fn takes(self, on_ul_line: bool) -> bool {
+        match self {
+            Columns::All => true,
+            Columns::UlLines => on_ul_line,
+            Columns::OffUlLines => !on_ul_line,
+            Columns::None => false,
+        }
+    }
+
+    /// What is still pending after a pass over `done` (passes never overlap).
+    fn after(self, done: Columns) -> Columns {
+        match (self, done) {
+            (_, Columns::All) => Columns::None,
+            (Columns::All, Columns::UlLines) => Columns::OffUlLines,
+            (Columns::All, Columns::OffUlLines) => Columns::UlLines,
+            (Columns::UlLines, Columns::UlLines) | (Columns::OffUlLines, Columns::OffUlLines) => {
+                Columns::None
+            }
+            (p, _) => p,
+        }
+    }
+}
+
+/// The luminance kernel (`RowCalc::luminance_row`) at the points of one carriageway whose
+/// column `cols` takes: per point, each observer's plan azimuth towards it, then per row the
+/// observers' Σ I·r · (1/H²) and, when EIR points are lane points, the row's E_h sum.
+#[inline(always)]
+fn luminance_points(
+    calc: &Calculator<'_>,
+    rules: &crate::scheme::Rules,
+    xs: &[f64],
+    look: &RLookup<'_>,
+    cw: &mut CwRaw,
+    cols: Columns,
+) {
+    let nr = calc.rows.len();
+    let CwRaw {
+        observers,
+        ys,
+        ny,
+        lum,
+        ul_lines,
+        eir_from_lum,
+        eh,
+        ..
+    } = cw;
+    let (ny, no) = (*ny, observers.len());
+    let with_eh = eir_from_lum.iter().any(Option::is_some);
+    let mut sums = vec![[0.0f64; 2]; no];
+    let mut span = vec![(0i64, -1i64); no];
+    let mut phi_a = vec![0.0f64; no];
+    for p in 0..xs.len() * ny {
+        if !cols.takes(ul_lines[p % ny]) {
+            continue;
+        }
+        let (x, y) = (xs[p / ny], ys[p % ny]);
+        for (o, ob) in observers.iter().enumerate() {
+            phi_a[o] = atan2_deg(y - ob.y, x - ob.x);
+        }
+        for (ri, row) in calc.rows.iter().enumerate() {
+            sums.fill([0.0; 2]);
+            let (computed, e) = row.luminance_row(
+                look,
+                rules,
+                (x, y),
+                observers,
+                &mut span,
+                (&phi_a, &[], false),
+                &mut sums,
+                with_eh,
+            );
+            if with_eh {
+                eh[p * nr + ri] = e.unwrap_or(0.0);
+            }
+            if !computed {
+                continue;
+            }
+            let inv_h2 = 1.0 / (row.h * row.h);
+            for o in 0..no {
+                lum[(p * no + o) * nr + ri] = sums[o][0] * inv_h2;
+            }
+        }
+    }
+}
+
+// Ul first: the luminance pass in two parts, the Ul lines before the rest
+// (docs/OPTIMISE.md, "Ul lines first").
+
+impl<'a> Raw<'a> {
+    /// [`Raw::luminance`] for the points of the Ul lines only (each observer's lane-centre
+    /// line, the points its Ul reads); [`Raw::luminance_rest`] computes the others. Every
+    /// point gets the number the whole pass gives it.
+    pub fn luminance_ul_lines(scheme: &'a Scheme, needs: Needs) -> Self {
+        Self::luminance_ul_lines_on(Isa::detect(), scheme, needs)
+    }
+
+    /// [`Raw::luminance_ul_lines`] with the kernels compiled for `isa` (same numbers).
+    pub fn luminance_ul_lines_on(isa: Isa, scheme: &'a Scheme, needs: Needs) -> Self {
+        let mut raw = Self::prepare(scheme, needs);
+        raw.luminance_columns_on(isa, Columns::UlLines);
+        raw
+    }
+
+    /// The luminance points [`Raw::luminance_ul_lines`] left (nothing when every point is
+    /// computed already).
+    pub fn luminance_rest(&mut self) {
+        self.luminance_rest_on(Isa::detect())
+    }
+
+    /// [`Raw::luminance_rest`] with the kernels compiled for `isa` (same numbers).
+    pub fn luminance_rest_on(&mut self, isa: Isa) {
+        let pending = self.pending;
+        self.luminance_columns_on(isa, pending);
+    }
+
+    fn luminance_columns_on(&mut self, isa: Isa, cols: Columns) {
+        if cols == Columns::None {
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx2 && Isa::has_avx2() {
+            #[target_feature(enable = "avx2")]
+            fn avx2(raw: &mut Raw<'_>, cols: Columns) {
+                raw.luminance_columns(cols)
+            }
+            // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
+            return unsafe { avx2(self, cols) };
+        }
+        let _ = isa;
+        self.luminance_columns(cols)
+    }
+
+    /// The maintained worst Ul of every carriageway (the other [`Worst`] fields are not
+    /// computed: L̄ and Uo 0, TI `None`), from the Ul lines alone: each line point's
+    /// Σ_r raw_r·f_Φ·MF in the same order as [`Raw::luminance_worst_maintained`], the same
+    /// minimum and maximum along the line and the same `worst_of`, so the same number.
+    pub fn ul_worst_maintained(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
+        let rules = &self.scheme.rules;
+        let nr = self.calc.rows.len();
+        let nx = self.xs.len();
+        let mut out = Vec::with_capacity(self.cws.len());
+        for cw in &self.cws {
+            let no = cw.observers.len();
+            let mut obs = Vec::with_capacity(no);
+            for (o, ob) in cw.observers.iter().enumerate() {
+                let ul = ul_column(ob, rules).map(|j| {
+                    ul_of_line(nx, |i| {
+                        let base = ((i * cw.ny + j) * no + o) * nr;
+                        let mut b = 0.0;
+                        for (r, f) in factors.iter().enumerate() {
+                            b += cw.lum[base + r] * f.1;
+                        }
+                        b
+                    })
+                });
+                let m = LuminanceMetrics {
+                    lav: f64::INFINITY,
+                    lmin: 0.0,
+                    lmax: 0.0,
+                    uo: f64::INFINITY,
+                    ul,
+                };
+                obs.push(observer_result(*ob, m, m, None));
+            }
+            out.push((cw.si, worst_of(&obs)));
+        }
+        out
+    }
+}
+
+/// Ul of one line of `nx` points (`value(i)` = L at point i): L_min / L_max as
+/// `lum_metrics` forms it.
+#[inline]
+fn ul_of_line(nx: usize, value: impl Fn(usize) -> f64) -> f64 {
+    let (mut mn, mut mx) = (f64::INFINITY, 0.0f64);
+    for i in 0..nx {
+        let v = value(i);
+        mn = mn.min(v);
+        mx = mx.max(v);
+    }
+    ratio(if mn.is_finite() { mn } else { 0.0 }, mx)
 }

@@ -112,6 +112,9 @@ impl<'a> Ctx<'a> {
 pub(crate) struct LuminanceGate {
     /// (strip index, its class with only the counting luminance criteria)
     classes: Vec<(usize, Class)>,
+    /// The same with only the counting Ul criteria: checked on the Ul lines before the rest of
+    /// the luminance pass (docs/OPTIMISE.md, "Ul lines first"); empty when no class has one.
+    ul_classes: Vec<(usize, Class)>,
     facial_recognition: bool,
 }
 
@@ -151,10 +154,18 @@ impl LuminanceGate {
                 })
             })
             .collect();
+        let ul_classes = only(&classes, Metric::Ul);
         (!classes.is_empty()).then_some(LuminanceGate {
             classes,
+            ul_classes,
             facial_recognition: checks.facial_recognition,
         })
+    }
+
+    /// Whether some class has a Ul criterion, so that the Ul lines can reject a layout
+    /// before the rest of its luminance pass.
+    pub(crate) fn checks_ul(&self) -> bool {
+        !self.ul_classes.is_empty()
     }
 
     /// `Some(bound)` when a luminance criterion fails: the layout fails. `bound` is the smallest
@@ -162,9 +173,24 @@ impl LuminanceGate {
     /// layout's `min_margin` over all criteria (a minimum over a superset is never larger).
     /// `None` when every luminance criterion passes: the layout must be scored in full.
     fn rejects(&self, worst: &[(usize, Worst)]) -> Option<Option<f64>> {
+        self.rejects_on(&self.classes, worst)
+    }
+
+    /// [`LuminanceGate::rejects`] on the Ul criteria alone, with `worst` from the Ul lines
+    /// (`fast::Raw::ul_worst_maintained`): the same verdict for them, and their smallest
+    /// margin, again an upper bound of the layout's `min_margin`.
+    fn rejects_on_ul(&self, worst: &[(usize, Worst)]) -> Option<Option<f64>> {
+        self.rejects_on(&self.ul_classes, worst)
+    }
+
+    fn rejects_on(
+        &self,
+        classes: &[(usize, Class)],
+        worst: &[(usize, Worst)],
+    ) -> Option<Option<f64>> {
         let mut fails = false;
         let mut bound = Some(f64::INFINITY);
-        for (strip, class) in &self.classes {
+        for (strip, class) in classes {
             let Some((_, w)) = worst.iter().find(|(s, _)| s == strip) else {
                 continue;
             };
@@ -185,6 +211,30 @@ impl LuminanceGate {
         }
         fails.then(|| bound.filter(|m| m.is_finite()))
     }
+}
+
+/// `classes` with their criteria reduced to those of `metric` (classes without one dropped).
+fn only(classes: &[(usize, Class)], metric: Metric) -> Vec<(usize, Class)> {
+    classes
+        .iter()
+        .filter_map(|(strip, class)| {
+            let criteria: Vec<_> = class
+                .criteria
+                .iter()
+                .filter(|c| c.metric == metric)
+                .cloned()
+                .collect();
+            (!criteria.is_empty()).then(|| {
+                (
+                    *strip,
+                    Class {
+                        criteria,
+                        ..class.clone()
+                    },
+                )
+            })
+        })
+        .collect()
 }
 
 /// Fast verdict of one layout.
@@ -286,7 +336,11 @@ pub(crate) fn score(plan: &Plan, ctx: &Ctx<'_>, spec: SchemeSpec) -> Result<Scor
             .unwrap_or_else(|| "invalid scheme".into())
     })?;
     let factors = fast::factors_of(&scheme);
-    let mut raw = fast::Raw::luminance(&scheme, ctx.needs);
+    let mut raw = luminance_first(ctx, &scheme);
+    if let Some(r) = rejected_on_ul(ctx, &raw, &scheme, &factors) {
+        return Ok(r);
+    }
+    raw.luminance_rest();
     if let Some(r) = rejected(ctx, &raw, &scheme, &factors) {
         return Ok(r);
     }
@@ -302,6 +356,33 @@ pub(crate) fn score(plan: &Plan, ctx: &Ctx<'_>, spec: SchemeSpec) -> Result<Scor
         pass: !areas.is_empty() && areas.iter().all(|a| a.check.pass),
         min_margin: min_margin(&areas),
         objectives: objectives_of(&scheme, energy.as_ref()),
+    })
+}
+
+/// The first part of a layout's luminance pass: the Ul lines when the gate checks Ul (the rest
+/// follows with `Raw::luminance_rest` unless they reject it), else every point.
+fn luminance_first<'s>(ctx: &Ctx<'_>, scheme: &'s Scheme) -> fast::Raw<'s> {
+    if ctx.gate.as_ref().is_some_and(LuminanceGate::checks_ul) {
+        fast::Raw::luminance_ul_lines(scheme, ctx.needs)
+    } else {
+        fast::Raw::luminance(scheme, ctx.needs)
+    }
+}
+
+/// The score of a layout that fails a Ul criterion on its Ul lines
+/// ([`LuminanceGate::rejects_on_ul`]); `None` when the rest of its luminance pass is needed.
+fn rejected_on_ul(
+    ctx: &Ctx<'_>,
+    raw: &fast::Raw<'_>,
+    scheme: &Scheme,
+    factors: &[(f64, f64)],
+) -> Option<Score> {
+    let gate = ctx.gate.as_ref().filter(|g| g.checks_ul())?;
+    let bound = gate.rejects_on_ul(&raw.ul_worst_maintained(factors))?;
+    Some(Score {
+        pass: false,
+        min_margin: bound,
+        objectives: objectives_of(scheme, None),
     })
 }
 
@@ -405,7 +486,17 @@ pub(crate) fn score_group(
             return fluxes.iter().map(|_| Err(m.clone())).collect();
         }
     };
-    let mut raw = fast::Raw::luminance(&scheme, ctx.needs);
+    let mut raw = luminance_first(ctx, &scheme);
+    // the Ul lines may reject every flux factor of the group (factors as `factors_of` gives
+    // them for the scheme with that flux factor; the spacing the objectives read is the same)
+    let on_ul: Vec<Option<Score>> = fluxes
+        .iter()
+        .map(|f| rejected_on_ul(ctx, &raw, &scheme, &factors_with_flux(&scheme, *f)))
+        .collect();
+    if on_ul.iter().all(Option::is_some) {
+        return on_ul.into_iter().flatten().map(Ok).collect();
+    }
+    raw.luminance_rest();
     let mut out = Vec::with_capacity(fluxes.len());
     for f in fluxes {
         let mut sc = scheme.clone();
@@ -440,6 +531,18 @@ pub(crate) fn score_group(
         );
     }
     out
+}
+
+/// `fast::factors_of` of `scheme` with every row's flux factor set to `flux` (when given).
+fn factors_with_flux(scheme: &Scheme, flux: Option<f64>) -> Vec<(f64, f64)> {
+    scheme
+        .rows
+        .iter()
+        .map(|r| {
+            let f = flux.unwrap_or(r.spec.flux_factor);
+            (f, f * r.spec.maintenance_factor)
+        })
+        .collect()
 }
 
 fn sample_of(s: f64, refined: bool, r: Result<Score, String>) -> (SpacingSample, Option<Score>) {

@@ -35,16 +35,28 @@ fn the_gate_rejects_only_failing_layouts_and_bounds_their_margin() {
         gate: None,
         ..Ctx::of(&plan)
     };
-    let mut rejected = 0;
+    let (mut rejected, mut on_ul) = (0, 0);
     for i in 0..plan.total() {
         let c: Combination = plan.combination(i);
         let spec = plan.spec_for(&c, None);
         let scheme = plan.scheme(spec.clone()).unwrap();
         let raw = fast::Raw::luminance(&scheme, plan.needs);
+        let lines = fast::Raw::luminance_ul_lines(&scheme, plan.needs);
         let exact = score(&plan, &full, spec.clone()).unwrap();
         let fast = score(&plan, &gated, spec).unwrap();
         assert_eq!(fast.pass, exact.pass, "S = {:?}", c.spacing_m);
-        match rejected_by(&gated, &raw, &scheme) {
+        // a layout the Ul lines reject is one the whole luminance pass rejects, with a bound
+        // (the Ul margin) no smaller than that pass's (the smallest over L̄, Uo and Ul)
+        let ul_bound = rejected_on_ul(&gated, &lines, &scheme, &fast::factors_of(&scheme))
+            .map(|s| s.min_margin);
+        if let Some(b) = ul_bound {
+            on_ul += 1;
+            let whole = rejected_by(&gated, &raw, &scheme).expect("the whole pass rejects it");
+            if let (Some(b), Some(w)) = (b, whole) {
+                assert!(w <= b, "{w} > {b}");
+            }
+        }
+        match ul_bound.or_else(|| rejected_by(&gated, &raw, &scheme)) {
             Some(bound) => {
                 rejected += 1;
                 assert!(!exact.pass);
@@ -61,8 +73,9 @@ fn the_gate_rejects_only_failing_layouts_and_bounds_their_margin() {
             ),
         }
     }
-    // 20 … 32.5 m pass; most of 33 … 60 m fail on L̄
+    // 20 … 32.5 m pass; most of 33 … 60 m fail on L̄, the longest on Ul too
     assert!(rejected > 40, "{rejected} rejected");
+    assert!(on_ul > 5, "{on_ul} rejected on the Ul lines");
 }
 
 fn rejected_by(ctx: &Ctx<'_>, raw: &fast::Raw<'_>, scheme: &Scheme) -> Option<Option<f64>> {

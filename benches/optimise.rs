@@ -3,9 +3,10 @@
 //! the scheme, grid-free evaluation, compliance checks with margins, EN 13201-5 energy.
 //!
 //! The plain figures after the criterion runs include an A/B of early rejection
-//! (docs/OPTIMISE.md) on max-spacing searches, on and off interleaved. For callgrind,
-//! `ROADLUX_OPTIMISE_BENCH="sweep|lumen on|off N"` runs one such search over N heights (`lumen`:
-//! × 7 flux factors) and exits
+//! (docs/OPTIMISE.md) on max-spacing searches, interleaved: `on` (after the luminance pass and
+//! after TI), `lum` (after the luminance pass only) and `off`. For callgrind,
+//! `ROADLUX_OPTIMISE_BENCH="sweep|lumen|glare on|lum|off N"` runs one such search over N
+//! heights (`lumen`: × 7 flux factors; `glare`: 5–7 m × tilts 15–30°, where TI binds) and exits
 //! (instructions per layout = the difference of two N over the difference of their layouts,
 //! docs/PERFORMANCE.md).
 
@@ -64,6 +65,26 @@ fn sweep_request(heights: usize) -> Request {
     }
 }
 
+/// [`sweep_request`] at low mounting heights with high tilts: 5 m + 2 m·i/`heights` × tilts
+/// 15, 20, 25 and 30°, 12–40 m. At 5 m fTI fails (M4, 15 %) at short spacings where L̄, Uo and
+/// Ul still hold: those layouts are rejected after the TI pass.
+fn glare_request(heights: usize) -> Request {
+    let mut req = sweep_request(heights);
+    req.vary.height_m = Values::List(
+        (0..heights)
+            .map(|i| 5.0 + 2.0 * i as f64 / heights as f64)
+            .collect(),
+    );
+    req.vary.tilt_deg = Values::List(vec![15.0, 20.0, 25.0, 30.0]);
+    req.spacing = Spacing::Max(SpacingSearch {
+        min_m: 12.0,
+        max_m: 40.0,
+        step_m: 2.0,
+        refine_m: Some(0.5),
+    });
+    req
+}
+
 /// [`sweep_request`] over lumen packages: flux factors 0.8, 1.0, …, 2.0 per height and tilt
 /// (groups of 7 layouts sharing their geometry). L̄ binds the low factors; for the high ones a
 /// ratio (Uo, Ul) binds, at the same spacing for each, so their refinement values coincide and
@@ -74,27 +95,36 @@ fn lumen_request(heights: usize) -> Request {
     req
 }
 
-fn run_sweep(req: &Request, early: bool) -> Outcome {
-    let p = plan(req).unwrap().with_early_rejection(early);
+/// Early rejection: `on` (both stages), `lum` (luminance stage only) or `off`.
+fn run_sweep(req: &Request, gate: &str) -> Outcome {
+    let p = plan(req)
+        .unwrap()
+        .with_early_rejection(gate != "off")
+        .with_ti_rejection(gate == "on");
     roadlux::optimise::run(&p, &Control::none()).unwrap()
 }
 
-/// `ROADLUX_OPTIMISE_BENCH="sweep on|off N"`: one search (for callgrind), then exit.
+/// `ROADLUX_OPTIMISE_BENCH="sweep on|lum|off N"`: one search (for callgrind), then exit.
 fn callgrind_mode() -> bool {
     let Ok(mode) = std::env::var("ROADLUX_OPTIMISE_BENCH") else {
         return false;
     };
     let w: Vec<&str> = mode.split_whitespace().collect();
     let [what, on, n] = w[..] else {
-        panic!("ROADLUX_OPTIMISE_BENCH=\"sweep|lumen on|off N\", got {mode:?}");
+        panic!("ROADLUX_OPTIMISE_BENCH=\"sweep|lumen|glare on|lum|off N\", got {mode:?}");
     };
     let n = n.parse().unwrap();
     let req = match what {
         "sweep" => sweep_request(n),
         "lumen" => lumen_request(n),
-        _ => panic!("ROADLUX_OPTIMISE_BENCH: sweep or lumen, got {what:?}"),
+        "glare" => glare_request(n),
+        _ => panic!("ROADLUX_OPTIMISE_BENCH: sweep, lumen or glare, got {what:?}"),
     };
-    let out = run_sweep(&req, on == "on");
+    assert!(
+        matches!(on, "on" | "lum" | "off"),
+        "ROADLUX_OPTIMISE_BENCH: on, lum or off, got {on:?}"
+    );
+    let out = run_sweep(&req, on);
     println!(
         "{} layouts, {} re-verified",
         out.layouts_evaluated, out.layouts_verified
@@ -168,22 +198,28 @@ fn bench(c: &mut Criterion) {
     req.vary.flux_factor = Values::List(vec![0.6, 0.7, 0.8, 0.9, 1.0]);
     run("4 000 spacings × 5 flux factors", &req);
 
-    // early rejection A/B, interleaved: the same searches with the gate on and off
-    let req = sweep_request(40);
+    // early rejection A/B, interleaved: the same searches with both stages of the gate, the
+    // luminance stage only, and none; then where TI binds
+    for (what, req) in [("", sweep_request(40)), (" at 5–7 m", glare_request(40))] {
+        ab_rounds(what, &req);
+    }
+}
+
+/// Three rounds of the searches `req` with early rejection `on`, `lum` and `off`, interleaved.
+fn ab_rounds(what: &str, req: &Request) {
     for round in 1..=3 {
-        for early in [true, false] {
+        for gate in ["on", "lum", "off"] {
             let cpu0 = process_cpu_ns();
             let t = Instant::now();
-            let out = run_sweep(&req, early);
+            let out = run_sweep(req, gate);
             let dt = t.elapsed().as_secs_f64();
             let cpu = process_cpu_ns()
                 .zip(cpu0)
                 .map(|(b, a)| (b - a) as f64 * 1e-9);
             let n = out.layouts_evaluated as f64;
             println!(
-                "max-spacing searches (160 combinations), round {round}, early rejection {}: \
-                 {} layouts in {dt:.3} s = {:.0} layouts/s{}",
-                if early { "on " } else { "off" },
+                "max-spacing searches{what} (160 combinations), round {round}, early \
+                 rejection {gate:<3}: {} layouts in {dt:.3} s = {:.0} layouts/s{}",
                 out.layouts_evaluated,
                 n / dt,
                 cpu.map(|c| format!(", {:.0} layouts per CPU-second", n / c))

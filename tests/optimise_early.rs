@@ -1,9 +1,10 @@
 //! Early rejection (docs/OPTIMISE.md): an optimisation that stops scoring a layout after its
-//! luminance pass when a luminance criterion fails returns the same outcome, bit for bit, as
-//! one that scores every layout in full: the same options, objectives, compliance, margins and
+//! luminance pass when a luminance criterion fails, or after its TI pass when a TI criterion
+//! fails, returns the same outcome, bit for bit, as one that scores every layout in full: the same options, objectives, compliance, margins and
 //! max-spacing traces (every number compared through its shortest round-trip representation).
 //! The plans put the best options next to the luminance boundary (M4 at H 10 m fails on L̄
-//! from ≈ 33 m), with flux-factor groups, refinement, fixed spacing lists and classed footways.
+//! from ≈ 33 m), with flux-factor groups, refinement, fixed spacing lists and classed footways;
+//! low mounting heights with high tilts give layouts that fail on TI alone.
 //! A max-spacing plan rejects early only with more than 2·K combinations (`top_k` K): each
 //! plan here has more.
 
@@ -208,4 +209,115 @@ fn gate_luminance_figures_equal_the_full_evaluation() {
         }
     }
     assert_eq!(n, 6);
+}
+
+/// Whether the full evaluation of `spec` (`verify_spec`: `calc::evaluate`, then
+/// `compliance::assess`) fails on counting TI criteria alone: every luminance criterion holds.
+fn fails_only_on_ti(spec: SchemeSpec, checks: &Checks) -> bool {
+    use roadlux::compliance::Metric;
+    let v = verify_spec(spec, &[], checks, &EnergySettings::default()).unwrap();
+    let failing: Vec<Metric> = v
+        .compliance
+        .iter()
+        .flat_map(|a| a.check.failures().map(|c| c.metric))
+        .collect();
+    !failing.is_empty() && failing.iter().all(|m| *m == Metric::Ti)
+}
+
+/// Low mounting heights with high tilts: at 5 m (and at 6 m with 15°), fTI exceeds the 15 % of
+/// M4 while L̄, Uo and Ul still hold at the short spacings, so the gate rejects those layouts
+/// after the TI pass. With a 5-point relaxation most of them pass: a gate that ignored it
+/// would reject passing layouts and change the largest spacings. The searches with both stages of the gate, with the luminance stage only
+/// and with none return the same outcome bit for bit, with and without an fTI relaxation.
+#[test]
+fn layouts_that_fail_only_on_ti() {
+    let heights = vec![5.0, 6.0, 7.0, 8.0];
+    let tilts = vec![15.0, 20.0, 25.0, 30.0];
+    let vary = Vary {
+        height_m: Values::List(heights.clone()),
+        tilt_deg: Values::List(tilts.clone()),
+        ..Vary::default()
+    };
+    let spacing = search(12.0, 40.0, 2.0, Some(0.5));
+    for relaxation in [0.0, 5.0] {
+        let mut req = request(support::standard("M4"), vary.clone(), spacing.clone());
+        req.checks.ti_relaxation_pp = relaxation;
+        // the layouts of the sweep that fail on TI alone
+        let mut ti_only = 0;
+        for &h in &heights {
+            for &t in &tilts {
+                for s in (6..=20).map(|i| 2.0 * i as f64) {
+                    let mut spec = support::standard("M4");
+                    let row = &mut spec.arrangements[0].row;
+                    (row.height_m, row.tilt_deg, row.spacing_m) = (h, t, s);
+                    ti_only += fails_only_on_ti(spec, &req.checks) as usize;
+                }
+            }
+        }
+        // 17 without the relaxation (H 5 m, S 14–22 m; H 6 m, tilt 15°, S 26 m), 2 with it
+        let least = if relaxation == 0.0 { 10 } else { 2 };
+        assert!(
+            ti_only >= least,
+            "relaxation {relaxation}: {ti_only} TI-only failures, the plan tests nothing"
+        );
+        let on = outcome(&req, true);
+        let p = plan(&req).unwrap().with_ti_rejection(false);
+        let lum = run(&p, &Control::none()).unwrap();
+        assert_eq!(
+            format!("{on:?}"),
+            format!("{lum:?}"),
+            "relaxation {relaxation}"
+        );
+        assert_same(&req, &format!("TI-only failures, relaxation {relaxation}"));
+    }
+}
+
+/// The gate's figures after the TI pass are the full evaluation's: the whole worst record of
+/// each carriageway (L̄, Uo, Ul, fTI and the observers that set them), bit for bit, for one
+/// and two rows, tilts, heights, dimming and fTI of the initial and of the maintained state.
+#[test]
+fn gate_ti_figures_equal_the_full_evaluation() {
+    use roadlux::calc;
+    use roadlux::optimise::fast::{Needs, Raw, factors_of};
+    use roadlux::scheme::{ArrangementKind, Scheme, State};
+    use roadlux::surface::Surface;
+    let mut n = 0;
+    for kind in [
+        ArrangementKind::SingleLeft,
+        ArrangementKind::Opposite,
+        ArrangementKind::Staggered,
+    ] {
+        for (s, h, tilt, f) in [
+            (18.0, 6.0, 20.0, 1.0),
+            (24.0, 8.0, 0.0, 1.0),
+            (33.0, 10.0, 5.0, 0.8),
+            (41.5, 12.0, 15.0, 0.6),
+        ] {
+            for state in [State::Initial, State::Maintained] {
+                let mut spec = support::standard("M4");
+                spec.rules.ti.state = state;
+                let a = &mut spec.arrangements[0];
+                a.kind = kind;
+                (a.row.spacing_m, a.row.height_m) = (s, h);
+                (a.row.tilt_deg, a.row.flux_factor) = (tilt, f);
+                let scheme =
+                    Scheme::new_with(spec, Default::default(), &|n| Surface::builtin(n)).unwrap();
+                let full = calc::evaluate(&scheme, &calc::Control::none()).unwrap();
+                let mut raw = Raw::luminance(&scheme, Needs::default());
+                raw.complete_ti();
+                let got = raw.ti_worst(&factors_of(&scheme));
+                assert_eq!(got.len(), full.carriageways.len());
+                for ((si, w), cw) in got.iter().zip(&full.carriageways) {
+                    assert_eq!(*si, cw.strip);
+                    assert!(w.ti.is_some(), "{kind:?} S {s} H {h}: no fTI");
+                    assert_eq!(
+                        w, &cw.worst,
+                        "{kind:?} S {s} H {h} tilt {tilt} f {f} {state:?}"
+                    );
+                    n += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(n, 24);
 }

@@ -1,7 +1,7 @@
 //! One call from an evaluation to per-area compliance: each classed strip's class resolved,
 //! its metrics gathered from the [`Evaluation`], checked.
 
-use crate::calc::{CarriagewayResult, Evaluation, IlluminanceMetrics};
+use crate::calc::{CarriagewayResult, Evaluation, IlluminanceMetrics, Worst};
 use crate::scheme::{self, Scheme};
 
 use super::check::{ClassCheck, MetricValues, check};
@@ -206,9 +206,22 @@ pub fn assess(
     opts: &AssessOptions<'_>,
 ) -> Result<Vec<AreaCompliance>, Vec<Problem>> {
     let resolved = resolve_classes(scheme, opts)?;
+    assess_resolved(scheme, evaluation, opts, &resolved)
+}
+
+/// [`assess`] with the classes resolved already: `resolved` is [`resolve_classes`] of
+/// `scheme` with `opts`, or [`resolve_strip_classes`] of the profile `scheme` was validated
+/// from (the same ids, kinds and classes in the same order), so that an optimiser resolves
+/// them once for all its layouts. The result is the same.
+pub fn assess_resolved(
+    scheme: &Scheme,
+    evaluation: &Evaluation,
+    opts: &AssessOptions<'_>,
+    resolved: &[ResolvedClass<'_>],
+) -> Result<Vec<AreaCompliance>, Vec<Problem>> {
     let mut out = Vec::with_capacity(resolved.len());
     let mut problems = Vec::new();
-    for r in &resolved {
+    for r in resolved {
         let strip = &scheme.strips[r.strip];
         let class = r.class;
         let mut values = MetricValues::new();
@@ -221,7 +234,7 @@ pub fn assess(
         }
         if let Some(cw) = evaluation.carriageways.iter().find(|c| c.strip == r.strip) {
             set_luminance_values(&mut values, class, cw, &mut notes);
-            let adjoining = classed_neighbours(scheme, &resolved, r.strip);
+            let adjoining = classed_neighbours(scheme, resolved, r.strip);
             set_eir_values(&mut values, class, cw, scheme, adjoining, &mut notes);
         } else if matches!(class.family, Family::M | Family::ME) {
             notes.push(format!(
@@ -279,7 +292,16 @@ fn set_luminance_values(
     cw: &CarriagewayResult,
     notes: &mut Vec<String>,
 ) {
-    let w = &cw.worst;
+    if !set_worst_values(values, &cw.worst) && class.required(Metric::Ti).is_some() {
+        notes.push("TI was not computed (TI off or undefined)".to_string());
+    }
+}
+
+/// The values [`assess`] checks for a carriageway whose worst observers are `w`: L̄, Uo, Ul
+/// and fTI with the observer that set each (STANDARDS.md §3, §5); Ul and fTI only when
+/// defined. `false` when fTI is not (then its criterion fails). The optimiser's early
+/// rejection sets its values with this function too (docs/OPTIMISE.md).
+pub fn set_worst_values(values: &mut MetricValues, w: &Worst) -> bool {
     values
         .set_worst(Metric::Lav, w.lav, w.lav_observer)
         .set_worst(Metric::Uo, w.uo, w.uo_observer);
@@ -288,8 +310,9 @@ fn set_luminance_values(
     }
     if let (Some(ti), Some(o)) = (w.ti, w.ti_observer) {
         values.set_worst(Metric::Ti, ti, o);
-    } else if class.required(Metric::Ti).is_some() {
-        notes.push("TI was not computed (TI off or undefined)".to_string());
+        true
+    } else {
+        false
     }
 }
 

@@ -161,18 +161,14 @@ pub fn check(class: &Class, values: &MetricValues) -> ClassCheck {
     }
     let mut skipped_facial = false;
     for c in &class.criteria {
-        if matches!(c.metric, Metric::Eir | Metric::Sr) && !values.eir_applies {
-            notes.push(format!(
+        match skipped(c, values) {
+            Some(Skip::Eir) => notes.push(format!(
                 "{} not checked: a lit area with its own requirement adjoins the carriageway",
                 c.metric
-            ));
-            continue;
+            )),
+            Some(Skip::Facial) => skipped_facial = true,
+            None => criteria.push(check_one(c, values, &mut notes)),
         }
-        if c.kind == CriterionKind::FacialRecognition && !values.facial_recognition {
-            skipped_facial = true;
-            continue;
-        }
-        criteria.push(check_one(c, values, &mut notes));
     }
     if skipped_facial {
         notes.push(format!(
@@ -204,10 +200,77 @@ pub fn check(class: &Class, values: &MetricValues) -> ClassCheck {
     }
 }
 
+/// Why [`check`] leaves a criterion out.
+enum Skip {
+    /// EIR or SR where a lit area with its own requirement adjoins the carriageway.
+    Eir,
+    /// A facial-recognition criterion that was not requested.
+    Facial,
+}
+
+fn skipped(c: &Criterion, values: &MetricValues) -> Option<Skip> {
+    if matches!(c.metric, Metric::Eir | Metric::Sr) && !values.eir_applies {
+        Some(Skip::Eir)
+    } else if c.kind == CriterionKind::FacialRecognition && !values.facial_recognition {
+        Some(Skip::Facial)
+    } else {
+        None
+    }
+}
+
+/// Whether the configured fTI relaxation applies to `c` (STANDARDS §6.1 [L]).
+fn relaxed(c: &Criterion, values: &MetricValues) -> bool {
+    c.metric == Metric::Ti && c.op == Op::AtMost && values.ti_relaxation_pp > 0.0
+}
+
+/// The required value of `c`, after the configured relaxation.
+fn required_of(c: &Criterion, values: &MetricValues) -> f64 {
+    if relaxed(c, values) {
+        c.value + values.ti_relaxation_pp
+    } else {
+        c.value
+    }
+}
+
+/// Value, verdict and margin of `c` for the computed `entry`: a non-finite value fails, a
+/// missing one fails a counting criterion.
+fn judge(
+    c: &Criterion,
+    entry: Option<MetricValue>,
+    required: f64,
+) -> (Option<f64>, bool, Option<f64>) {
+    match entry {
+        Some(v) if v.value.is_finite() => (
+            Some(v.value),
+            compare(c.op, v.value, required),
+            Some(margin(c.op, v.value, required)),
+        ),
+        Some(_) => (None, false, None),
+        None => (None, c.kind == CriterionKind::Advisory, None),
+    }
+}
+
+/// The verdict [`check`] gives (`ClassCheck::pass`) and the smallest margin of the counting
+/// criteria it lists (`None` when one of them has no value; +∞ when there are none): the same
+/// criteria, required values and comparisons, without the notes and the per-criterion
+/// report. The optimiser's early rejection decides with it (docs/OPTIMISE.md).
+pub fn verdict(class: &Class, values: &MetricValues) -> (bool, Option<f64>) {
+    let mut pass = true;
+    let mut least = Some(f64::INFINITY);
+    for c in &class.criteria {
+        if skipped(c, values).is_some() || c.kind == CriterionKind::Advisory {
+            continue;
+        }
+        let (_, ok, m) = judge(c, values.entry(c.metric), required_of(c, values));
+        pass &= ok;
+        least = least.zip(m).map(|(a, b)| a.min(b));
+    }
+    (pass, least)
+}
+
 fn check_one(c: &Criterion, values: &MetricValues, notes: &mut Vec<String>) -> CriterionCheck {
-    let mut required = c.value;
-    if c.metric == Metric::Ti && c.op == Op::AtMost && values.ti_relaxation_pp > 0.0 {
-        required += values.ti_relaxation_pp;
+    let required = required_of(c, values);
+    if relaxed(c, values) {
         notes.push(format!(
             "TI maximum relaxed by {} percentage points to {}",
             values.ti_relaxation_pp, required
@@ -215,27 +278,18 @@ fn check_one(c: &Criterion, values: &MetricValues, notes: &mut Vec<String>) -> C
     }
     let entry = values.entry(c.metric);
     let counts = c.kind != CriterionKind::Advisory;
-    let (value, pass, margin_v, worst) = match entry {
-        Some(v) if v.value.is_finite() => (
-            Some(v.value),
-            compare(c.op, v.value, required),
-            Some(margin(c.op, v.value, required)),
-            v.worst_observer,
-        ),
-        Some(v) => {
+    let (value, pass, margin_v) = judge(c, entry, required);
+    let worst = entry.and_then(|v| v.worst_observer);
+    match entry {
+        Some(v) if !v.value.is_finite() => {
             notes.push(format!("{} is not a finite number ({})", c.metric, v.value));
-            (None, false, None, v.worst_observer)
         }
-        None => {
-            if counts {
-                notes.push(format!(
-                    "{} was not computed; its criterion fails",
-                    c.metric
-                ));
-            }
-            (None, !counts, None, None)
-        }
-    };
+        None if counts => notes.push(format!(
+            "{} was not computed; its criterion fails",
+            c.metric
+        )),
+        _ => {}
+    }
     if c.kind == CriterionKind::Advisory
         && let (Some(v), false) = (value, pass)
     {

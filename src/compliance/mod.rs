@@ -17,9 +17,9 @@ pub mod standards;
 
 pub use assess::{
     AreaCompliance, AssessOptions, ClassedStrip, ResolvedClass, StripClass, assess,
-    resolve_classes, resolve_strip_classes,
+    assess_resolved, resolve_classes, resolve_strip_classes, set_worst_values,
 };
-pub use check::{ClassCheck, CriterionCheck, MetricValue, MetricValues, check, margin};
+pub use check::{ClassCheck, CriterionCheck, MetricValue, MetricValues, check, margin, verdict};
 pub use energy::{
     AreaEnergy, ArrangementEnergy, ArrangementEnergyInput, EnergyError, EnergyInput, EnergyReport,
     EnergyTotals, LitArea, OperatingProfile, Period, PowerModel, energy,

@@ -28,6 +28,8 @@
 //! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not
 //! copies, so a change of the evaluator's arithmetic cannot silently break the bit-identity.
 
+use std::cell::Cell;
+
 use crate::calc::Isa;
 use crate::calc::evaluate::eir_points_and_lane_columns;
 use crate::calc::evaluate::worst_of;
@@ -106,11 +108,15 @@ struct CwRaw {
     eh: Vec<f64>,
 }
 
-/// The rest of a carriageway: TI and EIR raw sums.
-struct CwRest {
+/// The TI raw sums of a carriageway.
+struct CwTi {
     /// `[(o·npos + i)·nr + r]` = k_age·Σ E_eye/θ² of row r (empty when TI is not needed).
     ti: Vec<f64>,
     npos: usize,
+}
+
+/// The rest of a carriageway: EIR raw sums.
+struct CwRest {
     /// Four EIR strips (low out, low in, high in, high out): `[p·nr + r]` = Σ I·H/d³.
     eir: [Vec<f64>; 4],
     eir_w: f64,
@@ -123,7 +129,23 @@ pub struct Raw<'a> {
     xs: Vec<f64>,
     needs: Needs,
     cws: Vec<CwRaw>,
+    /// Per carriageway, once [`Raw::complete_ti`] ran.
+    ti: Option<Vec<CwTi>>,
     rest: Option<Rest>,
+    /// The observer results of the last [`Raw::ti_worst`] with its factors, which
+    /// [`Raw::finish`] takes instead of computing them again for the same factors.
+    observed: Cell<Option<Observed>>,
+}
+
+/// Observer results per carriageway (with fTI) for the factors they were computed with.
+type Observed = (Vec<(f64, f64)>, Vec<Vec<ObserverResult>>);
+
+/// The same factors, bit for bit.
+fn same_factors(a: &[(f64, f64)], b: &[(f64, f64)]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(x, y)| x.0.to_bits() == y.0.to_bits() && x.1.to_bits() == y.1.to_bits())
 }
 
 struct Rest {
@@ -224,7 +246,9 @@ impl<'a> Raw<'a> {
             xs,
             needs,
             cws,
+            ti: None,
             rest: None,
+            observed: Cell::new(None),
         }
     }
 
@@ -235,6 +259,37 @@ impl<'a> Raw<'a> {
 
     /// [`Raw::complete`] with the kernels compiled for `isa` (same numbers, see [`Isa`]).
     pub fn complete_on(&mut self, isa: Isa) {
+        self.complete_ti_on(isa);
+        self.complete_rest_on(isa);
+    }
+
+    /// Compute the TI sums alone (once; later calls do nothing): enough for
+    /// [`Raw::ti_worst`], the TI stage of the optimiser's early rejection.
+    pub fn complete_ti(&mut self) {
+        self.complete_ti_on(Isa::detect())
+    }
+
+    /// [`Raw::complete_ti`] with the kernels compiled for `isa` (same numbers, see [`Isa`]).
+    pub fn complete_ti_on(&mut self, isa: Isa) {
+        if self.ti.is_some() {
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx2 && Isa::has_avx2() {
+            #[target_feature(enable = "avx2")]
+            fn avx2(raw: &mut Raw<'_>) {
+                raw.ti_impl()
+            }
+            // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
+            unsafe { avx2(self) };
+            return;
+        }
+        let _ = isa;
+        self.ti_impl()
+    }
+
+    /// The EIR and illuminance sums (once; later calls do nothing).
+    fn complete_rest_on(&mut self, isa: Isa) {
         if self.rest.is_some() {
             return;
         }
@@ -242,18 +297,20 @@ impl<'a> Raw<'a> {
         if isa == Isa::Avx2 && Isa::has_avx2() {
             #[target_feature(enable = "avx2")]
             fn avx2(raw: &mut Raw<'_>) {
-                raw.complete_impl()
+                raw.rest_impl()
             }
             // SAFETY: the CPU has AVX2 (checked in the condition), the call's only requirement.
             unsafe { avx2(self) };
             return;
         }
         let _ = isa;
-        self.complete_impl()
+        self.rest_impl()
     }
 
+    /// TI raw sums per carriageway and observer (STANDARDS.md §4.6, §5); empty when TI is off
+    /// or not needed.
     #[inline(always)]
-    fn complete_impl(&mut self) {
+    fn ti_impl(&mut self) {
         let scheme = self.scheme;
         let rules = &scheme.rules;
         let field = scheme.field;
@@ -263,7 +320,6 @@ impl<'a> Raw<'a> {
         let h_ref = scheme.rows[rules.reference_row].spec.height_m;
         let mut cws = Vec::with_capacity(self.cws.len());
         for cw in &self.cws {
-            let strip = &scheme.strips[cw.si];
             let ti = if rules.ti.enabled && self.needs.ti {
                 let mut v = vec![0.0; cw.observers.len() * npos * nr];
                 for (o, obs) in cw.observers.iter().enumerate() {
@@ -285,6 +341,21 @@ impl<'a> Raw<'a> {
             } else {
                 Vec::new()
             };
+            cws.push(CwTi { ti, npos });
+        }
+        self.ti = Some(cws);
+    }
+
+    /// EIR strips per carriageway (STANDARDS.md §5) and the illuminance grids of the strips
+    /// something reads (§4).
+    #[inline(always)]
+    fn rest_impl(&mut self) {
+        let scheme = self.scheme;
+        let rules = &scheme.rules;
+        let nr = self.calc.rows.len();
+        let mut cws = Vec::with_capacity(self.cws.len());
+        for cw in &self.cws {
+            let strip = &scheme.strips[cw.si];
             let w = rules.eir_width_m(strip.width());
             let eir_ys = &cw.eir_ys;
             let n = eir_ys.len() / 4;
@@ -306,8 +377,6 @@ impl<'a> Raw<'a> {
                 v
             };
             cws.push(CwRest {
-                ti,
-                npos,
                 eir: [eir_at(0), eir_at(1), eir_at(2), eir_at(3)],
                 eir_w: w,
             });
@@ -369,6 +438,40 @@ impl<'a> Raw<'a> {
         out
     }
 
+    /// The observers of carriageway `c` with their luminance figures `m` (maintained,
+    /// initial) and, once [`Raw::complete_ti`] ran, their fTI (`moving_observer_ti`, with the
+    /// L̄ of the state the TI rules name).
+    fn observer_results(
+        &self,
+        c: usize,
+        m: Vec<(LuminanceMetrics, LuminanceMetrics)>,
+        factors: &[(f64, f64)],
+    ) -> Vec<ObserverResult> {
+        let rules = &self.scheme.rules;
+        let nr = self.calc.rows.len();
+        let ti = self.ti.as_ref().map(|t| &t[c]).filter(|t| !t.ti.is_empty());
+        m.into_iter()
+            .zip(&self.cws[c].observers)
+            .enumerate()
+            .map(|(o, ((metrics, metrics_initial), obs))| {
+                let ti = ti.map(|t| {
+                    let lav = match rules.ti.state {
+                        State::Initial => metrics_initial.lav,
+                        State::Maintained => metrics.lav,
+                    };
+                    ti_finish(
+                        &t.ti[o * t.npos * nr..(o + 1) * t.npos * nr],
+                        t.npos,
+                        factors,
+                        lav,
+                        rules.ti.state,
+                    )
+                });
+                observer_result(*obs, metrics, metrics_initial, ti)
+            })
+            .collect()
+    }
+
     /// Worst luminance values of every carriageway (no TI, no EIR) — enough to decide the
     /// luminance criteria. Index = position among the evaluated carriageways.
     pub fn luminance_worst(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
@@ -393,32 +496,18 @@ impl<'a> Raw<'a> {
         let field = scheme.field;
         let nr = self.calc.rows.len();
         let mut carriageways = Vec::with_capacity(self.cws.len());
+        let mut observed = self
+            .observed
+            .take()
+            .filter(|(f, _)| same_factors(f, factors))
+            .map(|(_, r)| r);
         for (c, cw) in self.cws.iter().enumerate() {
             let strip = &scheme.strips[cw.si];
-            let m = self.lum_metrics(c, factors);
             let rest = self.rest.as_ref().map(|r| &r.cws[c]);
-            let mut results = Vec::with_capacity(m.len());
-            for (o, ((metrics, metrics_initial), obs)) in
-                m.into_iter().zip(&cw.observers).enumerate()
-            {
-                let ti = match rest {
-                    Some(rc) if !rc.ti.is_empty() => {
-                        let lav = match rules.ti.state {
-                            State::Initial => metrics_initial.lav,
-                            State::Maintained => metrics.lav,
-                        };
-                        Some(ti_finish(
-                            &rc.ti[o * rc.npos * nr..(o + 1) * rc.npos * nr],
-                            rc.npos,
-                            factors,
-                            lav,
-                            rules.ti.state,
-                        ))
-                    }
-                    _ => None,
-                };
-                results.push(observer_result(*obs, metrics, metrics_initial, ti));
-            }
+            let results = match observed.as_mut() {
+                Some(o) => std::mem::take(&mut o[c]),
+                None => self.observer_results(c, self.lum_metrics(c, factors), factors),
+            };
             let worst = worst_of(&results);
             let eir = match rest {
                 Some(rc) => eir_finish(scheme, cw.si, rc, factors),
@@ -790,6 +879,24 @@ fn strip_finish(
 // from the kernels above.
 
 impl Raw<'_> {
+    /// The worst values of every carriageway with fTI (call [`Raw::complete_ti`] first) and
+    /// without EIR, as [`Raw::finish`] gives them: the same `lum_metrics`, `ti_finish` and
+    /// `worst_of`. Index = position among the evaluated carriageways.
+    pub fn ti_worst(&self, factors: &[(f64, f64)]) -> Vec<(usize, Worst)> {
+        let results: Vec<Vec<ObserverResult>> = (0..self.cws.len())
+            .map(|c| self.observer_results(c, self.lum_metrics(c, factors), factors))
+            .collect();
+        let worst = results
+            .iter()
+            .zip(&self.cws)
+            .map(|(r, cw)| (cw.si, worst_of(r)))
+            .collect();
+        if self.ti.is_some() {
+            self.observed.set(Some((factors.to_vec(), results)));
+        }
+        worst
+    }
+
     /// The maintained worst L̄, Uo and Ul of every carriageway, as [`Raw::luminance_worst`] and
     /// [`Raw::finish`] give them, without the initial-state figures that compliance does not
     /// read: each point's Σ_r raw_r·f_Φ·MF in the same order (rows ascending), the same

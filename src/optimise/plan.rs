@@ -33,6 +33,9 @@ pub struct Plan {
     /// Reject layouts after the luminance pass when a luminance criterion fails
     /// (`search::LuminanceGate`); the answers are the same without it.
     pub(crate) early_rejection: bool,
+    /// With early rejection, reject after the TI pass too when a TI criterion fails
+    /// (`search::LuminanceGate`, second stage); the answers are the same without it.
+    pub(crate) ti_rejection: bool,
     pub(crate) total: u64,
     pub(crate) layouts: u64,
     pub(crate) notes: Vec<String>,
@@ -47,6 +50,12 @@ impl Plan {
     /// in full; the outcome is the same bit for bit (`tests/optimise_early.rs`), only slower.
     pub fn with_early_rejection(mut self, on: bool) -> Self {
         self.early_rejection = on;
+        self
+    }
+    /// The same plan with the TI stage of early rejection on or off (on by default; it acts
+    /// only while early rejection is on). The outcome is the same bit for bit.
+    pub fn with_ti_rejection(mut self, on: bool) -> Self {
+        self.ti_rejection = on;
         self
     }
     /// Number of combinations.
@@ -325,6 +334,7 @@ pub fn plan(request: &Request) -> Result<super::Plan, RequestError> {
             skip_strips: 0,
         },
         early_rejection: true,
+        ti_rejection: true,
         total,
         layouts,
         notes: Vec::new(),

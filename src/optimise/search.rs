@@ -36,6 +36,7 @@ use crate::calc::Worst;
 use crate::compliance::{
     self, AreaCompliance, ArrangementEnergyInput, AssessOptions, Class, ClassedStrip,
     CriterionKind, EnergyInput, EnergyReport, Family, LitArea, Metric, MetricValues, Problem,
+    ResolvedClass,
 };
 use crate::scheme::{Scheme, SchemeSpec};
 
@@ -82,6 +83,10 @@ pub(crate) struct Ctx<'a> {
     pub needs: Needs,
     /// Early rejection on the luminance criteria (`None` = score every layout in full).
     pub gate: Option<LuminanceGate>,
+    /// The classes of the plan's strips, resolved once (the profile is the same in every
+    /// layout); `None` when they do not resolve, and then `compliance::assess` reports why
+    /// for each layout.
+    pub classes: Option<Vec<ResolvedClass<'a>>>,
 }
 
 impl<'a> Ctx<'a> {
@@ -89,101 +94,154 @@ impl<'a> Ctx<'a> {
     pub(crate) fn of(plan: &'a Plan) -> Self {
         let checks = plan.request.checks.options();
         let gate = if plan.rejects_early() {
-            LuminanceGate::of(plan, &checks)
+            LuminanceGate::of(plan, &checks, plan.ti_rejection)
         } else {
             None
         };
+        let strips = ClassedStrip::of_profile(&plan.base_spec.profile);
+        let classes = compliance::resolve_strip_classes(&strips, &checks).ok();
         Ctx {
             checks,
             energy: &plan.request.energy,
             needs: plan.needs,
             gate,
+            classes,
         }
     }
 }
 
-/// Early rejection (docs/OPTIMISE.md, "Early rejection"): the classed carriageways with their
-/// class reduced to its counting Lav, Uo and Ul criteria (EN 13201-2 Table 1, STANDARDS.md
-/// §6.1). A layout that fails one of them fails its class, and so the layout, whatever TI, EIR
-/// and the illuminances give: `compliance::check` decides each criterion from its own metric
-/// alone, and a class passes only when every counting criterion passes. The criteria are
-/// checked by `compliance::check` itself on the values `compliance::assess` would give them
-/// (the worst observer's L̄, Uo, Ul of the same luminance sums), so the verdict is the same.
+/// Early rejection (docs/OPTIMISE.md, "Early rejection" and "Rejection after TI"), in two
+/// stages: the classed carriageways with their class reduced to its counting Lav, Uo and Ul
+/// criteria (EN 13201-2 Table 1, STANDARDS.md §6.1), checked after the luminance pass, and to
+/// its counting TI criteria, checked after the TI pass. A layout that fails one of them fails
+/// its class, and so the layout, whatever the metrics not yet computed give:
+/// `compliance::check` decides each criterion from its own metric alone (the fTI relaxation
+/// changes the TI requirement only), and a class passes only when every counting criterion
+/// passes. The criteria are decided by `compliance::verdict` (the verdict and margins of
+/// `compliance::check`, without its notes), on values set by
+/// `compliance::set_worst_values` from the worst observer's figures of the same sums, with
+/// the caller's fTI relaxation, exactly as `compliance::assess` sets them; so the verdict is
+/// the same.
 pub(crate) struct LuminanceGate {
     /// (strip index, its class with only the counting luminance criteria)
     classes: Vec<(usize, Class)>,
+    /// (strip index, its class with only the counting TI criteria; empty when the TI stage
+    /// is off)
+    ti_classes: Vec<(usize, Class)>,
     facial_recognition: bool,
+    /// fTI relaxation, percentage points (`AssessOptions::ti_relaxation_pp`).
+    ti_relaxation_pp: f64,
 }
 
 /// The criteria a layout can be rejected on after the luminance pass.
 const LUMINANCE_METRICS: [Metric; 3] = [Metric::Lav, Metric::Uo, Metric::Ul];
 
+/// The criterion a layout can be rejected on after the TI pass.
+const TI_METRICS: [Metric; 1] = [Metric::Ti];
+
 impl LuminanceGate {
-    /// `None` when nothing can be rejected early: no class with a luminance criterion, classes
-    /// that do not resolve (every layout then reports the same assessment error), or an RP-8
-    /// class (its assessment can fail per layout with an error, which must stay an error).
-    fn of(plan: &Plan, checks: &AssessOptions<'_>) -> Option<Self> {
+    /// `None` when nothing can be rejected early: no class with a luminance or TI criterion,
+    /// classes that do not resolve (every layout then reports the same assessment error), or
+    /// an RP-8 class (its assessment can fail per layout with an error, which must stay an
+    /// error). `ti` = with the TI stage.
+    fn of(plan: &Plan, checks: &AssessOptions<'_>, ti: bool) -> Option<Self> {
         let strips = ClassedStrip::of_profile(&plan.base_spec.profile);
         let resolved = compliance::resolve_strip_classes(&strips, checks).ok()?;
         if resolved.iter().any(|r| r.class.family == Family::RP8) {
             return None;
         }
-        let classes: Vec<(usize, Class)> = resolved
-            .iter()
-            .filter_map(|r| {
-                let criteria: Vec<_> = r
-                    .class
-                    .criteria
-                    .iter()
-                    .filter(|c| {
-                        LUMINANCE_METRICS.contains(&c.metric) && c.kind != CriterionKind::Advisory
-                    })
-                    .cloned()
-                    .collect();
-                (!criteria.is_empty()).then(|| {
-                    (
-                        r.strip,
-                        Class {
-                            criteria,
-                            ..r.class.clone()
-                        },
-                    )
-                })
-            })
-            .collect();
-        (!classes.is_empty()).then_some(LuminanceGate {
+        let classes = reduced_classes(&resolved, &LUMINANCE_METRICS);
+        let ti_classes = if ti {
+            reduced_classes(&resolved, &TI_METRICS)
+        } else {
+            Vec::new()
+        };
+        (!classes.is_empty() || !ti_classes.is_empty()).then_some(LuminanceGate {
             classes,
+            ti_classes,
             facial_recognition: checks.facial_recognition,
+            ti_relaxation_pp: checks.ti_relaxation_pp,
         })
     }
 
     /// `Some(bound)` when a luminance criterion fails: the layout fails. `bound` is the smallest
     /// margin of the luminance criteria (`None` when one has no value), an upper bound of the
     /// layout's `min_margin` over all criteria (a minimum over a superset is never larger).
-    /// `None` when every luminance criterion passes: the layout must be scored in full.
+    /// `None` when every luminance criterion passes: the layout must be scored further.
     fn rejects(&self, worst: &[(usize, Worst)]) -> Option<Option<f64>> {
+        self.fails(&self.classes, worst)
+    }
+
+    /// Whether the TI stage can reject anything (a class with a counting TI criterion).
+    fn checks_ti(&self) -> bool {
+        !self.ti_classes.is_empty()
+    }
+
+    /// [`LuminanceGate::rejects`] for the TI criteria, on worst values with fTI
+    /// (`fast::Raw::ti_worst`).
+    fn rejects_on_ti(&self, worst: &[(usize, Worst)]) -> Option<Option<f64>> {
+        self.fails(&self.ti_classes, worst)
+    }
+
+    /// `Some(bound)` when a criterion of `classes` fails, with the smallest margin of their
+    /// counting criteria as the bound (see [`LuminanceGate::rejects`]).
+    fn fails(&self, classes: &[(usize, Class)], worst: &[(usize, Worst)]) -> Option<Option<f64>> {
         let mut fails = false;
         let mut bound = Some(f64::INFINITY);
-        for (strip, class) in &self.classes {
+        for (strip, class) in classes {
             let Some((_, w)) = worst.iter().find(|(s, _)| s == strip) else {
                 continue;
             };
             // as `compliance::assess` sets them (worst observer of the carriageway)
             let mut values = MetricValues::new();
             values.facial_recognition = self.facial_recognition;
-            values
-                .set_worst(Metric::Lav, w.lav, w.lav_observer)
-                .set_worst(Metric::Uo, w.uo, w.uo_observer);
-            if let (Some(ul), Some(o)) = (w.ul, w.ul_observer) {
-                values.set_worst(Metric::Ul, ul, o);
-            }
-            let c = compliance::check(class, &values);
-            fails |= !c.pass;
-            for cr in c.criteria.iter().filter(|c| c.counts) {
-                bound = bound.zip(cr.margin).map(|(a, b)| a.min(b));
-            }
+            values.ti_relaxation_pp = self.ti_relaxation_pp;
+            compliance::set_worst_values(&mut values, w);
+            let (pass, least) = compliance::verdict(class, &values);
+            fails |= !pass;
+            bound = bound.zip(least).map(|(a, b)| a.min(b));
         }
         fails.then(|| bound.filter(|m| m.is_finite()))
+    }
+}
+
+/// The resolved classes that have counting criteria on `metrics`, each reduced to those
+/// criteria.
+fn reduced_classes(resolved: &[ResolvedClass<'_>], metrics: &[Metric]) -> Vec<(usize, Class)> {
+    resolved
+        .iter()
+        .filter_map(|r| {
+            let criteria: Vec<_> = r
+                .class
+                .criteria
+                .iter()
+                .filter(|c| metrics.contains(&c.metric) && c.kind != CriterionKind::Advisory)
+                .cloned()
+                .collect();
+            (!criteria.is_empty()).then(|| {
+                (
+                    r.strip,
+                    Class {
+                        criteria,
+                        ..r.class.clone()
+                    },
+                )
+            })
+        })
+        .collect()
+}
+
+impl Ctx<'_> {
+    /// `compliance::assess` of a layout, with the classes resolved once.
+    fn assess(
+        &self,
+        scheme: &Scheme,
+        ev: &calc::Evaluation,
+    ) -> Result<Vec<AreaCompliance>, Vec<Problem>> {
+        match &self.classes {
+            Some(c) => compliance::assess_resolved(scheme, ev, &self.checks, c),
+            None => compliance::assess(scheme, ev, &self.checks),
+        }
     }
 }
 
@@ -290,9 +348,12 @@ pub(crate) fn score(plan: &Plan, ctx: &Ctx<'_>, spec: SchemeSpec) -> Result<Scor
     if let Some(r) = rejected(ctx, &raw, &scheme, &factors) {
         return Ok(r);
     }
+    if let Some(r) = rejected_on_ti(ctx, &mut raw, &scheme, &factors) {
+        return Ok(r);
+    }
     raw.complete();
     let ev = raw.finish(&factors);
-    let areas = compliance::assess(&scheme, &ev, &ctx.checks).map_err(|es| {
+    let areas = ctx.assess(&scheme, &ev).map_err(|es| {
         es.first()
             .map(|e| e.to_string())
             .unwrap_or_else(|| "assessment failed".into())
@@ -318,6 +379,26 @@ fn rejected(
         .gate
         .as_ref()?
         .rejects(&raw.luminance_worst_maintained(factors))?;
+    Some(Score {
+        pass: false,
+        min_margin: bound,
+        objectives: objectives_of(scheme, None),
+    })
+}
+
+/// The score of a layout that passes its luminance criteria and fails a TI criterion
+/// ([`LuminanceGate`], second stage), from its luminance and TI sums; `None` when it must be
+/// scored in full. Computes the TI sums of `raw` (once) when the gate has a TI stage; its
+/// `min_margin` is the gate's bound, as in [`rejected`].
+fn rejected_on_ti(
+    ctx: &Ctx<'_>,
+    raw: &mut fast::Raw<'_>,
+    scheme: &Scheme,
+    factors: &[(f64, f64)],
+) -> Option<Score> {
+    let gate = ctx.gate.as_ref().filter(|g| g.checks_ti())?;
+    raw.complete_ti();
+    let bound = gate.rejects_on_ti(&raw.ti_worst(factors))?;
     Some(Score {
         pass: false,
         min_margin: bound,
@@ -415,7 +496,9 @@ pub(crate) fn score_group(
             }
         }
         let factors = fast::factors_of(&sc);
-        if let Some(r) = rejected(ctx, &raw, &sc, &factors) {
+        if let Some(r) = rejected(ctx, &raw, &sc, &factors)
+            .or_else(|| rejected_on_ti(ctx, &mut raw, &sc, &factors))
+        {
             out.push(Ok(r));
             continue;
         }
@@ -423,7 +506,7 @@ pub(crate) fn score_group(
         raw.complete();
         let ev = raw.finish(&factors);
         out.push(
-            compliance::assess(&sc, &ev, &ctx.checks)
+            ctx.assess(&sc, &ev)
                 .map_err(|es| {
                     es.first()
                         .map(|e| e.to_string())

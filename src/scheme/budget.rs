@@ -7,25 +7,52 @@
 //! rules, in time linear in their number; nothing is allocated per point. The grid rules
 //! counted are those of STANDARDS.md §4.2–§4.6 (N, points across, EIR strips, TI positions).
 
-use std::collections::HashMap;
+use std::fmt;
 
 use super::{Field, Limits, Row, Rules, SchemeError, Strip, StripKind, illuminance_n_across};
 
-/// One factor of a count, with the JSON path of the input it comes from and a typical value
-/// (the default of that rule) used to tell which factor of a product is out of proportion.
-#[derive(Debug, Clone)]
-struct Factor {
-    value: usize,
-    typical: usize,
-    path: String,
+/// The JSON path of the input a factor comes from, formed as text only when an error names it.
+#[derive(Debug, Clone, Copy)]
+enum Path<'a> {
+    /// A fixed path (`rules.n`).
+    Fixed(&'static str),
+    /// `profile[i].width`.
+    Width(usize),
+    /// `profile[i].lanes`.
+    Lanes(usize),
+    /// `rules.observers.<strip id>`.
+    Observers(&'a str),
+    /// `<row origin>.spacing`.
+    Spacing(&'a str),
 }
 
-impl Factor {
-    fn new(value: usize, typical: usize, path: impl Into<String>) -> Self {
+impl fmt::Display for Path<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Path::Fixed(p) => f.write_str(p),
+            Path::Width(i) => write!(f, "profile[{i}].width"),
+            Path::Lanes(i) => write!(f, "profile[{i}].lanes"),
+            Path::Observers(id) => write!(f, "rules.observers.{id}"),
+            Path::Spacing(origin) => write!(f, "{origin}.spacing"),
+        }
+    }
+}
+
+/// One factor of a count, with the JSON path of the input it comes from and a typical value
+/// (the default of that rule) used to tell which factor of a product is out of proportion.
+#[derive(Debug, Clone, Copy)]
+struct Factor<'a> {
+    value: usize,
+    typical: usize,
+    path: Path<'a>,
+}
+
+impl<'a> Factor<'a> {
+    fn new(value: usize, typical: usize, path: Path<'a>) -> Self {
         Self {
             value,
             typical: typical.max(1),
-            path: path.into(),
+            path,
         }
     }
 
@@ -37,19 +64,19 @@ impl Factor {
 
 /// A product of factors: its value and the factor most out of proportion.
 #[derive(Debug, Clone)]
-struct Term {
+struct Term<'a> {
     value: usize,
-    blame: Factor,
+    blame: Factor<'a>,
     /// TI observer positions (their luminaires are those within the TI distance).
     ti: bool,
 }
 
-fn term(factors: Vec<Factor>) -> Term {
+fn term<'a>(factors: &[Factor<'a>]) -> Term<'a> {
     let value = factors
         .iter()
         .fold(1usize, |a, f| a.saturating_mul(f.value));
-    let blame = factors
-        .into_iter()
+    let blame = *factors
+        .iter()
         .max_by(|a, b| a.excess().total_cmp(&b.excess()))
         .expect("a term has at least one factor");
     Term {
@@ -59,101 +86,99 @@ fn term(factors: Vec<Factor>) -> Term {
     }
 }
 
-fn sum(terms: &[Term]) -> usize {
+fn sum(terms: &[Term<'_>]) -> usize {
     terms.iter().fold(0usize, |a, t| a.saturating_add(t.value))
 }
 
 /// The term with the largest value (the one to blame for a sum over a limit).
-fn largest(terms: &[Term]) -> Option<&Term> {
+fn largest<'t, 'a>(terms: &'t [Term<'a>]) -> Option<&'t Term<'a>> {
     terms.iter().max_by_key(|t| t.value)
 }
 
 /// Where N (longitudinal points, STANDARDS.md §4.2) comes from.
-fn n_factor(field: &Field, rules: &Rules, reference_path: &str) -> Factor {
+fn n_factor<'a>(field: &Field, rules: &Rules, reference_origin: &'a str) -> Factor<'a> {
     let d = Rules::default();
     let path = if rules.n.is_some() {
-        "rules.n".to_string()
+        Path::Fixed("rules.n")
     } else if rules.d_m.is_some() {
-        "rules.d".to_string()
+        Path::Fixed("rules.d")
     } else if field.length <= rules.n_threshold_m + 1e-12 {
-        "rules.n_default".to_string()
+        Path::Fixed("rules.n_default")
     } else if rules.d_max_m < d.d_max_m {
-        "rules.d_max".to_string()
+        Path::Fixed("rules.d_max")
     } else if rules.field_length_m.is_some() {
-        "rules.field_length".to_string()
+        Path::Fixed("rules.field_length")
     } else {
-        format!("{reference_path}.spacing")
+        Path::Spacing(reference_origin)
     };
     Factor::new(field.n, d.n_default, path)
 }
 
 /// Points across a strip of width `w` at `width_path` (STANDARDS.md §4.3).
-fn across_factor(w: f64, rules: &Rules, width_path: &str) -> Factor {
+fn across_factor<'a>(w: f64, rules: &Rules, width_path: Path<'a>) -> Factor<'a> {
     let d = Rules::default();
     let n = illuminance_n_across(w, rules);
     let path = if rules.illum_points_across.is_some() {
-        "rules.illuminance_points_across".to_string()
+        Path::Fixed("rules.illuminance_points_across")
     } else if rules.illum_n_min >= n {
-        "rules.illuminance_min_points".to_string()
+        Path::Fixed("rules.illuminance_min_points")
     } else if rules.illum_d_max_m < d.illum_d_max_m {
-        "rules.illuminance_d_max".to_string()
+        Path::Fixed("rules.illuminance_d_max")
     } else {
-        width_path.to_string()
+        width_path
     };
     Factor::new(n, d.illum_n_min, path)
 }
 
-/// Observers of a carriageway: placed by hand, or one per lane (STANDARDS.md §4.5).
-fn observer_factor(s: &Strip, i: usize, by_id: &HashMap<&str, usize>) -> Factor {
-    match by_id.get(s.id.as_str()) {
-        Some(&n) => Factor::new(n, 2, format!("rules.observers.{}", s.id)),
-        None => Factor::new(s.lanes, 2, format!("profile[{i}].lanes")),
+/// Observers of a carriageway: placed by hand, or one per lane (STANDARDS.md §4.5). Of
+/// observers given twice for one strip id, the last list counts.
+fn observer_factor<'a>(s: &'a Strip, i: usize, rules: &Rules) -> Factor<'a> {
+    match rules.observers.iter().rev().find(|(id, _)| *id == s.id) {
+        Some((_, v)) => Factor::new(v.len(), 2, Path::Observers(&s.id)),
+        None => Factor::new(s.lanes, 2, Path::Lanes(i)),
     }
 }
 
 /// Calculation points of the scheme, term by term: illuminance grids of every strip,
 /// luminance grids × observers and the four EIR strips of every carriageway, TI positions ×
 /// observers (STANDARDS.md §4.2–§4.6, §5).
-fn point_terms(strips: &[Strip], rules: &Rules, field: &Field, reference_path: &str) -> Vec<Term> {
-    let by_id: HashMap<&str, usize> = rules
-        .observers
-        .iter()
-        .map(|(id, v)| (id.as_str(), v.len()))
-        .collect();
-    let n = n_factor(field, rules, reference_path);
+fn point_terms<'a>(
+    strips: &'a [Strip],
+    rules: &Rules,
+    field: &Field,
+    reference_origin: &'a str,
+) -> Vec<Term<'a>> {
+    let n = n_factor(field, rules, reference_origin);
     let defaults = Rules::default();
     let mut terms = Vec::with_capacity(strips.len() * 4);
     for (i, s) in strips.iter().enumerate() {
-        let width_path = format!("profile[{i}].width");
-        terms.push(term(vec![
-            n.clone(),
-            across_factor(s.width(), rules, &width_path),
-        ]));
+        terms.push(term(&[n, across_factor(s.width(), rules, Path::Width(i))]));
         if s.kind != StripKind::Carriageway {
             continue;
         }
-        let obs = observer_factor(s, i, &by_id);
-        let lanes = Factor::new(s.lanes, 2, format!("profile[{i}].lanes"));
+        let obs = observer_factor(s, i, rules);
+        let lanes = Factor::new(s.lanes, 2, Path::Lanes(i));
         let ppl = Factor::new(
             rules.points_per_lane,
             defaults.points_per_lane,
-            "rules.points_per_lane",
+            Path::Fixed("rules.points_per_lane"),
         );
-        terms.push(term(vec![n.clone(), lanes, ppl, obs.clone()]));
+        terms.push(term(&[n, lanes, ppl, obs]));
         let eir_w = rules.eir_width_m(s.width());
-        terms.push(term(vec![
-            Factor::new(4, 4, "rules.eir_max_width"),
-            n.clone(),
-            across_factor(eir_w, rules, "rules.eir_max_width"),
+        let eir_path = Path::Fixed("rules.eir_max_width");
+        terms.push(term(&[
+            Factor::new(4, 4, eir_path),
+            n,
+            across_factor(eir_w, rules, eir_path),
         ]));
         if rules.ti.enabled {
             let positions = match rules.ti.positions {
-                Some(p) => Factor::new(p, defaults.n_default, "rules.ti.positions"),
-                None => n.clone(),
+                Some(p) => Factor::new(p, defaults.n_default, Path::Fixed("rules.ti.positions")),
+                None => n,
             };
             terms.push(Term {
                 ti: true,
-                ..term(vec![positions, obs])
+                ..term(&[positions, obs])
             });
         }
     }
@@ -202,22 +227,16 @@ pub(crate) fn check(
     limits: &Limits,
     errors: &mut Vec<SchemeError>,
 ) {
-    let reference_path = rows
+    let reference_origin = rows
         .get(rules.reference_row)
-        .map(|r| r.origin.clone())
-        .unwrap_or_else(|| "rows[0]".into());
+        .map_or("rows[0]", |r| r.origin.as_str());
     // (area, observer) combinations: every strip is an area; every observer of a carriageway
     // is one more combination
-    let by_id: HashMap<&str, usize> = rules
-        .observers
-        .iter()
-        .map(|(id, v)| (id.as_str(), v.len()))
-        .collect();
-    let observers: Vec<Factor> = strips
+    let observers: Vec<Factor<'_>> = strips
         .iter()
         .enumerate()
         .filter(|(_, s)| s.kind == StripKind::Carriageway)
-        .map(|(i, s)| observer_factor(s, i, &by_id))
+        .map(|(i, s)| observer_factor(s, i, rules))
         .collect();
     let combos = observers
         .iter()
@@ -227,7 +246,7 @@ pub(crate) fn check(
             .iter()
             .max_by_key(|f| f.value)
             .filter(|f| f.value >= strips.len())
-            .map(|f| f.path.clone())
+            .map(|f| f.path.to_string())
             .unwrap_or_else(|| "profile".into());
         over(
             errors,
@@ -241,13 +260,13 @@ pub(crate) fn check(
         return;
     }
 
-    let terms = point_terms(strips, rules, field, &reference_path);
+    let terms = point_terms(strips, rules, field, reference_origin);
     let points = sum(&terms);
     if points > limits.max_points {
         let blame = largest(&terms).map(|t| &t.blame);
         let (path, why) = match blame {
             Some(f) => (
-                f.path.clone(),
+                f.path.to_string(),
                 format!(" ({} = {} is the largest factor)", f.path, f.value),
             ),
             None => ("rules".into(), String::new()),
@@ -297,7 +316,7 @@ pub(crate) fn check(
         && work > limits.max_contributions
     {
         let path = largest(&terms)
-            .map(|t| t.blame.path.clone())
+            .map(|t| t.blame.path.to_string())
             .unwrap_or_else(|| "rules".into());
         over(
             errors,
@@ -314,7 +333,7 @@ pub(crate) fn check(
 /// Predicted luminaire·point contributions: every grid point × the luminaires of every row
 /// within its widest window (STANDARDS.md §4.4), every TI position × the luminaires within
 /// the TI distance (§4.6); per row never more than the luminaires in reach of the field.
-fn contributions(terms: &[Term], rows: &[Row], rules: &Rules, field: &Field) -> usize {
+fn contributions(terms: &[Term<'_>], rows: &[Row], rules: &Rules, field: &Field) -> usize {
     let (mut window, mut ti) = (0usize, 0usize);
     for r in rows {
         let (h, s) = (r.spec.height_m, r.spec.spacing_m);

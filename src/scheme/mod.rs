@@ -10,7 +10,7 @@ pub mod profile;
 pub mod rows;
 pub mod rules;
 
-use std::collections::{HashMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
 pub use profile::{Direction, Strip, StripKind, StripSpec, SurfaceRef, Traffic};
@@ -189,6 +189,43 @@ fn positive(v: f64) -> bool {
     v.is_finite() && v > 0.0
 }
 
+/// A JSON path prefix (`profile[2]`, `rows[0]`, `arrangements[1]`), formed as text only when
+/// an error, a warning or a row's origin names it.
+#[derive(Debug, Clone, Copy)]
+enum At {
+    Strip(usize),
+    Row(usize),
+    Arrangement(usize),
+}
+
+impl fmt::Display for At {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            At::Strip(i) => write!(f, "profile[{i}]"),
+            At::Row(i) => write!(f, "rows[{i}]"),
+            At::Arrangement(i) => write!(f, "arrangements[{i}]"),
+        }
+    }
+}
+
+/// Strip ids to their index in the profile. Of two strips with one id (an error of its own),
+/// the later one is found, as in a map filled in profile order.
+struct StripIndex<'s>(BTreeMap<&'s str, usize>);
+
+impl<'s> StripIndex<'s> {
+    fn of(strips: &'s [Strip]) -> Self {
+        let mut m = BTreeMap::new();
+        for (i, s) in strips.iter().enumerate() {
+            m.insert(s.id.as_str(), i);
+        }
+        StripIndex(m)
+    }
+
+    fn get(&self, id: &str) -> Option<usize> {
+        self.0.get(id).copied()
+    }
+}
+
 fn err(errors: &mut Vec<SchemeError>, path: String, message: impl Into<String>) {
     errors.push(SchemeError {
         path,
@@ -231,11 +268,7 @@ impl Scheme {
         else {
             return Err(errors);
         };
-        let strip_index: HashMap<&str, usize> = strips
-            .iter()
-            .enumerate()
-            .map(|(i, s)| (s.id.as_str(), i))
-            .collect();
+        let strip_index = StripIndex::of(&strips);
 
         if !check_row_count(&spec, &limits, &mut errors) {
             return Err(errors);
@@ -343,10 +376,10 @@ fn check_profile(
         return None;
     }
     let mut strips = Vec::with_capacity(spec.profile.len());
-    let mut seen_ids: HashSet<&str> = HashSet::with_capacity(spec.profile.len());
+    let mut seen_ids: BTreeSet<&str> = BTreeSet::new();
     let mut y = 0.0;
     for (i, s) in spec.profile.iter().enumerate() {
-        let p = format!("profile[{i}]");
+        let p = At::Strip(i);
         if s.id.trim().is_empty() {
             err(errors, format!("{p}.id"), "must not be empty");
         } else if !seen_ids.insert(s.id.as_str()) {
@@ -366,9 +399,9 @@ fn check_profile(
             w_ok = false;
         }
         if s.kind == StripKind::Carriageway {
-            check_carriageway(s, &p, errors);
+            check_carriageway(s, p, errors);
         }
-        let surface = check_strip_surface(s, &p, resolve, errors);
+        let surface = check_strip_surface(s, p, resolve, errors);
         let w = if w_ok { s.width_m } else { 0.0 };
         strips.push(Strip {
             id: s.id.clone(),
@@ -387,7 +420,7 @@ fn check_profile(
 
 /// A carriageway strip's own rules: at least one lane, one traffic direction per lane, and a
 /// road surface.
-fn check_carriageway(s: &StripSpec, p: &str, errors: &mut Vec<SchemeError>) {
+fn check_carriageway(s: &StripSpec, p: At, errors: &mut Vec<SchemeError>) {
     if s.lanes == 0 {
         err(
             errors,
@@ -418,7 +451,7 @@ fn check_carriageway(s: &StripSpec, p: &str, errors: &mut Vec<SchemeError>) {
 /// listed).
 fn check_strip_surface(
     s: &StripSpec,
-    p: &str,
+    p: At,
     resolve: &dyn Fn(&str) -> Option<Surface>,
     errors: &mut Vec<SchemeError>,
 ) -> Option<(String, Surface)> {
@@ -616,12 +649,12 @@ fn check_ti_rules(rules: &Rules, errors: &mut Vec<SchemeError>) {
 /// position with its eye above the road.
 fn check_observers(
     rules: &Rules,
-    (strips, strip_index): (&[Strip], &HashMap<&str, usize>),
+    (strips, strip_index): (&[Strip], &StripIndex<'_>),
     errors: &mut Vec<SchemeError>,
 ) {
     let rp = "rules";
     for (id, obs) in &rules.observers {
-        match strip_index.get(id.as_str()).map(|&i| &strips[i]) {
+        match strip_index.get(id.as_str()).map(|i| &strips[i]) {
             None => err(
                 errors,
                 format!("{rp}.observers.{id}"),
@@ -675,21 +708,20 @@ fn reference_field(rules: &Rules, rows: &[Row]) -> Field {
 /// rotation that turns a street side away from the road.
 fn check_rows(
     spec: &SchemeSpec,
-    (strips, strip_index, total_width): (&[Strip], &HashMap<&str, usize>, f64),
+    (strips, strip_index, total_width): (&[Strip], &StripIndex<'_>, f64),
     errors: &mut Vec<SchemeError>,
     warnings: &mut Vec<String>,
 ) -> Vec<Row> {
     let mut rows: Vec<Row> = Vec::new();
     for (i, r) in spec.rows.iter().enumerate() {
-        let p = format!("rows[{i}]");
-        if let Some(row) = check_row(r, &p, total_width, errors, warnings) {
+        if let Some(row) = check_row(r, At::Row(i), total_width, errors, warnings) {
             rows.push(row);
         }
     }
     for (i, a) in spec.arrangements.iter().enumerate() {
-        let p = format!("arrangements[{i}]");
-        for r in expand(a, strips, strip_index, &p, errors) {
-            if let Some(row) = check_row(&r, &p, total_width, errors, warnings) {
+        let p = At::Arrangement(i);
+        for r in expand(a, strips, strip_index, p, errors) {
+            if let Some(row) = check_row(&r, p, total_width, errors, warnings) {
                 rows.push(row);
             }
         }
@@ -707,7 +739,7 @@ fn check_rows(
 
 fn check_row(
     r: &RowSpec,
-    p: &str,
+    p: At,
     total_width: f64,
     errors: &mut Vec<SchemeError>,
     warnings: &mut Vec<String>,
@@ -859,7 +891,7 @@ fn street_side_away(row: &Row, strips: &[Strip]) -> Option<String> {
 
 /// Tilt, tilt during measurement and roll (STANDARDS.md §1.2 steps 2–3): each finite and
 /// within ±90°. Returns the tilt applied to the I-table, δ = tilt − tilt during measurement.
-fn check_attitude(r: &RowSpec, p: &str, errors: &mut Vec<SchemeError>) -> f64 {
+fn check_attitude(r: &RowSpec, p: At, errors: &mut Vec<SchemeError>) -> f64 {
     if finite(errors, || format!("{p}.tilt"), r.tilt_deg) && r.tilt_deg.abs() >= 90.0 {
         err(
             errors,
@@ -892,7 +924,7 @@ fn check_attitude(r: &RowSpec, p: &str, errors: &mut Vec<SchemeError>) -> f64 {
 /// (STANDARDS.md §1.2 step 1).
 fn resolve_orientation(
     r: &RowSpec,
-    p: &str,
+    p: At,
     errors: &mut Vec<SchemeError>,
     warnings: &mut Vec<String>,
 ) -> (f64, f64) {
@@ -930,31 +962,47 @@ fn resolve_orientation(
     (psi, c_street)
 }
 
+/// The carriageway with id `id`; `None` (and an error at `path`, formed only then) when no
+/// strip has that id or it is not a carriageway.
+fn carriageway_named<'s>(
+    strips: &'s [Strip],
+    index: &StripIndex<'_>,
+    id: &str,
+    path: impl FnOnce() -> String,
+    errors: &mut Vec<SchemeError>,
+) -> Option<&'s Strip> {
+    match index.get(id).map(|i| &strips[i]) {
+        Some(s) if s.kind == StripKind::Carriageway => Some(s),
+        Some(_) => {
+            err(
+                errors,
+                path(),
+                format!("strip \"{id}\" is not a carriageway"),
+            );
+            None
+        }
+        None => {
+            err(errors, path(), format!("no strip with id \"{id}\""));
+            None
+        }
+    }
+}
+
 fn expand(
     a: &Arrangement,
     strips: &[Strip],
-    index: &HashMap<&str, usize>,
-    p: &str,
+    index: &StripIndex<'_>,
+    p: At,
     errors: &mut Vec<SchemeError>,
 ) -> Vec<RowSpec> {
-    let find = |id: &str, path: String, errors: &mut Vec<SchemeError>| -> Option<Strip> {
-        match index.get(id).map(|&i| &strips[i]) {
-            Some(s) if s.kind == StripKind::Carriageway => Some(s.clone()),
-            Some(_) => {
-                err(errors, path, format!("strip \"{id}\" is not a carriageway"));
-                None
-            }
-            None => {
-                err(errors, path, format!("no strip with id \"{id}\""));
-                None
-            }
-        }
+    let find = |id: &str, field: &str, errors: &mut Vec<SchemeError>| {
+        carriageway_named(strips, index, id, || format!("{p}.{field}"), errors)
     };
     if !a.overhang_m.is_finite() {
         err(errors, format!("{p}.overhang"), "must be finite");
         return vec![];
     }
-    let Some(c) = find(&a.carriageway, format!("{p}.carriageway"), errors) else {
+    let Some(c) = find(&a.carriageway, "carriageway", errors) else {
         return vec![];
     };
     let facing = |side: Side, r: &RowSpec| -> Orientation {
@@ -997,7 +1045,7 @@ fn expand(
                 );
                 return vec![];
             };
-            let Some(c2) = find(id2, format!("{p}.second_carriageway"), errors) else {
+            let Some(c2) = find(id2, "second_carriageway", errors) else {
                 return vec![];
             };
             if c2.y0 < c.y1 {

@@ -219,11 +219,14 @@ fn on_runtime(
     task: impl std::future::Future<Output = Result<(), String>>,
 ) -> ExitCode {
     roadlux::telemetry::init(format);
-    let rt = match tokio::runtime::Builder::new_multi_thread()
-        .enable_all()
-        .thread_name("roadlux-io")
-        .build()
-    {
+    let mut builder = tokio::runtime::Builder::new_multi_thread();
+    builder.enable_all().thread_name("roadlux-io");
+    // tokio's own variable, when set, chooses the number of I/O threads as documented.
+    if std::env::var_os("TOKIO_WORKER_THREADS").is_none() {
+        let cores = std::thread::available_parallelism().map_or(2, |n| n.get());
+        builder.worker_threads(io_threads(cores));
+    }
+    let rt = match builder.build() {
         Ok(rt) => rt,
         Err(e) => {
             roadlux::telemetry::fatal(format, &format!("cannot start the runtime: {e}"));
@@ -237,6 +240,15 @@ fn on_runtime(
             ExitCode::FAILURE
         }
     }
+}
+
+/// I/O threads of the runtime for `cores` cores: a third of them, at least one. The
+/// calculations run on their own pools (one thread per core); the I/O threads read and parse
+/// requests and write answers, about a third of a request's CPU. One I/O thread instead of
+/// two on 2 cores: 197–228 µs of server CPU per request instead of 224–272, and 5 047–5 079
+/// evaluations/s instead of 3 694–4 515 (docs/PERFORMANCE.md, "HTTP throughput").
+fn io_threads(cores: usize) -> usize {
+    cores.div_ceil(3).max(1)
 }
 
 /// Writes `s` and a newline on stdout. A reader that stops early (`roadlux photometry F | head`)
@@ -298,5 +310,20 @@ fn healthcheck(mut addr: SocketAddr) -> ExitCode {
             eprintln!("roadlux healthcheck: {addr}: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::io_threads;
+
+    #[test]
+    fn a_third_of_the_cores_do_the_io() {
+        assert_eq!(io_threads(1), 1);
+        assert_eq!(io_threads(2), 1);
+        assert_eq!(io_threads(3), 1);
+        assert_eq!(io_threads(4), 2);
+        assert_eq!(io_threads(8), 3);
+        assert_eq!(io_threads(16), 6);
     }
 }

@@ -16,7 +16,12 @@ pub struct BodyLimit(pub usize);
 /// A JSON body deserialised with JSON paths in its errors.
 pub struct ApiJson<T>(pub T);
 
-impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
+/// Bodies from this many bytes are parsed on tokio's blocking threads: a JSON body costs
+/// ≈ 3–4 µs per kB to parse (docs/PERFORMANCE.md, "HTTP throughput"), so a 4 MiB one would
+/// hold an I/O thread, and every connection on it, for ≈ 15 ms; on 2 cores there is one.
+pub const PARSE_OFF_THREAD_BYTES: usize = 64 * 1024;
+
+impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for ApiJson<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
@@ -42,7 +47,23 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for ApiJson<T> {
             ));
         }
         let RawBody(bytes) = RawBody::from_request(req, state).await?;
-        parse_json(&bytes).map(ApiJson)
+        parse_json_body(bytes).await.map(ApiJson)
+    }
+}
+
+/// [`parse_json`] here for a small body, on a blocking thread from
+/// [`PARSE_OFF_THREAD_BYTES`] on: the same value or the same problem either way.
+pub async fn parse_json_body<T: DeserializeOwned + Send + 'static>(
+    bytes: Bytes,
+) -> Result<T, ApiError> {
+    if bytes.len() < PARSE_OFF_THREAD_BYTES {
+        return parse_json(&bytes);
+    }
+    match tokio::task::spawn_blocking(move || parse_json(&bytes)).await {
+        Ok(r) => r,
+        Err(e) => Err(ApiError::internal(format!(
+            "the request body could not be parsed: {e}"
+        ))),
     }
 }
 
@@ -162,6 +183,40 @@ mod tests {
         let e = parse_json::<Body>(b"{\"profile\": [").unwrap_err();
         assert_eq!(e.status, StatusCode::BAD_REQUEST);
         let e = parse_json::<Body>(br#"{"profile": []} trailing"#).unwrap_err();
+        assert_eq!(e.status, StatusCode::BAD_REQUEST);
+    }
+
+    /// A body above the threshold is parsed on a blocking thread: the same value, and the
+    /// same problem with the same JSON path, as the direct parse.
+    #[tokio::test]
+    async fn a_large_body_parses_as_a_small_one() {
+        let pad = "0.5,".repeat(PARSE_OFF_THREAD_BYTES / 4);
+        let wide = format!(r#"{{"pad":[{pad}1],"profile":[{{"width":2}}]}}"#);
+        assert!(wide.len() >= PARSE_OFF_THREAD_BYTES);
+        #[derive(Deserialize, Debug)]
+        struct Padded {
+            pad: Vec<f64>,
+            profile: Vec<Strip>,
+        }
+        let v: Padded = parse_json_body(Bytes::from(wide)).await.unwrap();
+        assert_eq!(
+            (v.pad.len(), v.profile[0].width),
+            (PARSE_OFF_THREAD_BYTES / 4 + 1, 2.0)
+        );
+
+        let bad = format!(r#"{{"pad":[{pad}1],"profile":[{{"width":"wide"}}]}}"#);
+        let off = parse_json_body::<Padded>(Bytes::from(bad.clone()))
+            .await
+            .unwrap_err();
+        let here = parse_json::<Padded>(bad.as_bytes()).unwrap_err();
+        assert_eq!(off.status, StatusCode::UNPROCESSABLE_ENTITY);
+        assert_eq!(off.problem.errors[0].path, "profile[0].width");
+        assert_eq!(off.problem.errors, here.problem.errors);
+
+        let broken = format!(r#"{{"pad":[{pad}"#);
+        let e = parse_json_body::<Padded>(Bytes::from(broken))
+            .await
+            .unwrap_err();
         assert_eq!(e.status, StatusCode::BAD_REQUEST);
     }
 

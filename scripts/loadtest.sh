@@ -6,8 +6,9 @@
 # Builds the release binary (or uses $ROADLUX_BIN), starts it on 127.0.0.1 with the default
 # limits, runs `hey` (installed from Debian when missing), prints requests/s, latency
 # percentiles, the status codes, the CPU time per request of the server and of `hey` (user +
-# system, from /proc and time(1): on a shared host they vary less than requests/s), the load
-# average and the server's peak RSS, then stops the server it started.
+# system, from /proc and time(1): on a shared host they vary less than requests/s), the
+# server's share by threads (I/O, calculation pool), the load average and the server's peak
+# RSS, then stops the server it started.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -48,14 +49,27 @@ server_cpu_s() {
     awk -v hz="$(getconf CLK_TCK)" '{ printf "%.3f", ($14 + $15) / hz }' "/proc/$SERVER/stat"
 }
 
+# CPU seconds (user + system) per thread group so far: "io pool other" (thread names
+# roadlux-io*, roadlux-sync*, the rest).
+thread_cpu_s() {
+    for t in /proc/$SERVER/task/*; do
+        printf '%s ' "$(cat "$t/comm")"
+        cut -d' ' -f14,15 "$t/stat" 2>/dev/null || echo "0 0"
+    done | awk -v hz="$(getconf CLK_TCK)" '{ c = ($2 + $3) / hz }
+        $1 ~ /^roadlux-io/ { io += c; next } $1 ~ /^roadlux-sync/ { pool += c; next } { other += c }
+        END { printf "%.3f %.3f %.3f", io, pool, other }'
+}
+
 OUT="${TMPDIR:-/tmp}/roadlux-loadtest.txt"
 echo "== load average before: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "== hey -z $DURATION -c $CONC POST /v1/evaluate ($BODY)"
 cpu0=$(server_cpu_s)
+threads0=$(thread_cpu_s)
 TIMEFORMAT='%U %S'
 { time hey -z "$DURATION" -c "$CONC" -m POST -T application/json -D "$BODY" \
     "http://127.0.0.1:$PORT/v1/evaluate" >"$OUT"; } 2>"$OUT.time"
 cpu1=$(server_cpu_s)
+threads1=$(thread_cpu_s)
 sed -n '/Summary/,/Requests\/sec/p;/Latency distribution/,/99%/p;/Status code/,$p' "$OUT"
 answered=$(awk '/^  \[[0-9]+\]/ { n += $2 } END { print n + 0 }' "$OUT")
 if [ "$answered" -gt 0 ]; then
@@ -63,6 +77,10 @@ if [ "$answered" -gt 0 ]; then
         split(t, h, " ");
         printf "== CPU per request: server %.0f µs, hey %.0f µs (user + system, %d answers)\n",
             (b - a) / n * 1e6, (h[1] + h[2]) / n * 1e6, n }'
+    awk -v a="$threads0" -v b="$threads1" -v n="$answered" 'BEGIN {
+        split(a, x, " "); split(b, y, " ");
+        printf "== server CPU per request by threads: I/O %.0f µs, calculation pool %.0f µs, other %.0f µs\n",
+            (y[1] - x[1]) / n * 1e6, (y[2] - x[2]) / n * 1e6, (y[3] - x[3]) / n * 1e6 }'
 fi
 echo "== load average after: $(cut -d' ' -f1-3 /proc/loadavg)"
 

@@ -245,8 +245,8 @@ fn on_runtime(
 /// I/O threads of the runtime for `cores` cores: a third of them, at least one. The
 /// calculations run on their own pools (one thread per core); the I/O threads read and parse
 /// requests and write answers, about a third of a request's CPU. One I/O thread instead of
-/// two on 2 cores: 197–228 µs of server CPU per request instead of 224–272, and 5 047–5 079
-/// evaluations/s instead of 3 694–4 515 (docs/PERFORMANCE.md, "HTTP throughput").
+/// two on 2 cores: 4 974–6 143 evaluations/s instead of 3 506–5 579, p99 8.2–12.9 ms instead
+/// of 10.2–16.6, A/B on a shared host (docs/PERFORMANCE.md, "HTTP throughput").
 fn io_threads(cores: usize) -> usize {
     cores.div_ceil(3).max(1)
 }

@@ -16,9 +16,10 @@ pub struct BodyLimit(pub usize);
 /// A JSON body deserialised with JSON paths in its errors.
 pub struct ApiJson<T>(pub T);
 
-/// Bodies from this many bytes are parsed on tokio's blocking threads: a JSON body costs
-/// ≈ 3–4 µs per kB to parse (docs/PERFORMANCE.md, "HTTP throughput"), so a 4 MiB one would
-/// hold an I/O thread, and every connection on it, for ≈ 15 ms; on 2 cores there is one.
+/// Bodies from this many bytes are parsed on tokio's blocking threads: the example's body
+/// costs ≈ 2.5–3 µs per kB to parse (docs/PERFORMANCE.md, "HTTP throughput"), so a 4 MiB one
+/// would hold an I/O thread, and every connection on it, for ≈ 10 ms; on 2 cores there is
+/// one.
 pub const PARSE_OFF_THREAD_BYTES: usize = 64 * 1024;
 
 impl<S: Send + Sync, T: DeserializeOwned + Send + 'static> FromRequest<S> for ApiJson<T> {

@@ -361,7 +361,7 @@ pub enum ToJsonError {
 /// serialisation.
 pub fn to_json<T: Serialize + ?Sized>(value: &T, capacity: usize) -> Result<Vec<u8>, ToJsonError> {
     let mut out = Vec::with_capacity(capacity);
-    let mut ser = serde_json::Serializer::new(&mut out);
+    let mut ser = serde_json::Serializer::new(ShortWrites(&mut out));
     match value.serialize(Guard(&mut ser)) {
         Ok(()) => Ok(out),
         Err(e) if e.to_string().starts_with(NON_FINITE) => match check(value) {
@@ -370,6 +370,39 @@ pub fn to_json<T: Serialize + ?Sized>(value: &T, capacity: usize) -> Result<Vec<
             Ok(()) => Err(ToJsonError::Json(e)),
         },
         Err(e) => Err(ToJsonError::Json(e)),
+    }
+}
+
+/// The writer of [`to_json`]: the bytes appended to the vector as `Vec`'s own writer does,
+/// but a piece of up to [`SHORT_WRITE`] bytes is pushed byte by byte instead of through
+/// `memcpy`. serde_json writes a result in thousands of such pieces (`,`, `:`, quotes, keys,
+/// numbers); the static musl build's `memcpy` (`rep movsq`) costs far more per call than
+/// glibc's for them (docs/PERFORMANCE.md, "HTTP throughput").
+struct ShortWrites<'a>(&'a mut Vec<u8>);
+
+/// Longest piece [`ShortWrites`] pushes byte by byte, bytes.
+const SHORT_WRITE: usize = 16;
+
+impl std::io::Write for ShortWrites<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.write_all(buf)?;
+        Ok(buf.len())
+    }
+
+    fn write_all(&mut self, buf: &[u8]) -> std::io::Result<()> {
+        if buf.len() <= SHORT_WRITE {
+            self.0.reserve(buf.len());
+            for &b in buf {
+                self.0.push(b);
+            }
+        } else {
+            self.0.extend_from_slice(buf);
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
     }
 }
 
@@ -630,6 +663,26 @@ mod tests {
             by_name: BTreeMap::from([("lav".into(), f32::NEG_INFINITY)]),
         };
         assert_eq!(check(&r).unwrap_err().path, "by_name.lav");
+    }
+
+    #[test]
+    fn short_writes_append_what_vec_appends() {
+        use std::io::Write as _;
+        let (mut want, mut got) = (Vec::new(), Vec::new());
+        for n in 0..=3 * SHORT_WRITE {
+            let piece: Vec<u8> = (0..n as u8).map(|b| b.wrapping_mul(37)).collect();
+            want.write_all(&piece).unwrap();
+            ShortWrites(&mut got).write_all(&piece).unwrap();
+            assert_eq!(ShortWrites(&mut got).write(&piece).unwrap(), n);
+            want.extend_from_slice(&piece);
+        }
+        assert_eq!(got, want);
+        // Long and short keys, strings and numbers, around the byte-by-byte limit.
+        let v = serde_json::json!({
+            "k": "a", "a_key_of_sixteen": "a string longer than sixteen bytes",
+            "numbers": [0.1, 1.0e-300, 123456789.123, -2.5e21], "n\u{e9}": "\"esc\"\n"
+        });
+        assert_eq!(to_json(&v, 0).unwrap(), serde_json::to_vec(&v).unwrap());
     }
 
     #[test]

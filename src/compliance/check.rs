@@ -318,3 +318,63 @@ fn check_one(c: &Criterion, values: &MetricValues, notes: &mut Vec<String>) -> C
         note: c.note.clone(),
     }
 }
+
+#[cfg(test)]
+mod verdict_tests {
+    use super::*;
+    use crate::compliance::find_class;
+
+    /// The smallest margin of the counting criteria `check` lists (`None` when one has none).
+    fn least_margin(c: &ClassCheck) -> Option<f64> {
+        let mut least = Some(f64::INFINITY);
+        for cr in c.criteria.iter().filter(|c| c.counts) {
+            least = least.zip(cr.margin).map(|(a, b)| a.min(b));
+        }
+        least
+    }
+
+    /// `verdict` gives `check`'s pass and least counting margin, bit for bit, over classes of
+    /// every family of EN 13201-2 (M, C, P with their facial-recognition rows), values on
+    /// both sides of the limits, missing and non-finite values, EIR not applying, and an fTI
+    /// relaxation that turns a failing TI into a pass.
+    #[test]
+    fn verdict_equals_check() {
+        let classes = ["M1", "M3", "M4", "M6", "C2", "C5", "P1", "P4", "P6"];
+        let mut seen = (0, 0);
+        for name in classes {
+            let class = find_class(None, name).unwrap();
+            for scale in [0.5, 0.99, 1.0, 1.01, 2.0, f64::NAN] {
+                for flags in 0..16u32 {
+                    let mut v = MetricValues::new();
+                    v.eir_applies = flags & 1 == 0;
+                    v.facial_recognition = flags & 2 != 0;
+                    v.ti_relaxation_pp = if flags & 4 != 0 { 5.0 } else { 0.0 };
+                    for c in &class.criteria {
+                        // every criterion at `scale` of its limit; the last one missing
+                        // when flag 8 is set
+                        v.set(c.metric, c.value * scale);
+                    }
+                    if flags & 8 != 0
+                        && let Some(c) = class.criteria.last()
+                    {
+                        v.clear(c.metric);
+                    }
+                    let full = check(class, &v);
+                    let (pass, least) = verdict(class, &v);
+                    assert_eq!(pass, full.pass, "{name} × {scale}, flags {flags}");
+                    assert_eq!(
+                        least.map(f64::to_bits),
+                        least_margin(&full).map(f64::to_bits),
+                        "{name} × {scale}, flags {flags}"
+                    );
+                    if full.pass {
+                        seen.0 += 1;
+                    } else {
+                        seen.1 += 1;
+                    }
+                }
+            }
+        }
+        assert!(seen.0 > 20 && seen.1 > 20, "passes and failures: {seen:?}");
+    }
+}

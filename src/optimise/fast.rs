@@ -16,13 +16,15 @@
 //! the rows in scheme order — exactly the evaluator's `sum · (1/H²) · f` accumulation. Layouts
 //! that differ only in flux factors share one [`Raw`] (`search::score_group`). The intensity
 //! towards a luminance point is computed once for all observers. The luminance part can be had
-//! alone ([`Raw::luminance`], [`Raw::luminance_worst_maintained`]): the optimiser rejects
-//! layouts on it early (`search::LuminanceGate`, docs/OPTIMISE.md), and the gate's verdict
-//! is exactly that of `compliance::assess` on the same figures (a rejection is never
-//! re-verified).
+//! alone ([`Raw::luminance`], [`Raw::luminance_worst_maintained`]), and so can the TI part
+//! ([`Raw::complete_ti`], [`Raw::ti_worst`]) before the EIR and illuminance rest: the
+//! optimiser rejects layouts on each early (`search::LuminanceGate`, docs/OPTIMISE.md), and
+//! the gate's verdict is exactly that of `compliance::assess` on the same figures (a
+//! rejection is never re-verified).
 //!
 //! The kernels run compiled for AVX2 when the CPU has it ([`Isa`]; the same numbers, ≈ 7 %
-//! faster): [`Raw::luminance`] and [`Raw::complete`] dispatch once per layout.
+//! faster): [`Raw::luminance`], [`Raw::complete_ti`] and the rest of [`Raw::complete`]
+//! dispatch once per layout.
 //!
 //! The per-row intensity, r and angle look-ups are the evaluator's own
 //! (`calc::quantities::{RowCalc, RLookup}`, `calc::frame::atan2_deg`, plan-azimuth β), not

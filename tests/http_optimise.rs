@@ -504,10 +504,13 @@ async fn delete_cancels_an_optimisation_promptly_and_keeps_the_partial_front() {
 async fn run_time_limit_keeps_the_partial_front_of_an_optimisation() {
     let s = Server::start_with(&[("ROADLUX_JOB_MAX_RUNTIME_S", "1")]);
     let mut req = optimise_example();
+    // 41 × 11 × 11 × 5 = 24 805 combinations: far more than the 1 s limit of work even on a
+    // fast, idle host, with early rejection and flux groups (4 961 were once done within 1 s)
     req["vary"] = json!({
         "height": {"min": 8.0, "max": 12.0, "step": 0.1},
         "row_y": {"min": 2.0, "max": 3.0, "step": 0.1},
-        "flux_factor": {"min": 1.5, "max": 2.5, "step": 0.1}
+        "flux_factor": {"min": 1.5, "max": 2.5, "step": 0.1},
+        "tilt": {"min": 0.0, "max": 20.0, "step": 5.0}
     });
     let id = submit(&s, "/v1/jobs/optimise", &req).await;
     let t0 = Instant::now();

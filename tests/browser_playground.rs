@@ -658,10 +658,15 @@ async fn small_search_runs_to_the_end(b: &Browser, s: &Server) {
         .await;
 }
 
-/// The full example (27 combinations, seconds of work), cancelled while it runs: the page
+/// The full example (27 combinations) with a fine sweep, cancelled while it runs: the page
 /// and the job both say cancelled.
 async fn full_search_is_cancelled(b: &Browser, s: &Server) {
     open(b, s, "optimise-two-lane").await;
+    // a 0.6 m sweep instead of 2 m (the refinement, 0.5 m, must stay below the step): over
+    // three times the layouts, so that the search still runs when the cancel arrives
+    let step = "input[data-path='spacing.max.step']";
+    b.clear(step).await;
+    b.type_text(step, "0.6").await;
     b.click("#optimise").await;
     b.wait_until(
         "document.getElementById('optimise-run').dataset.state === 'running' && document.getElementById('optimise-run').dataset.job",

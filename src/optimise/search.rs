@@ -974,16 +974,40 @@ pub fn run(plan: &Plan, control: &Control<'_>) -> Result<Outcome, Cancelled> {
 /// 2·K of the union are among the parts' first 2·K; a candidate dominated in the union is
 /// dominated by a non-dominated one (domination is transitive), which its part kept. Notes
 /// and sums are taken in group order. Partials may come in any order.
-pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled> {
+pub fn finish(plan: &Plan, parts: Vec<Partial>) -> Result<Outcome, Cancelled> {
+    let (mut out, top, front) = merge_parts(plan, parts);
+    let verified = reverify(plan, &top, &front);
+    out.layouts_verified = verified.len() as u64;
+    note_reverify_failures(&verified, &mut out);
+    let returned = Returned {
+        plan,
+        verified: &verified,
+    };
+    out.top = returned.top(&top);
+    if !plan.request.ranking.pareto.is_empty() {
+        out.pareto = returned.front(&front, &mut out.notes);
+    }
+    exact_traces(plan, &mut out);
+    if out.cancelled {
+        Err(Cancelled {
+            partial: Box::new(out),
+        })
+    } else {
+        Ok(out)
+    }
+}
+
+/// The partials' counts, notes, top-K candidates (2·K) and front candidates, taken in group
+/// order.
+fn merge_parts(plan: &Plan, mut parts: Vec<Partial>) -> (Outcome, TopK<Payload>, Front<Payload>) {
     let req = &plan.request;
-    let rank_by = req.ranking.rank_by;
     let objectives = &req.ranking.pareto;
     parts.sort_by_key(|p| p.lo);
-    let mut top: TopK<Payload> = TopK::new(req.ranking.top_k.saturating_mul(2), rank_by);
+    let mut top: TopK<Payload> =
+        TopK::new(req.ranking.top_k.saturating_mul(2), req.ranking.rank_by);
     let mut front: Front<Payload> = Front::default();
-    let total = plan.total;
     let mut out = Outcome {
-        total,
+        total: plan.total,
         notes: plan.notes.clone(),
         ..Outcome::default()
     };
@@ -1010,9 +1034,18 @@ pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled
             }
         }
     }
-    out.cancelled = cancelled || out.done < total;
+    out.cancelled = cancelled || out.done < plan.total;
+    (out, top, front)
+}
 
-    // ---- re-verification of every option to return (full evaluation)
+/// Every candidate to return, re-verified by a full evaluation (in parallel), by
+/// combination index ascending.
+fn reverify(
+    plan: &Plan,
+    top: &TopK<Payload>,
+    front: &Front<Payload>,
+) -> Vec<(u64, Result<Verified, Vec<Problem>>)> {
+    let req = &plan.request;
     let mut wanted: Vec<u64> = top
         .items
         .iter()
@@ -1030,7 +1063,7 @@ pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled
             .unwrap_or(f64::NAN)
     };
     let is_max = matches!(req.spacing, Spacing::Max(_));
-    let verified: Vec<(u64, Result<Verified, Vec<Problem>>)> = wanted
+    wanted
         .par_iter()
         .map(|&i| {
             let c = plan.combination(i);
@@ -1041,16 +1074,12 @@ pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled
                 verify_spec(spec, &req.surfaces, &req.checks, &req.energy),
             )
         })
-        .collect();
-    out.layouts_verified = verified.len() as u64;
-    let get = |i: u64| -> Option<&Verified> {
-        verified
-            .iter()
-            .find(|(j, _)| *j == i)
-            .and_then(|(_, r)| r.as_ref().ok())
-            .filter(|v| v.pass)
-    };
-    for (i, r) in &verified {
+        .collect()
+}
+
+/// A note and a count for every candidate whose full evaluation does not confirm its pass.
+fn note_reverify_failures(verified: &[(u64, Result<Verified, Vec<Problem>>)], out: &mut Outcome) {
+    for (i, r) in verified {
         match r {
             Ok(v) if v.pass => {}
             Ok(_) => {
@@ -1068,60 +1097,79 @@ pub fn finish(plan: &Plan, mut parts: Vec<Partial>) -> Result<Outcome, Cancelled
             }
         }
     }
-    let make = |i: u64, p: &Payload, v: &Verified| OptionResult {
-        combination: plan.combination(i),
-        spacing_m: p.0,
-        max_spacing: p.1.clone(),
-        verified: v.clone(),
-    };
-    out.top = top
-        .items
-        .iter()
-        .filter_map(|(_, i, p)| get(*i).map(|v| make(*i, p, v)))
-        .take(req.ranking.top_k)
-        .collect();
-    out.top.sort_by(|a, b| {
-        rank_cmp(
-            (&a.verified.objectives, a.combination.index),
-            (&b.verified.objectives, b.combination.index),
-            rank_by,
-        )
-    });
-    if !objectives.is_empty() {
-        let mut members: Vec<OptionResult> = front
-            .items
+}
+
+/// The options returned: candidates whose re-verification confirms their pass, with the
+/// re-verified figures, ranked on those.
+struct Returned<'a> {
+    plan: &'a Plan,
+    verified: &'a [(u64, Result<Verified, Vec<Problem>>)],
+}
+
+impl Returned<'_> {
+    fn confirmed(&self, i: u64) -> Option<&Verified> {
+        self.verified
             .iter()
-            .filter_map(|(_, i, p)| get(*i).map(|v| make(*i, p, v)))
-            .collect();
-        // non-domination on the re-verified values
-        let vals: Vec<ObjectiveValues> = members.iter().map(|m| m.verified.objectives).collect();
-        let keep = pareto_front(&vals, objectives);
-        members = keep.into_iter().map(|k| members[k].clone()).collect();
-        members.sort_by(|a, b| {
+            .find(|(j, _)| *j == i)
+            .and_then(|(_, r)| r.as_ref().ok())
+            .filter(|v| v.pass)
+    }
+
+    fn option(&self, i: u64, p: &Payload) -> Option<OptionResult> {
+        self.confirmed(i).map(|v| OptionResult {
+            combination: self.plan.combination(i),
+            spacing_m: p.0,
+            max_spacing: p.1.clone(),
+            verified: v.clone(),
+        })
+    }
+
+    fn sort(&self, options: &mut [OptionResult]) {
+        let rank_by = self.plan.request.ranking.rank_by;
+        options.sort_by(|a, b| {
             rank_cmp(
                 (&a.verified.objectives, a.combination.index),
                 (&b.verified.objectives, b.combination.index),
                 rank_by,
             )
         });
+    }
+
+    /// The first K confirmed candidates of the top-K, ranked.
+    fn top(&self, top: &TopK<Payload>) -> Vec<OptionResult> {
+        let mut v: Vec<OptionResult> = top
+            .items
+            .iter()
+            .filter_map(|(_, i, p)| self.option(*i, p))
+            .take(self.plan.request.ranking.top_k)
+            .collect();
+        self.sort(&mut v);
+        v
+    }
+
+    /// The confirmed front candidates that stay non-dominated on their re-verified values,
+    /// ranked, cut at the front limit (with a note).
+    fn front(&self, front: &Front<Payload>, notes: &mut Vec<String>) -> Vec<OptionResult> {
+        let req = &self.plan.request;
+        let members: Vec<OptionResult> = front
+            .items
+            .iter()
+            .filter_map(|(_, i, p)| self.option(*i, p))
+            .collect();
+        let vals: Vec<ObjectiveValues> = members.iter().map(|m| m.verified.objectives).collect();
+        let keep = pareto_front(&vals, &req.ranking.pareto);
+        let mut members: Vec<OptionResult> = keep.into_iter().map(|k| members[k].clone()).collect();
+        self.sort(&mut members);
         if members.len() > req.limits.max_front {
-            out.notes.push(format!(
+            notes.push(format!(
                 "Pareto front has {} options; the first {} by {} are returned",
                 members.len(),
                 req.limits.max_front,
-                rank_by.name()
+                req.ranking.rank_by.name()
             ));
             members.truncate(req.limits.max_front);
         }
-        out.pareto = members;
-    }
-    exact_traces(plan, &mut out);
-    if out.cancelled {
-        Err(Cancelled {
-            partial: Box::new(out),
-        })
-    } else {
-        Ok(out)
+        members
     }
 }
 

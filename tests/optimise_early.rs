@@ -11,13 +11,10 @@
 #[path = "optimise/support.rs"]
 mod support;
 
+use support::{outcome, ranked_request};
+
 use roadlux::optimise::*;
 use roadlux::scheme::SchemeSpec;
-
-fn outcome(req: &Request, early: bool) -> Outcome {
-    let p = plan(req).unwrap().with_early_rejection(early);
-    run(&p, &Control::none()).unwrap()
-}
 
 /// Every field of both outcomes, f64 in shortest round-trip form (equal text ⇔ equal bits,
 /// NaN aside, which `{:?}` prints as NaN on both sides).
@@ -39,27 +36,13 @@ fn search(min_m: f64, max_m: f64, step_m: f64, refine_m: Option<f64>) -> Spacing
     })
 }
 
-fn request(base: SchemeSpec, vary: Vary, spacing: Spacing) -> Request {
-    Request {
-        base,
-        vary,
-        spacing,
-        ranking: Ranking {
-            rank_by: Objective::WPerKm,
-            top_k: 2,
-            pareto: vec![Objective::Spacing, Objective::WPerKm, Objective::Dp],
-        },
-        ..Request::default()
-    }
-}
-
 #[test]
 fn max_spacing_search_with_refinement_next_to_the_luminance_boundary() {
     let vary = Vary {
         tilt_deg: Values::List(vec![0.0, 5.0, 10.0, 15.0, 20.0]),
         ..Vary::default()
     };
-    let req = request(
+    let req = ranked_request(
         support::standard("M4"),
         vary,
         search(20.0, 60.0, 2.0, Some(0.25)),
@@ -81,7 +64,7 @@ fn flux_factor_groups_heights_and_tilts_in_a_max_spacing_search() {
         flux_factor: Values::List(vec![0.7, 0.85, 1.0]),
         ..Vary::default()
     };
-    let req = request(
+    let req = ranked_request(
         support::standard("M4"),
         vary,
         search(16.0, 48.0, 2.0, Some(0.5)),
@@ -102,7 +85,7 @@ fn fixed_spacings_across_the_boundary_with_flux_groups() {
         step: 0.25,
     });
     assert_same(
-        &request(support::standard("M4"), vary, spacing),
+        &ranked_request(support::standard("M4"), vary, spacing),
         "M4, fixed 30–38 m",
     );
 }
@@ -119,7 +102,7 @@ fn other_classes_and_classed_footways() {
             flux_factor: Values::List(vec![0.8, 1.0]),
             ..Vary::default()
         };
-        let req = request(base, vary, search(14.0, 60.0, 3.0, Some(1.0)));
+        let req = ranked_request(base, vary, search(14.0, 60.0, 3.0, Some(1.0)));
         assert_same(&req, class);
     }
 }
@@ -240,7 +223,7 @@ fn layouts_that_fail_only_on_ti() {
     };
     let spacing = search(12.0, 40.0, 2.0, Some(0.5));
     for relaxation in [0.0, 5.0] {
-        let mut req = request(support::standard("M4"), vary.clone(), spacing.clone());
+        let mut req = ranked_request(support::standard("M4"), vary.clone(), spacing.clone());
         req.checks.ti_relaxation_pp = relaxation;
         // the layouts of the sweep that fail on TI alone
         let mut ti_only = 0;

@@ -7,10 +7,12 @@
 #[path = "optimise/support.rs"]
 mod support;
 
+use support::{outcome, ranked_request};
+
 use roadlux::calc;
 use roadlux::optimise::fast::{Needs, Raw, factors_of};
 use roadlux::optimise::*;
-use roadlux::scheme::{ArrangementKind, Scheme, SchemeSpec};
+use roadlux::scheme::{ArrangementKind, Scheme};
 use roadlux::surface::Surface;
 
 /// The standard case (M4) with one arrangement changed.
@@ -83,25 +85,6 @@ fn ul_from_the_lines_equals_the_full_evaluation() {
     assert_eq!(n, 8);
 }
 
-fn outcome(req: &Request, early: bool) -> Outcome {
-    let p = plan(req).unwrap().with_early_rejection(early);
-    run(&p, &Control::none()).unwrap()
-}
-
-fn request(base: SchemeSpec, vary: Vary, spacing: Spacing) -> Request {
-    Request {
-        base,
-        vary,
-        spacing,
-        ranking: Ranking {
-            rank_by: Objective::WPerKm,
-            top_k: 2,
-            pareto: vec![Objective::Spacing, Objective::WPerKm, Objective::Dp],
-        },
-        ..Request::default()
-    }
-}
-
 /// Searches whose layouts fail on Ul (M4 at low mounting heights and long spacings, and a
 /// class with a stricter Ul) give the same outcome as scoring every layout in full: options,
 /// objectives, compliance, margins and traces.
@@ -137,7 +120,7 @@ fn searches_across_the_ul_boundary_equal_full_scoring() {
                 step: 5.0,
             }),
         ] {
-            let req = request(support::standard(class), vary.clone(), spacing);
+            let req = ranked_request(support::standard(class), vary.clone(), spacing);
             let (fast, full) = (outcome(&req, true), outcome(&req, false));
             assert!(!full.top.is_empty(), "{class}: nothing passes");
             assert_eq!(

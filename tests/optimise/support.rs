@@ -50,3 +50,31 @@ pub fn standard(class: &str) -> SchemeSpec {
         rules: Rules::default(),
     }
 }
+
+/// A request over `base` as the early-rejection tests plan it: ranked by W/km, top 2, the
+/// Pareto front over spacing, W/km and D_P.
+pub fn ranked_request(
+    base: SchemeSpec,
+    vary: roadlux::optimise::Vary,
+    spacing: roadlux::optimise::Spacing,
+) -> roadlux::optimise::Request {
+    use roadlux::optimise::{Objective, Ranking, Request};
+    Request {
+        base,
+        vary,
+        spacing,
+        ranking: Ranking {
+            rank_by: Objective::WPerKm,
+            top_k: 2,
+            pareto: vec![Objective::Spacing, Objective::WPerKm, Objective::Dp],
+        },
+        ..Request::default()
+    }
+}
+
+/// The outcome of `req` with early rejection on or off (`Plan::with_early_rejection`).
+pub fn outcome(req: &roadlux::optimise::Request, early: bool) -> roadlux::optimise::Outcome {
+    use roadlux::optimise::{Control, plan, run};
+    let p = plan(req).unwrap().with_early_rejection(early);
+    run(&p, &Control::none()).unwrap()
+}

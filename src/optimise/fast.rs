@@ -435,9 +435,7 @@ impl<'a> Raw<'a> {
                 li[p] = a;
                 lm[p] = b;
             }
-            let ul_col = obs
-                .lane
-                .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+            let ul_col = ul_column(obs, rules);
             out.push((
                 lum_metrics(&lm, nx, ny, ul_col),
                 lum_metrics(&li, nx, ny, ul_col),
@@ -921,9 +919,7 @@ impl Raw<'_> {
                     }
                     *l = b;
                 }
-                let ul_col = ob
-                    .lane
-                    .map(|j| j * rules.points_per_lane + rules.points_per_lane / 2);
+                let ul_col = ul_column(ob, rules);
                 let m = lum_metrics(&lm, nx, ny, ul_col);
                 obs.push(observer_result(*ob, m, m, None));
             }

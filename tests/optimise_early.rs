@@ -152,13 +152,7 @@ fn gate_luminance_figures_equal_the_full_evaluation() {
             (33.0, 10.0, 5.0, 0.8),
             (41.5, 12.0, 15.0, 0.6),
         ] {
-            let mut spec = support::standard("M4");
-            let a = &mut spec.arrangements[0];
-            a.kind = kind;
-            a.row.spacing_m = s;
-            a.row.height_m = h;
-            a.row.tilt_deg = tilt;
-            a.row.flux_factor = f;
+            let spec = support::arranged("M4", kind, (s, h, tilt, f));
             let scheme =
                 Scheme::new_with(spec, Default::default(), &|n| Surface::builtin(n)).unwrap();
             let full = calc::evaluate(&scheme, &calc::Control::none()).unwrap();
@@ -277,12 +271,8 @@ fn gate_ti_figures_equal_the_full_evaluation() {
             (41.5, 12.0, 15.0, 0.6),
         ] {
             for state in [State::Initial, State::Maintained] {
-                let mut spec = support::standard("M4");
+                let mut spec = support::arranged("M4", kind, (s, h, tilt, f));
                 spec.rules.ti.state = state;
-                let a = &mut spec.arrangements[0];
-                a.kind = kind;
-                (a.row.spacing_m, a.row.height_m) = (s, h);
-                (a.row.tilt_deg, a.row.flux_factor) = (tilt, f);
                 let scheme =
                     Scheme::new_with(spec, Default::default(), &|n| Surface::builtin(n)).unwrap();
                 let full = calc::evaluate(&scheme, &calc::Control::none()).unwrap();

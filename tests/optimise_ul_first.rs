@@ -17,13 +17,7 @@ use roadlux::surface::Surface;
 
 /// The standard case (M4) with one arrangement changed.
 fn layout(kind: ArrangementKind, s: f64, h: f64, tilt: f64, f: f64) -> Scheme {
-    let mut spec = support::standard("M4");
-    let a = &mut spec.arrangements[0];
-    a.kind = kind;
-    a.row.spacing_m = s;
-    a.row.height_m = h;
-    a.row.tilt_deg = tilt;
-    a.row.flux_factor = f;
+    let spec = support::arranged("M4", kind, (s, h, tilt, f));
     Scheme::new_with(spec, Default::default(), &|n| Surface::builtin(n)).unwrap()
 }
 

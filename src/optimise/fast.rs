@@ -82,14 +82,18 @@ type RowP<'a> = RowCalc<'a>;
 
 /// Per-row factors (initial f_Φ, maintained f_Φ·MF) of a layout.
 pub fn factors_of(scheme: &Scheme) -> Vec<(f64, f64)> {
+    factors_with_flux(scheme, None)
+}
+
+/// [`factors_of`] of `scheme` with every row's flux factor set to `flux` when given (the
+/// factors of a flux-factor variant, without building its scheme).
+pub fn factors_with_flux(scheme: &Scheme, flux: Option<f64>) -> Vec<(f64, f64)> {
     scheme
         .rows
         .iter()
         .map(|r| {
-            (
-                r.spec.flux_factor,
-                r.spec.flux_factor * r.spec.maintenance_factor,
-            )
+            let f = flux.unwrap_or(r.spec.flux_factor);
+            (f, f * r.spec.maintenance_factor)
         })
         .collect()
 }

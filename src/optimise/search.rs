@@ -408,11 +408,7 @@ fn rejected_on_ul(
 ) -> Option<Score> {
     let gate = ctx.gate.as_ref().filter(|g| g.checks_ul())?;
     let bound = gate.rejects_on_ul(&raw.ul_worst_maintained(factors))?;
-    Some(Score {
-        pass: false,
-        min_margin: bound,
-        objectives: objectives_of(scheme, None),
-    })
+    Some(rejection(scheme, bound))
 }
 
 /// The score of a layout that fails a luminance criterion ([`LuminanceGate`]), from its
@@ -428,11 +424,7 @@ fn rejected(
         .gate
         .as_ref()?
         .rejects(&raw.luminance_worst_maintained(factors))?;
-    Some(Score {
-        pass: false,
-        min_margin: bound,
-        objectives: objectives_of(scheme, None),
-    })
+    Some(rejection(scheme, bound))
 }
 
 /// The score of a layout that passes its luminance criteria and fails a TI criterion
@@ -448,11 +440,17 @@ fn rejected_on_ti(
     let gate = ctx.gate.as_ref().filter(|g| g.checks_ti())?;
     raw.complete_ti();
     let bound = gate.rejects_on_ti(&raw.ti_worst(factors))?;
-    Some(Score {
+    Some(rejection(scheme, bound))
+}
+
+/// The score of a rejected layout: failing, with the gate's bound as its `min_margin` and no
+/// objectives (nothing ranks a failing layout).
+fn rejection(scheme: &Scheme, bound: Option<f64>) -> Score {
+    Score {
         pass: false,
         min_margin: bound,
         objectives: objectives_of(scheme, None),
-    })
+    }
 }
 
 /// Full evaluation of one layout: `Scheme::new`, [`calc::evaluate`], `compliance::assess`,
@@ -540,7 +538,7 @@ pub(crate) fn score_group(
     // them for the scheme with that flux factor; the spacing the objectives read is the same)
     let on_ul: Vec<Option<Score>> = fluxes
         .iter()
-        .map(|f| rejected_on_ul(ctx, &raw, &scheme, &factors_with_flux(&scheme, *f)))
+        .map(|f| rejected_on_ul(ctx, &raw, &scheme, &fast::factors_with_flux(&scheme, *f)))
         .collect();
     if on_ul.iter().all(Option::is_some) {
         return on_ul.into_iter().flatten().map(Ok).collect();
@@ -582,18 +580,6 @@ pub(crate) fn score_group(
         );
     }
     out
-}
-
-/// `fast::factors_of` of `scheme` with every row's flux factor set to `flux` (when given).
-fn factors_with_flux(scheme: &Scheme, flux: Option<f64>) -> Vec<(f64, f64)> {
-    scheme
-        .rows
-        .iter()
-        .map(|r| {
-            let f = flux.unwrap_or(r.spec.flux_factor);
-            (f, f * r.spec.maintenance_factor)
-        })
-        .collect()
 }
 
 fn sample_of(s: f64, refined: bool, r: Result<Score, String>) -> (SpacingSample, Option<Score>) {

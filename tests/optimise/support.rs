@@ -78,3 +78,18 @@ pub fn outcome(req: &roadlux::optimise::Request, early: bool) -> roadlux::optimi
     let p = plan(req).unwrap().with_early_rejection(early);
     run(&p, &Control::none()).unwrap()
 }
+
+/// The standard case (`class`) with its arrangement's kind, spacing S (m), mounting height
+/// H (m), tilt (°) and flux factor set.
+pub fn arranged(
+    class: &str,
+    kind: ArrangementKind,
+    (s, h, tilt, f): (f64, f64, f64, f64),
+) -> SchemeSpec {
+    let mut spec = standard(class);
+    let a = &mut spec.arrangements[0];
+    a.kind = kind;
+    (a.row.spacing_m, a.row.height_m) = (s, h);
+    (a.row.tilt_deg, a.row.flux_factor) = (tilt, f);
+    spec
+}

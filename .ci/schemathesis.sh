@@ -58,21 +58,29 @@ echo "schemathesis.sh: roadlux at $URL"
 # negative_data_rejection. A batch validates its items one by one by design (an item whose
 # values are out of bounds is that item's problem, and the batch is still accepted), which the
 # per-operation setting in .ci/schemathesis.toml does not switch off in every phase.
+
+# Workers are threads. CPython 3.11 keeps the AST constructor's recursion depth in state shared
+# by every thread (CPython gh-106905), and hypothesis describes each `.filter(lambda ...)` by
+# parsing the lambda's whole module: two workers parsing at once, with a garbage collection
+# switching threads in between, end a phase with "SystemError: AST constructor recursion depth
+# mismatch" (seen in CI on POST /v1/photometry; .ci/ast_thread_race.py: 2 threads fail on 3.11.7,
+# 1 thread never, 3.12.1 and 3.13.0 never). So one worker on Python < 3.12, two from 3.12 on.
+WORKERS="$("$VENV/bin/python" -c 'import sys; print(2 if sys.version_info >= (3, 12) else 1)')"
+echo "schemathesis.sh: $WORKERS worker(s) on $("$VENV/bin/python" -c 'import platform; print(platform.python_version())')"
 run_st() {  # report, max time, selection and check options...
   local report=$1 max=$2
   shift 2
   local r=0
   timeout $((max + 120)) "$VENV/bin/schemathesis" --no-color \
     --config-file .ci/schemathesis.toml run openapi/openapi.json \
-    --url "$URL" --checks all --max-time "$max" --workers 2 \
+    --url "$URL" --checks all --max-time "$max" --workers "$WORKERS" \
     --request-timeout 20 --generation-database none "$@" \
     >"$report" 2>&1 || r=$?
   return $r
 }
-# Schemathesis 4.32 on CPython 3.11 sometimes stops a phase with an internal "Runtime Error"
-# (hypothesis' lambda-source AST parsing, "AST constructor recursion depth mismatch"): a fault
-# of the tool, not an answer of the server. Such a run, with no failed check, is run once more;
-# a failed check is never retried.
+# Should that internal "Runtime Error" still stop a phase (a fault of the tool, not an answer
+# of the server), the run, with no failed check, is run once more; a failed check is never
+# retried.
 run_pass() {  # report, max time, options...
   local report=$1
   local r=0

@@ -8,12 +8,10 @@ use std::time::{Duration, Instant};
 
 use axum::Router;
 use axum::extract::DefaultBodyLimit;
-use axum::http::{Request, StatusCode};
+use axum::http::StatusCode;
 use tokio::net::TcpListener;
 use tower_http::request_id::{PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::timeout::TimeoutLayer;
-use tower_http::trace::{DefaultOnResponse, TraceLayer};
-use tracing::Level;
 
 use crate::api::error::ApiError;
 use crate::api::extract::BodyLimit;
@@ -46,17 +44,7 @@ pub fn app(state: Arc<AppState>) -> Router {
         ))
         .layer(axum::middleware::from_fn(api::hygiene::security_headers))
         .layer(PropagateRequestIdLayer::new(REQUEST_ID_HEADER))
-        .layer(
-            TraceLayer::new_for_http().make_span_with(|req: &Request<_>| {
-                let id = req
-                    .headers()
-                    .get(REQUEST_ID_HEADER)
-                    .and_then(|v| v.to_str().ok())
-                    .unwrap_or("-");
-                tracing::info_span!("request", request_id = %id, method = %req.method(), uri = %req.uri())
-            })
-            .on_response(DefaultOnResponse::new().level(Level::INFO)),
-        )
+        .layer(axum::middleware::from_fn(api::access_log::log_request))
         .layer(SetRequestIdLayer::new(REQUEST_ID_HEADER, MakeRequestUuidV7))
         .layer(axum::middleware::from_fn(api::hygiene::sanitise_request_id))
 }

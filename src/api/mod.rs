@@ -1,6 +1,7 @@
 //! HTTP boundary: routes, DTOs (serde + utoipa), problem+json errors, OpenAPI. Only this module
 //! knows HTTP/JSON; it converts to and from the engine types and hands calculations to `jobs`.
 
+pub mod access_log;
 pub mod auth;
 pub mod cli;
 pub mod connections;

@@ -68,8 +68,19 @@ pub async fn parse_json_body<T: DeserializeOwned + Send + 'static>(
     }
 }
 
-/// Deserialises `bytes`, classifying errors the way the API documents them.
+/// Deserialises `bytes`, classifying errors the way the API documents them. A valid body is
+/// read once without path tracking (serde_path_to_error keeps a path segment per key and
+/// element); only a body that fails is read again, tracked, for the error and its path, so the
+/// value and the problem are those of [`parse_json_tracked`].
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    match serde_json::from_slice(bytes) {
+        Ok(v) => Ok(v),
+        Err(_) => parse_json_tracked(bytes),
+    }
+}
+
+/// [`parse_json`] with the JSON path tracked throughout (the error's path).
+fn parse_json_tracked<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value: T = match serde_path_to_error::deserialize(&mut de) {
         Ok(v) => v,
@@ -219,6 +230,33 @@ mod tests {
             .await
             .unwrap_err();
         assert_eq!(e.status, StatusCode::BAD_REQUEST);
+    }
+
+    /// The untracked first reading gives the value of the tracked one: the example scheme,
+    /// field for field (`Debug`), and both refuse the same bad bodies alike.
+    #[test]
+    fn untracked_and_tracked_readings_agree() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/examples/two-lane-m-class.json"
+        );
+        let body = std::fs::read(path).unwrap();
+        type Scheme = crate::api::dto::scheme::SchemeRequest;
+        let fast: Scheme = parse_json(&body).unwrap();
+        let tracked: Scheme = parse_json_tracked(&body).unwrap();
+        assert_eq!(format!("{fast:?}"), format!("{tracked:?}"));
+        let direct: Scheme = serde_json::from_slice(&body).unwrap();
+        assert_eq!(format!("{fast:?}"), format!("{direct:?}"));
+        for bad in [
+            &br#"{"profile":[{"width":1},{"width":"wide"}]}"#[..],
+            b"{\"profile\": [",
+            br#"{"profile": []} trailing"#,
+        ] {
+            let a = parse_json::<Body>(bad).unwrap_err();
+            let b = parse_json_tracked::<Body>(bad).unwrap_err();
+            assert_eq!((a.status, &a.problem.errors), (b.status, &b.problem.errors));
+            assert_eq!(a.problem.detail, b.problem.detail);
+        }
     }
 
     #[test]

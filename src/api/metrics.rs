@@ -21,7 +21,10 @@ struct Histogram {
 
 #[derive(Default)]
 struct Inner {
-    requests: BTreeMap<(String, String, u16), u64>,
+    /// Requests by route, then method, then status (nested, so that a request already seen
+    /// is counted without copying its route and method; the text is in the same order as one
+    /// map keyed by the triple).
+    requests: BTreeMap<String, BTreeMap<String, BTreeMap<u16, u64>>>,
     latency: BTreeMap<String, Histogram>,
 }
 
@@ -69,14 +72,22 @@ pub struct JobGauges {
     pub inline_photometry: crate::api::inline_cache::CacheStats,
 }
 
+/// The value under `key`, made (and the key copied) only the first time.
+fn entry<'m, V: Default>(map: &'m mut BTreeMap<String, V>, key: &str) -> &'m mut V {
+    if !map.contains_key(key) {
+        map.insert(key.to_string(), V::default());
+    }
+    map.get_mut(key).expect("inserted above")
+}
+
 impl Metrics {
     pub fn record_request(&self, route: &str, method: &str, status: u16, elapsed: Duration) {
         let s = elapsed.as_secs_f64();
         let mut g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
-        *g.requests
-            .entry((route.to_string(), method.to_string(), status))
+        *entry(entry(&mut g.requests, route), method)
+            .entry(status)
             .or_insert(0) += 1;
-        let h = g.latency.entry(route.to_string()).or_default();
+        let h = entry(&mut g.latency, route);
         for (i, b) in BUCKETS_S.iter().enumerate() {
             if s <= *b {
                 h.counts[i] += 1;
@@ -107,7 +118,14 @@ impl Metrics {
             "# HELP roadlux_http_requests_total HTTP requests by route, method and status.\n",
         );
         out.push_str("# TYPE roadlux_http_requests_total counter\n");
-        for ((route, method, status), n) in &g.requests {
+        let counts = g.requests.iter().flat_map(|(route, by_method)| {
+            by_method.iter().flat_map(move |(method, by_status)| {
+                by_status
+                    .iter()
+                    .map(move |(status, n)| (route, method, status, n))
+            })
+        });
+        for (route, method, status, n) in counts {
             let _ = writeln!(
                 out,
                 "roadlux_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{}\"}} {}",
@@ -361,11 +379,9 @@ pub fn render_units(u: &crate::persist::UnitStats) -> String {
 mod tests {
     use super::*;
 
-    #[test]
-    fn histogram_buckets_are_cumulative() {
-        let m = Metrics::default();
-        m.record_request("/healthz", "GET", 200, Duration::from_millis(3));
-        let g = JobGauges {
+    /// Gauges for rendering (the tests read the request counters).
+    fn gauges() -> JobGauges {
+        JobGauges {
             queued: 0,
             running: 0,
             done: 0,
@@ -390,7 +406,49 @@ mod tests {
                 bytes: 4096,
                 budget_bytes: 8192,
             },
-        };
+        }
+    }
+
+    /// Counted per route, method and status, in the order of the triple (route, then method,
+    /// then status), every count exact.
+    #[test]
+    fn requests_counted_by_route_method_and_status() {
+        let m = Metrics::default();
+        let ms = Duration::from_millis(1);
+        for (route, method, status) in [
+            ("/v1/evaluate", "POST", 200),
+            ("/healthz", "GET", 200),
+            ("/v1/evaluate", "POST", 422),
+            ("/v1/evaluate", "POST", 200),
+            ("/v1/evaluate", "GET", 405),
+            ("/healthz", "GET", 200),
+            ("/healthz", "GET", 200),
+        ] {
+            m.record_request(route, method, status, ms);
+        }
+        let t = m.render(&gauges());
+        let lines: Vec<&str> = t
+            .lines()
+            .filter(|l| l.starts_with("roadlux_http_requests_total{"))
+            .collect();
+        let want = [
+            r#"roadlux_http_requests_total{route="/healthz",method="GET",status="200"} 3"#,
+            r#"roadlux_http_requests_total{route="/v1/evaluate",method="GET",status="405"} 1"#,
+            r#"roadlux_http_requests_total{route="/v1/evaluate",method="POST",status="200"} 2"#,
+            r#"roadlux_http_requests_total{route="/v1/evaluate",method="POST",status="422"} 1"#,
+        ];
+        assert_eq!(lines, want);
+        assert!(t.contains("roadlux_http_request_duration_seconds_count{route=\"/healthz\"} 3"));
+        assert!(
+            t.contains("roadlux_http_request_duration_seconds_count{route=\"/v1/evaluate\"} 4")
+        );
+    }
+
+    #[test]
+    fn histogram_buckets_are_cumulative() {
+        let m = Metrics::default();
+        m.record_request("/healthz", "GET", 200, Duration::from_millis(3));
+        let g = gauges();
         let t = m.render(&g);
         assert!(t.contains("roadlux_inline_photometry_cache_total{outcome=\"hit\"} 7\n"));
         assert!(t.contains("roadlux_inline_photometry_cache_total{outcome=\"miss\"} 2\n"));

@@ -13,16 +13,14 @@ use super::AppState;
 use super::error::{ApiError, PROBLEM_JSON, Problem};
 use crate::telemetry::REQUEST_ID_HEADER;
 
-/// The route template that matched, carried from the inner layer to the outer one.
+/// The route template that matched, carried from the inner layer to the outer one (a shared
+/// string: cloning it copies no text).
 #[derive(Clone)]
-struct RouteLabel(String);
+struct RouteLabel(MatchedPath);
 
 /// Inner layer (runs after routing): remembers which route template matched.
 pub async fn label_route(req: Request, next: Next) -> Response {
-    let label = req
-        .extensions()
-        .get::<MatchedPath>()
-        .map(|m| m.as_str().to_string());
+    let label = req.extensions().get::<MatchedPath>().cloned();
     let mut res = next.run(req).await;
     if let Some(l) = label {
         res.extensions_mut().insert(RouteLabel(l));
@@ -33,26 +31,24 @@ pub async fn label_route(req: Request, next: Next) -> Response {
 /// Outer layer: counts the request and finishes problem documents.
 pub async fn finish(State(state): State<Arc<AppState>>, req: Request, next: Next) -> Response {
     let t0 = Instant::now();
-    let method = req.method().to_string();
-    let path = req.uri().path().to_string();
-    let request_id = req
-        .headers()
-        .get(REQUEST_ID_HEADER)
-        .and_then(|v| v.to_str().ok())
-        .map(str::to_string);
+    // kept as they are (reference-counted bytes); text is made only for a problem document
+    let method = req.method().clone();
+    let uri = req.uri().clone();
+    let request_id = req.headers().get(REQUEST_ID_HEADER).cloned();
     let mut res = next.run(req).await;
     let status = res.status();
     if status.is_client_error() || status.is_server_error() {
-        res = finish_problem(res, &path, request_id, state.limits.max_body_bytes);
+        let request_id = request_id
+            .as_ref()
+            .and_then(|v| v.to_str().ok())
+            .map(str::to_string);
+        res = finish_problem(res, uri.path(), request_id, state.limits.max_body_bytes);
     }
-    let route = res
-        .extensions()
-        .get::<RouteLabel>()
-        .map(|l| l.0.clone())
-        .unwrap_or_else(|| "unmatched".to_string());
+    let route = res.extensions().get::<RouteLabel>();
+    let route = route.map_or("unmatched", |l| l.0.as_str());
     state
         .metrics
-        .record_request(&route, &method, res.status().as_u16(), t0.elapsed());
+        .record_request(route, method.as_str(), res.status().as_u16(), t0.elapsed());
     res
 }
 

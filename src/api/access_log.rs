@@ -197,6 +197,88 @@ mod tests {
         assert_eq!(W("").to_string(), "");
     }
 
+    /// A writer the test's subscriber writes into.
+    #[derive(Clone, Default)]
+    struct Captured(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+    impl std::io::Write for Captured {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl<'a> tracing_subscriber::fmt::MakeWriter<'a> for Captured {
+        type Writer = Captured;
+        fn make_writer(&'a self) -> Captured {
+            self.clone()
+        }
+    }
+
+    /// The lines logged for one answer of `status`, with `RUST_LOG`-style `filter`.
+    fn logged(filter: &str, status: u16) -> Vec<String> {
+        let out = Captured::default();
+        let subscriber = tracing_subscriber::fmt()
+            .with_env_filter(tracing_subscriber::EnvFilter::new(filter))
+            .with_writer(out.clone())
+            .with_ansi(false)
+            .finish();
+        tracing::subscriber::with_default(subscriber, || {
+            let req = Request::builder()
+                .method("POST")
+                .uri("/v1/evaluate")
+                .header(REQUEST_ID_HEADER, "rid-1")
+                .body(axum::body::Body::empty())
+                .unwrap();
+            let res = Response::builder()
+                .status(status)
+                .body(axum::body::Body::empty())
+                .unwrap();
+            Seen::of(&req).log(&res, Duration::from_micros(7_400));
+        });
+        let text = String::from_utf8(out.0.lock().unwrap().clone()).unwrap();
+        text.lines().map(str::to_string).collect()
+    }
+
+    fn has_fields(line: &str, status: u16) -> bool {
+        [
+            "request_id=rid-1",
+            "method=POST",
+            "uri=/v1/evaluate",
+            &format!("status={status}"),
+            "latency=7 ms",
+        ]
+        .iter()
+        .all(|f| line.contains(f))
+    }
+
+    #[test]
+    fn one_info_line_per_answer_and_an_error_line_for_a_5xx() {
+        let ok = logged("info", 200);
+        assert_eq!(ok.len(), 1, "{ok:?}");
+        assert!(ok[0].contains(" INFO ") && ok[0].contains("finished processing request"));
+        assert!(has_fields(&ok[0], 200), "{ok:?}");
+
+        let failed = logged("info", 503);
+        assert_eq!(failed.len(), 2, "{failed:?}");
+        assert!(failed[0].contains(" INFO ") && has_fields(&failed[0], 503));
+        assert!(failed[1].contains("ERROR") && failed[1].contains("response failed"));
+        assert!(has_fields(&failed[1], 503), "{failed:?}");
+    }
+
+    #[test]
+    fn warn_level_keeps_only_the_error_line() {
+        assert!(logged("warn", 200).is_empty());
+        assert!(logged("warn", 404).is_empty());
+        let failed = logged("warn", 500);
+        assert_eq!(failed.len(), 1, "{failed:?}");
+        assert!(failed[0].contains("response failed") && has_fields(&failed[0], 500));
+        assert!(logged("info,roadlux::access=warn", 200).is_empty());
+    }
+
     #[test]
     fn latency_in_whole_milliseconds() {
         assert_eq!(Millis(Duration::from_micros(12_999)).to_string(), "12 ms");

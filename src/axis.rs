@@ -41,6 +41,12 @@ pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
 /// holds the cell of its start, and a point of the bucket is at most one node away from it
 /// (a bucket, rounding included, is shorter than any gap), so one compare each way finds
 /// the cell without a loop or a data-dependent branch.
+///
+/// **Aligned buckets.** When the axis starts at 0 and every node is a multiple of a power
+/// of two w (the CIE r-tables: β in whole degrees, w = 1°; tan ε in quarters, w = 0.25),
+/// the buckets are w wide and start at nodes' multiples. Then x·(1/w) is exact (a power of
+/// two), no node lies inside a bucket, and the bucket's start cell is x's cell: one load,
+/// no compare (same cell, same fraction, so the same numbers bit for bit).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Bucket {
     first: f64,
@@ -48,6 +54,32 @@ pub(crate) struct Bucket {
     start: Vec<u16>,
     /// 1/(axis[i+1] − axis[i]): fractions by multiplication (see `locate_axis`).
     inv_gap: Vec<f64>,
+    /// Buckets aligned with the nodes (see the type's doc): the start cell is the cell.
+    aligned: bool,
+}
+
+/// Most buckets of an aligned index (β in 1° steps needs 181, tan ε in quarters to 12 needs 49).
+const ALIGNED_MAX_BUCKETS: f64 = 4096.0;
+
+/// The largest power of two w ≤ the smallest gap `gap` of which every node of `axis` is an
+/// exact multiple, for an axis starting at 0 with at most [`ALIGNED_MAX_BUCKETS`] buckets.
+fn aligned_width(axis: &[f64], gap: f64, span: f64) -> Option<f64> {
+    if axis[0] != 0.0 {
+        return None;
+    }
+    // a power of two just above the gap, halved until it is not above it
+    let mut w = 2f64.powi(gap.log2().ceil() as i32);
+    while w > gap {
+        w /= 2.0;
+    }
+    while span / w <= ALIGNED_MAX_BUCKETS && w.is_normal() {
+        // a / w is exact (w a power of two, a normal): an integer iff a is a multiple of w
+        if axis.iter().all(|&a| (a / w).fract() == 0.0) {
+            return Some(w);
+        }
+        w /= 2.0;
+    }
+    None
 }
 
 impl Bucket {
@@ -70,8 +102,12 @@ impl Bucket {
         if gap.is_nan() || gap <= 0.0 || span / gap > 50_000.0 {
             return None;
         }
-        let w = gap / 2.0;
-        let m = (span / w).ceil() as usize + 1;
+        let aligned = aligned_width(axis, gap, span);
+        let (w, m) = match aligned {
+            // span / w is an integer: the last bucket starts at the last node
+            Some(w) => (w, (span / w) as usize),
+            None => (gap / 2.0, (span / (gap / 2.0)).ceil() as usize + 1),
+        };
         let start = (0..=m)
             .map(|b| Self::cell(axis, axis[0] + b as f64 * w) as u16)
             .collect();
@@ -80,7 +116,14 @@ impl Bucket {
             inv_w: 1.0 / w,
             start,
             inv_gap: inverse_gaps(axis),
+            aligned: aligned.is_some(),
         })
+    }
+
+    /// True when the buckets are aligned with the nodes (see the type's doc).
+    #[cfg(test)]
+    pub(crate) fn is_aligned(&self) -> bool {
+        self.aligned
     }
 
     /// The cell by binary search: largest i with axis[i] ≤ x, clamped to [0, n − 2].
@@ -94,13 +137,19 @@ impl Bucket {
     /// x lies within a bucket width (plus rounding) of its bucket's start, and no two nodes
     /// are that close, so the cell is the start's cell, one below (x rounded into the bucket
     /// from below a node) or one above (a node between the start and x).
+    /// With aligned buckets the start's cell is the cell (b = ⌊x/w⌋ exactly, no node inside
+    /// the bucket; below 0 and beyond the last node the clamped buckets give the clamped cells).
     #[inline(always)]
     pub(crate) fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
         let n = axis.len();
         let b = floor_index((x - self.first) * self.inv_w, self.start.len() - 1);
         let s = self.start[b] as usize;
-        let i = s - (s > 0 && axis[s] > x) as usize;
-        let i = i + (i + 2 < n && axis[i + 1] <= x) as usize;
+        let i = if self.aligned {
+            s
+        } else {
+            let i = s - (s > 0 && axis[s] > x) as usize;
+            i + (i + 2 < n && axis[i + 1] <= x) as usize
+        };
         (i, ((x - axis[i]) * self.inv_gap[i]).clamp(0.0, 1.0))
     }
 }
@@ -145,9 +194,13 @@ mod tests {
         let mut axes: Vec<Vec<f64>> = Vec::new();
         for name in builtin_names() {
             if let Surface::Table(t) = Surface::builtin(name).unwrap() {
+                let Some((tan_idx, beta_idx)) = t.axis_index() else {
+                    panic!("{name}: the standard grid is bucketed");
+                };
+                // tan ε in quarters, β in whole degrees, both from 0: one load per look-up
                 assert!(
-                    t.axis_index().is_some(),
-                    "{name}: the standard grid is bucketed"
+                    tan_idx.is_aligned() && beta_idx.is_aligned(),
+                    "{name}: aligned buckets"
                 );
                 axes.push(t.tan_eps().to_vec());
                 axes.push(t.beta().to_vec());
@@ -166,6 +219,20 @@ mod tests {
         }
         axes.push(vec![0.0, 0.1, 0.3, 0.30000000000000004 + 0.1, 7.0]);
         axes.push((0..=360).map(|i| i as f64 * 0.1).collect());
+        // aligned: 2.5° steps (w = 0.5), quarters then halves; not aligned: from 1, thirds
+        let aligned = [
+            (0..=72).map(|i| i as f64 * 2.5).collect::<Vec<_>>(),
+            vec![0.0, 0.25, 0.5, 1.0, 1.5, 2.5, 12.0],
+        ];
+        let unaligned = [vec![1.0, 2.0, 4.0, 8.0], vec![0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]];
+        for a in &aligned {
+            assert!(Bucket::new(a).unwrap().is_aligned(), "{a:?} aligned");
+        }
+        for a in &unaligned {
+            assert!(!Bucket::new(a).unwrap().is_aligned(), "{a:?} not aligned");
+        }
+        axes.extend(aligned);
+        axes.extend(unaligned);
         let mut seed = 99u64;
         for axis in axes {
             let Some(bk) = Bucket::new(&axis) else {
@@ -182,7 +249,13 @@ mod tests {
                     .wrapping_add(1442695040888963407);
                 xs.push(lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64));
             }
-            for x in xs.into_iter().filter(|x| (lo..=hi).contains(x)) {
+            if bk.is_aligned() {
+                // aligned buckets clamp like the binary search outside the axis too
+                xs.extend([lo.next_down(), lo - 1.0, hi.next_up(), hi + 100.0, 1e300]);
+            } else {
+                xs.retain(|x| (lo..=hi).contains(x));
+            }
+            for x in xs {
                 assert_eq!(
                     bk.locate(&axis, x).0,
                     Bucket::cell(&axis, x),

@@ -224,7 +224,10 @@ mod tests {
             (0..=72).map(|i| i as f64 * 2.5).collect::<Vec<_>>(),
             vec![0.0, 0.25, 0.5, 1.0, 1.5, 2.5, 12.0],
         ];
-        let unaligned = [vec![1.0, 2.0, 4.0, 8.0], vec![0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0]];
+        let unaligned = [
+            vec![1.0, 2.0, 4.0, 8.0],
+            vec![0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0],
+        ];
         for a in &aligned {
             assert!(Bucket::new(a).unwrap().is_aligned(), "{a:?} aligned");
         }

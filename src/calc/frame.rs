@@ -258,7 +258,7 @@ impl Attitude {
 
     /// Photometric (C, γ) in degrees of the direction v = P − L (any length > 0).
     /// A zero vector gives (0, 0): never NaN.
-    #[inline]
+    #[inline(always)]
     pub fn c_gamma(&self, v: [f64; 3]) -> (f64, f64) {
         let a = v[0] * self.e0[0] + v[1] * self.e0[1] + v[2] * self.e0[2];
         let b = v[0] * self.e90[0] + v[1] * self.e90[1] + v[2] * self.e90[2];

@@ -3,7 +3,6 @@
 
 use crate::axis::{Bucket, floor_index, uniform_step};
 use crate::calc::frame::{Aim, Attitude, atan2_deg, atan2_deg_lanes};
-use crate::photometry::Photometry;
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
 
@@ -118,7 +117,6 @@ impl<'a> ITable<'a> {
 /// One row prepared for evaluation.
 #[derive(Debug, Clone)]
 pub(crate) struct RowCalc<'a> {
-    pub phot: &'a Photometry,
     pub itab: ITable<'a>,
     pub att: Attitude,
     /// Rotation ψ in degrees, in (−180°, 180°] so that azimuth − ψ lies in (−360°, 360°) and one
@@ -418,11 +416,15 @@ impl<'a> RowCalc<'a> {
     pub fn span(&self, lo: f64, hi: f64) -> (i64, i64) {
         k_span(self.spec, lo, hi)
     }
-    /// Rated intensity (cd) towards direction v = P − L.
-    #[inline]
+    /// Rated intensity (cd) towards direction v = P − L: (C, γ) in the row's tilted frame
+    /// (STANDARDS.md §1.2), then the table's bilinear look-up through [`ITable`], the
+    /// reciprocal-gap form of the untilted rows (within a few ulp of the model's
+    /// `Photometry::intensity`: `restated_intensity_lookup_equals_the_photometry_model`).
+    /// C from `c_gamma` is in [0°, 360°].
+    #[inline(always)]
     pub fn intensity(&self, v: [f64; 3]) -> f64 {
         let (c, g) = self.att.c_gamma(v);
-        self.phot.intensity(c, g)
+        self.itab.at(self.itab.c_cell(c), g)
     }
 
     /// Rated intensity (cd) towards v = P − L given its horizontal length `hd` and plan
@@ -576,7 +578,6 @@ impl<'a> Calculator<'a> {
             .rows
             .iter()
             .map(|r| RowCalc {
-                phot: &r.spec.photometry,
                 itab: ITable::new(&r.spec.photometry.table),
                 att: Attitude::aimed(Aim::of_row(r)),
                 psi: half_turn_range(r.rotation_deg),
@@ -1025,6 +1026,7 @@ pub fn illuminance_at(scheme: &Scheme, x: f64, y: f64, state: State) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::photometry::Photometry;
     use crate::surface::{RInterpolation, UndefinedCells, builtin_names};
 
     /// The bucketed look-up must give the values of `crate::surface` (same cell, same formula,

@@ -111,60 +111,24 @@ impl Metrics {
         self.rejected_busy.fetch_add(1, Ordering::Relaxed);
     }
 
+    /// The Prometheus text of every metric, family by family.
     pub fn render(&self, jobs: &JobGauges) -> String {
         let mut out = String::with_capacity(4096);
-        let g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
-        out.push_str(
-            "# HELP roadlux_http_requests_total HTTP requests by route, method and status.\n",
-        );
-        out.push_str("# TYPE roadlux_http_requests_total counter\n");
-        let counts = g.requests.iter().flat_map(|(route, by_method)| {
-            by_method.iter().flat_map(move |(method, by_status)| {
-                by_status
-                    .iter()
-                    .map(move |(status, n)| (route, method, status, n))
-            })
-        });
-        for (route, method, status, n) in counts {
-            let _ = writeln!(
-                out,
-                "roadlux_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{}\"}} {}",
-                esc(route),
-                esc(method),
-                status,
-                n
-            );
+        {
+            let g = self.inner.lock().unwrap_or_else(|p| p.into_inner());
+            render_requests(&mut out, &g);
+            render_latency(&mut out, &g);
         }
-        out.push_str(
-            "# HELP roadlux_http_request_duration_seconds Time from request to response head.\n",
-        );
-        out.push_str("# TYPE roadlux_http_request_duration_seconds histogram\n");
-        for (route, h) in &g.latency {
-            let r = esc(route);
-            for (i, b) in BUCKETS_S.iter().enumerate() {
-                let _ = writeln!(
-                    out,
-                    "roadlux_http_request_duration_seconds_bucket{{route=\"{r}\",le=\"{b}\"}} {}",
-                    h.counts[i]
-                );
-            }
-            let _ = writeln!(
-                out,
-                "roadlux_http_request_duration_seconds_bucket{{route=\"{r}\",le=\"+Inf\"}} {}",
-                h.count
-            );
-            let _ = writeln!(
-                out,
-                "roadlux_http_request_duration_seconds_sum{{route=\"{r}\"}} {}",
-                h.sum_s
-            );
-            let _ = writeln!(
-                out,
-                "roadlux_http_request_duration_seconds_count{{route=\"{r}\"}} {}",
-                h.count
-            );
-        }
-        drop(g);
+        self.render_evaluations(&mut out);
+        render_jobs_and_pools(&mut out, jobs);
+        render_stores(&mut out, jobs);
+        render_connections(&mut out, jobs);
+        render_inline_cache(&mut out, &jobs.inline_photometry);
+        out
+    }
+
+    /// Evaluations by outcome, and the requests refused as busy.
+    fn render_evaluations(&self, out: &mut String) {
         out.push_str(
             "# HELP roadlux_evaluations_total Evaluations (synchronous and jobs) by outcome.\n",
         );
@@ -188,77 +152,134 @@ impl Metrics {
             "roadlux_rejected_busy_total {}",
             self.rejected_busy.load(Ordering::Relaxed)
         );
-        out.push_str("# HELP roadlux_jobs Jobs in the store by status.\n");
-        out.push_str("# TYPE roadlux_jobs gauge\n");
-        for (name, v) in [
-            ("queued", jobs.queued),
-            ("running", jobs.running),
-            ("done", jobs.done),
-            ("failed", jobs.failed),
-            ("cancelled", jobs.cancelled),
-        ] {
-            let _ = writeln!(out, "roadlux_jobs{{status=\"{name}\"}} {v}");
-        }
-        out.push_str(
-            "# HELP roadlux_pool_busy Calculations executing or waiting per rayon pool.\n",
-        );
-        out.push_str("# TYPE roadlux_pool_busy gauge\n");
+    }
+}
+
+/// HTTP requests by route, method and status.
+fn render_requests(out: &mut String, g: &Inner) {
+    out.push_str("# HELP roadlux_http_requests_total HTTP requests by route, method and status.\n");
+    out.push_str("# TYPE roadlux_http_requests_total counter\n");
+    let counts = g.requests.iter().flat_map(|(route, by_method)| {
+        by_method.iter().flat_map(move |(method, by_status)| {
+            by_status
+                .iter()
+                .map(move |(status, n)| (route, method, status, n))
+        })
+    });
+    for (route, method, status, n) in counts {
         let _ = writeln!(
             out,
-            "roadlux_pool_busy{{pool=\"sync\"}} {}",
-            jobs.pool_busy_sync
+            "roadlux_http_requests_total{{route=\"{}\",method=\"{}\",status=\"{}\"}} {}",
+            esc(route),
+            esc(method),
+            status,
+            n
         );
-        let _ = writeln!(
-            out,
-            "roadlux_pool_busy{{pool=\"jobs\"}} {}",
-            jobs.pool_busy_jobs
-        );
-        out.push_str(
-            "# HELP roadlux_store_entries Entries in the photometry and surface stores.\n",
-        );
-        out.push_str("# TYPE roadlux_store_entries gauge\n");
-        let _ = writeln!(
-            out,
-            "roadlux_store_entries{{store=\"photometry\"}} {}",
-            jobs.photometry_entries
-        );
-        let _ = writeln!(
-            out,
-            "roadlux_store_entries{{store=\"surface\"}} {}",
-            jobs.surface_entries
-        );
-        out.push_str(
-            "# HELP roadlux_store_bytes Bytes held by the store (the parsed tables, not their source text).\n",
-        );
-        out.push_str("# TYPE roadlux_store_bytes gauge\n");
-        out.push_str("# HELP roadlux_store_budget_bytes Byte budget of the store (then least recently used entries are evicted).\n");
-        out.push_str("# TYPE roadlux_store_budget_bytes gauge\n");
-        for (store, held, budget) in [
-            (
-                "photometry",
-                jobs.photometry_bytes,
-                jobs.photometry_budget_bytes,
-            ),
-            ("surface", jobs.surface_bytes, jobs.surface_budget_bytes),
-        ] {
-            let _ = writeln!(out, "roadlux_store_bytes{{store=\"{store}\"}} {held}");
+    }
+}
+
+/// The request-duration histogram per route.
+fn render_latency(out: &mut String, g: &Inner) {
+    out.push_str(
+        "# HELP roadlux_http_request_duration_seconds Time from request to response head.\n",
+    );
+    out.push_str("# TYPE roadlux_http_request_duration_seconds histogram\n");
+    for (route, h) in &g.latency {
+        let r = esc(route);
+        for (i, b) in BUCKETS_S.iter().enumerate() {
             let _ = writeln!(
                 out,
-                "roadlux_store_budget_bytes{{store=\"{store}\"}} {budget}"
+                "roadlux_http_request_duration_seconds_bucket{{route=\"{r}\",le=\"{b}\"}} {}",
+                h.counts[i]
             );
         }
-        out.push_str(
-            "# HELP roadlux_job_store_bytes Serialised bytes of the finished jobs' results and errors held.\n",
+        let _ = writeln!(
+            out,
+            "roadlux_http_request_duration_seconds_bucket{{route=\"{r}\",le=\"+Inf\"}} {}",
+            h.count
         );
-        out.push_str("# TYPE roadlux_job_store_bytes gauge\n");
-        out.push_str(&format!(
-            "roadlux_job_store_bytes {}\n",
-            jobs.job_result_bytes
-        ));
-        render_connections(&mut out, jobs);
-        render_inline_cache(&mut out, &jobs.inline_photometry);
-        out
+        let _ = writeln!(
+            out,
+            "roadlux_http_request_duration_seconds_sum{{route=\"{r}\"}} {}",
+            h.sum_s
+        );
+        let _ = writeln!(
+            out,
+            "roadlux_http_request_duration_seconds_count{{route=\"{r}\"}} {}",
+            h.count
+        );
     }
+}
+
+/// Jobs by status and the rayon pools' busy counts.
+fn render_jobs_and_pools(out: &mut String, jobs: &JobGauges) {
+    out.push_str("# HELP roadlux_jobs Jobs in the store by status.\n");
+    out.push_str("# TYPE roadlux_jobs gauge\n");
+    for (name, v) in [
+        ("queued", jobs.queued),
+        ("running", jobs.running),
+        ("done", jobs.done),
+        ("failed", jobs.failed),
+        ("cancelled", jobs.cancelled),
+    ] {
+        let _ = writeln!(out, "roadlux_jobs{{status=\"{name}\"}} {v}");
+    }
+    out.push_str("# HELP roadlux_pool_busy Calculations executing or waiting per rayon pool.\n");
+    out.push_str("# TYPE roadlux_pool_busy gauge\n");
+    let _ = writeln!(
+        out,
+        "roadlux_pool_busy{{pool=\"sync\"}} {}",
+        jobs.pool_busy_sync
+    );
+    let _ = writeln!(
+        out,
+        "roadlux_pool_busy{{pool=\"jobs\"}} {}",
+        jobs.pool_busy_jobs
+    );
+}
+
+/// The photometry and surface stores (entries, bytes, budgets) and the finished jobs' bytes.
+fn render_stores(out: &mut String, jobs: &JobGauges) {
+    out.push_str("# HELP roadlux_store_entries Entries in the photometry and surface stores.\n");
+    out.push_str("# TYPE roadlux_store_entries gauge\n");
+    let _ = writeln!(
+        out,
+        "roadlux_store_entries{{store=\"photometry\"}} {}",
+        jobs.photometry_entries
+    );
+    let _ = writeln!(
+        out,
+        "roadlux_store_entries{{store=\"surface\"}} {}",
+        jobs.surface_entries
+    );
+    out.push_str(
+        "# HELP roadlux_store_bytes Bytes held by the store (the parsed tables, not their source text).\n",
+    );
+    out.push_str("# TYPE roadlux_store_bytes gauge\n");
+    out.push_str("# HELP roadlux_store_budget_bytes Byte budget of the store (then least recently used entries are evicted).\n");
+    out.push_str("# TYPE roadlux_store_budget_bytes gauge\n");
+    for (store, held, budget) in [
+        (
+            "photometry",
+            jobs.photometry_bytes,
+            jobs.photometry_budget_bytes,
+        ),
+        ("surface", jobs.surface_bytes, jobs.surface_budget_bytes),
+    ] {
+        let _ = writeln!(out, "roadlux_store_bytes{{store=\"{store}\"}} {held}");
+        let _ = writeln!(
+            out,
+            "roadlux_store_budget_bytes{{store=\"{store}\"}} {budget}"
+        );
+    }
+    out.push_str(
+        "# HELP roadlux_job_store_bytes Serialised bytes of the finished jobs' results and errors held.\n",
+    );
+    out.push_str("# TYPE roadlux_job_store_bytes gauge\n");
+    out.push_str(&format!(
+        "roadlux_job_store_bytes {}\n",
+        jobs.job_result_bytes
+    ));
 }
 
 /// The cache of parsed inline photometry (`api::inline_cache`): look-ups by outcome, entries,

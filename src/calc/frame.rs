@@ -256,13 +256,21 @@ impl Attitude {
         }
     }
 
+    /// v's components along the file's C0 and C90 axes and the nadir.
+    #[inline(always)]
+    pub fn components(&self, v: [f64; 3]) -> (f64, f64, f64) {
+        (
+            v[0] * self.e0[0] + v[1] * self.e0[1] + v[2] * self.e0[2],
+            v[0] * self.e90[0] + v[1] * self.e90[1] + v[2] * self.e90[2],
+            v[0] * self.n[0] + v[1] * self.n[1] + v[2] * self.n[2],
+        )
+    }
+
     /// Photometric (C, γ) in degrees of the direction v = P − L (any length > 0).
     /// A zero vector gives (0, 0): never NaN.
     #[inline(always)]
     pub fn c_gamma(&self, v: [f64; 3]) -> (f64, f64) {
-        let a = v[0] * self.e0[0] + v[1] * self.e0[1] + v[2] * self.e0[2];
-        let b = v[0] * self.e90[0] + v[1] * self.e90[1] + v[2] * self.e90[2];
-        let down = v[0] * self.n[0] + v[1] * self.n[1] + v[2] * self.n[2];
+        let (a, b, down) = self.components(v);
         let horiz = (a * a + b * b).sqrt();
         // atan2 form of ∠(v, n): exact near 0° and 180° where acos loses digits
         let gamma = atan2_deg(horiz, down);

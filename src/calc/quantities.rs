@@ -175,7 +175,7 @@ impl<'a> RowCalc<'a> {
     /// `k_lo..=k_hi` covers that span (the caller checks). EIR strips whose points are the lane points use it.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    pub(crate) fn luminance_sums<const REAL_ALPHA: bool, const EH: bool>(
+    pub(crate) fn luminance_sums<const REAL_ALPHA: bool, const EH: bool, const TILTED: bool>(
         &self,
         look: &RLookup<'_>,
         x: f64,
@@ -192,12 +192,13 @@ impl<'a> RowCalc<'a> {
         let mut k = k_lo;
         while k <= k_hi {
             let blk = Block::new(self, x, dy, k, k_hi, h);
+            let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
             // first the luminaires (tan ε cell, intensity, E_h), then each observer's Σ I·r
             // over its own luminaires: every sum still runs with k ascending
             let mut tcs = [TanCell::Zero; Block::MAX];
             let mut ii = [0.0f64; Block::MAX];
             for j in 0..blk.n {
-                let (dx, hd, phi) = (blk.dx[j], blk.hd[j], blk.phi[j]);
+                let (dx, hd) = (blk.dx[j], blk.hd[j]);
                 let kj = k + j as i64;
                 let tan_eps = hd * inv_h;
                 let hd2 = dx * dx + dy * dy;
@@ -207,7 +208,7 @@ impl<'a> RowCalc<'a> {
                 if beyond && !in_reach {
                     continue;
                 }
-                let i = self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]);
+                let i = self.intensity_towards(&blk, frame.as_ref(), j);
                 ii[j] = i;
                 if !beyond {
                     tcs[j] = look.tan_cell(tan_eps);
@@ -277,17 +278,22 @@ impl<'a> RowCalc<'a> {
         let e = (reach * reach, (e_lo, e_hi), &mut eh);
         let (sp, pa) = (&span[..no], &phi_a[..no]);
         let al: &[f64] = if real_alpha { &alpha[..no] } else { &[] };
+        // the row's attitude as a constant of the kernel: an untilted row's kernel has no
+        // frame angles at all (`FrameAngles`)
+        macro_rules! sums {
+            ($r:literal, $e:literal) => {
+                if self.untilted {
+                    self.luminance_sums::<$r, $e, false>(look, x, dy, ks, sp, pa, al, sum, e)
+                } else {
+                    self.luminance_sums::<$r, $e, true>(look, x, dy, ks, sp, pa, al, sum, e)
+                }
+            };
+        }
         match (real_alpha, want_eh && covered) {
-            (true, true) => self.luminance_sums::<true, true>(look, x, dy, ks, sp, pa, al, sum, e),
-            (true, false) => {
-                self.luminance_sums::<true, false>(look, x, dy, ks, sp, pa, al, sum, e)
-            }
-            (false, true) => {
-                self.luminance_sums::<false, true>(look, x, dy, ks, sp, pa, al, sum, e)
-            }
-            (false, false) => {
-                self.luminance_sums::<false, false>(look, x, dy, ks, sp, pa, al, sum, e)
-            }
+            (true, true) => sums!(true, true),
+            (true, false) => sums!(true, false),
+            (false, true) => sums!(false, true),
+            (false, false) => sums!(false, false),
         }
         let eh = match (want_eh, covered) {
             (false, _) => None,
@@ -302,6 +308,21 @@ impl<'a> RowCalc<'a> {
     /// factor; None when the whole row is out of reach.
     #[inline(always)]
     pub(crate) fn eh_sum(&self, rules: &crate::scheme::Rules, x: f64, y: f64) -> Option<f64> {
+        if self.untilted {
+            self.eh_sum_in::<false>(rules, x, y)
+        } else {
+            self.eh_sum_in::<true>(rules, x, y)
+        }
+    }
+
+    /// [`RowCalc::eh_sum`] with the row's attitude as a constant (`TILTED`: frame angles).
+    #[inline(always)]
+    fn eh_sum_in<const TILTED: bool>(
+        &self,
+        rules: &crate::scheme::Rules,
+        x: f64,
+        y: f64,
+    ) -> Option<f64> {
         let h = self.h;
         let reach = rules.illum_window_h * h;
         let dy = y - self.y;
@@ -314,13 +335,14 @@ impl<'a> RowCalc<'a> {
         let mut k = k0;
         while k <= k1 {
             let blk = Block::new(self, x, dy, k, k1, h);
+            let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
             for j in 0..blk.n {
                 let dx = blk.dx[j];
                 let hd2 = dx * dx + dy * dy;
                 if hd2 > reach2 {
                     continue;
                 }
-                let i = self.intensity_angles([dx, dy, -h], blk.phi[j], blk.gamma[j]);
+                let i = self.intensity_towards(&blk, frame.as_ref(), j);
                 let d2 = hd2 + h * h;
                 eh += i * h * (1.0 / (d2 * d2.sqrt()));
             }
@@ -343,6 +365,22 @@ impl<'a> RowCalc<'a> {
         y: f64,
         vertical: bool,
     ) -> Option<[f64; 6]> {
+        if self.untilted {
+            self.illuminance_sums_in::<false>(rules, x, y, vertical)
+        } else {
+            self.illuminance_sums_in::<true>(rules, x, y, vertical)
+        }
+    }
+
+    /// [`RowCalc::illuminance_sums`] with the row's attitude as a constant (`TILTED`).
+    #[inline(always)]
+    fn illuminance_sums_in<const TILTED: bool>(
+        &self,
+        rules: &crate::scheme::Rules,
+        x: f64,
+        y: f64,
+        vertical: bool,
+    ) -> Option<[f64; 6]> {
         let h = self.h;
         let reach = rules.illum_window_h * h;
         let dy = y - self.y;
@@ -357,6 +395,7 @@ impl<'a> RowCalc<'a> {
         let mut k = k0;
         while k <= k1 {
             let blk = Block::new(self, x, dy, k, k1, h);
+            let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
             // γ towards the point at the vertical-plane height, two luminaires per call
             let mut gvs = [0.0; Block::MAX];
             if vertical {
@@ -376,10 +415,15 @@ impl<'a> RowCalc<'a> {
                 if hd2 > reach2 {
                     continue;
                 }
-                let (i, iv) = if vertical {
-                    self.intensity_pair_angles(dx, dy, phi, (-h, blk.gamma[j]), (-hv, gvs[j]))
-                } else {
-                    (self.intensity_angles([dx, dy, -h], phi, blk.gamma[j]), 0.0)
+                let (i, iv) = match (vertical, &frame) {
+                    (true, None) => {
+                        self.intensity_pair_angles(dx, dy, phi, (-h, blk.gamma[j]), (-hv, gvs[j]))
+                    }
+                    (true, Some(f)) => (
+                        self.intensity_towards(&blk, Some(f), j),
+                        self.intensity([dx, dy, -hv]),
+                    ),
+                    (false, f) => (self.intensity_towards(&blk, f.as_ref(), j), 0.0),
                 };
                 // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
                 if i > 0.0 {
@@ -446,6 +490,18 @@ impl<'a> RowCalc<'a> {
             self.itab.at(self.c_cell(phi_deg), gamma_deg)
         } else {
             self.intensity(v)
+        }
+    }
+
+    /// Rated intensity (cd) towards the road point from luminaire `j` of `blk`: by the plan
+    /// angles for an untilted row (`frame` None, [`RowCalc::intensity_angles`]), by the
+    /// frame's (C, γ) for a tilted or rolled one; the same number as [`RowCalc::intensity`]
+    /// of (dx, dy, −H) either way.
+    #[inline(always)]
+    fn intensity_towards(&self, blk: &Block, frame: Option<&FrameAngles>, j: usize) -> f64 {
+        match frame {
+            None => self.itab.at(self.c_cell(blk.phi[j]), blk.gamma[j]),
+            Some(f) => self.itab.at(self.itab.c_cell(f.c[j]), f.gamma[j]),
         }
     }
 
@@ -545,6 +601,56 @@ impl Block {
             (b.phi[j], b.gamma[j]) = (p, g);
         }
         b
+    }
+}
+
+/// The photometric (C, γ) of a tilted or rolled row's own frame towards the road point, for
+/// the luminaires of a [`Block`]: the operations of [`Attitude::c_gamma`] for
+/// v = (dx, dy, −H), the arc tangents two luminaires (four lanes) per call, so the numbers
+/// are `c_gamma`'s (a lane's value does not depend on its neighbours). Untilted rows need
+/// none (C = φ − ψ, γ the plan γ of the block).
+struct FrameAngles {
+    c: [f64; Block::MAX],
+    gamma: [f64; Block::MAX],
+}
+
+impl FrameAngles {
+    #[inline(always)]
+    fn new(blk: &Block, att: &Attitude, dy: f64, h: f64) -> Self {
+        let n = blk.n;
+        let (mut a, mut b, mut down, mut horiz) = (
+            [0.0; Block::MAX],
+            [0.0; Block::MAX],
+            [0.0; Block::MAX],
+            [0.0; Block::MAX],
+        );
+        for j in 0..n {
+            (a[j], b[j], down[j]) = att.components([blk.dx[j], dy, -h]);
+            horiz[j] = (a[j] * a[j] + b[j] * b[j]).sqrt();
+        }
+        let mut f = FrameAngles {
+            c: [0.0; Block::MAX],
+            gamma: [0.0; Block::MAX],
+        };
+        let mut j = 0;
+        while j + 2 <= n {
+            let [c0, g0, c1, g1] = atan2_deg_lanes(
+                [b[j], horiz[j], b[j + 1], horiz[j + 1]],
+                [a[j], down[j], a[j + 1], down[j + 1]],
+            );
+            (f.c[j], f.gamma[j], f.c[j + 1], f.gamma[j + 1]) = (c0, g0, c1, g1);
+            j += 2;
+        }
+        if j < n {
+            let [c, g] = atan2_deg_lanes([b[j], horiz[j]], [a[j], down[j]]);
+            (f.c[j], f.gamma[j]) = (c, g);
+        }
+        for c in &mut f.c[..n] {
+            if *c < 0.0 {
+                *c += 360.0;
+            }
+        }
+        f
     }
 }
 
@@ -1144,6 +1250,51 @@ mod tests {
                     "{} C {c} γ {g}: {got} vs {want}",
                     p.meta.luminaire
                 );
+            }
+        }
+    }
+
+    /// The frame angles of a block are `Attitude::c_gamma`'s, bit for bit, for blocks of
+    /// every length (pairs of lanes and the odd one), tilted, rolled and rotated frames, and
+    /// points on either side of the row.
+    #[test]
+    fn frame_angles_of_a_block_equal_c_gamma() {
+        let aims = [
+            (0.0, 90.0, 10.0, 0.0),
+            (33.0, 270.0, 15.0, 4.0),
+            (-120.0, 0.0, -5.0, -3.0),
+        ];
+        for (rotation_deg, street_side_c_deg, tilt_deg, roll_deg) in aims {
+            let att = Attitude::aimed(Aim {
+                rotation_deg,
+                street_side_c_deg,
+                tilt_deg,
+                roll_deg,
+            });
+            for n in 1..=Block::MAX {
+                for (dy, h) in [(3.5, 10.0), (-7.25, 6.0), (0.0, 12.0)] {
+                    let mut blk = Block {
+                        n,
+                        dx: [0.0; Block::MAX],
+                        hd: [0.0; Block::MAX],
+                        phi: [0.0; Block::MAX],
+                        gamma: [0.0; Block::MAX],
+                    };
+                    for j in 0..n {
+                        blk.dx[j] = -40.0 + 6.3 * j as f64;
+                    }
+                    let f = FrameAngles::new(&blk, &att, dy, h);
+                    for j in 0..n {
+                        let (c, g) = att.c_gamma([blk.dx[j], dy, -h]);
+                        assert_eq!(
+                            (f.c[j].to_bits(), f.gamma[j].to_bits()),
+                            (c.to_bits(), g.to_bits()),
+                            "n {n}, j {j}, dy {dy}: ({}, {}) vs ({c}, {g})",
+                            f.c[j],
+                            f.gamma[j]
+                        );
+                    }
+                }
             }
         }
     }

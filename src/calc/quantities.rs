@@ -559,7 +559,8 @@ fn half_turn_range(deg: f64) -> f64 {
 /// distance and the two arc tangents every kernel needs (plan azimuth φ = atan2(dy, dx) and
 /// γ = atan2(hd, H) towards the road point), the arc tangents computed two luminaires at a
 /// time in four lanes ([`atan2_deg_lanes`]; a lane's value does not depend on its
-/// neighbours, so the values are those of one-by-one calls).
+/// neighbours, so the values are those of one-by-one calls). A tilted or rolled row reads
+/// only φ (for β): its intensities go by the angles of its own frame, [`FrameAngles`].
 struct Block {
     n: usize,
     dx: [f64; Block::MAX],

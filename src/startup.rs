@@ -44,7 +44,6 @@ pub fn app(state: Arc<AppState>) -> Router {
         ))
         .layer(axum::middleware::from_fn(api::hygiene::security_headers))
         .layer(PropagateRequestIdLayer::new(REQUEST_ID_HEADER))
-        .layer(axum::middleware::from_fn(api::access_log::log_request))
         .layer(SetRequestIdLayer::new(REQUEST_ID_HEADER, MakeRequestUuidV7))
         .layer(axum::middleware::from_fn(api::hygiene::sanitise_request_id))
 }

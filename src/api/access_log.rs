@@ -2,44 +2,34 @@
 //! "finished processing request") with the request id, method, URI, status and latency, and an
 //! ERROR event "response failed" for 5xx answers. No span: the fields go on the event itself,
 //! so the subscriber formats the line once (into its reused buffer) and writes it once.
-//! `RUST_LOG=warn` (or `roadlux::access=warn`) turns the INFO line off; nothing is captured then.
+//! `RUST_LOG=warn` (or `roadlux::access=warn`) turns the INFO line off. The line is written by
+//! the outer middleware (`api::middleware::finish`), which takes the request's facts once for
+//! the metrics, problem documents and this line.
 
 use std::fmt;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use axum::extract::Request;
-use axum::http::{Method, Uri};
-use axum::middleware::Next;
+use axum::http::{HeaderValue, Method, Uri};
 use axum::response::Response;
-use tracing::Level;
 
 use crate::telemetry::REQUEST_ID_HEADER;
 
 /// The events' target, for `RUST_LOG` directives.
 pub const TARGET: &str = "roadlux::access";
 
-/// Layer inside the one that sets the request id: logs every answer once.
-pub async fn log_request(req: Request, next: Next) -> Response {
-    if !tracing::enabled!(target: TARGET, Level::ERROR) {
-        return next.run(req).await;
-    }
-    let t0 = Instant::now();
-    let seen = Seen::of(&req);
-    let res = next.run(req).await;
-    seen.log(&res, t0.elapsed());
-    res
-}
-
 /// What the line needs from the request, kept while it is answered (clones are reference
-/// counts, no copies: `Uri` and header values are shared bytes).
-struct Seen {
-    request_id: Option<axum::http::HeaderValue>,
-    method: Method,
-    uri: Uri,
+/// counts, no copies: `Uri` and header values are shared bytes). Taken by the outer
+/// middleware (`api::middleware::finish`), which also counts the request from it and logs
+/// the line once the answer is final.
+pub(crate) struct Seen {
+    pub(crate) request_id: Option<HeaderValue>,
+    pub(crate) method: Method,
+    pub(crate) uri: Uri,
 }
 
 impl Seen {
-    fn of(req: &Request) -> Seen {
+    pub(crate) fn of(req: &Request) -> Seen {
         Seen {
             request_id: req.headers().get(REQUEST_ID_HEADER).cloned(),
             method: req.method().clone(),
@@ -47,7 +37,7 @@ impl Seen {
         }
     }
 
-    fn log(&self, res: &Response, latency: Duration) {
+    pub(crate) fn log(&self, res: &Response, latency: Duration) {
         // The id is made by `telemetry::MakeRequestUuidV7` or is a client's that passed
         // `hygiene::safe_request_id`: plain ASCII; "-" if neither (as before).
         let request_id = self

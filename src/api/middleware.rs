@@ -10,8 +10,8 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 
 use super::AppState;
+use super::access_log::Seen;
 use super::error::{ApiError, PROBLEM_JSON, Problem};
-use crate::telemetry::REQUEST_ID_HEADER;
 
 /// The route template that matched, carried from the inner layer to the outer one (a shared
 /// string: cloning it copies no text).
@@ -28,27 +28,35 @@ pub async fn label_route(req: Request, next: Next) -> Response {
     res
 }
 
-/// Outer layer: counts the request and finishes problem documents.
+/// Outer layer: finishes problem documents, counts the request and writes its access line
+/// (`api::access_log`).
 pub async fn finish(State(state): State<Arc<AppState>>, req: Request, next: Next) -> Response {
     let t0 = Instant::now();
     // kept as they are (reference-counted bytes); text is made only for a problem document
-    let method = req.method().clone();
-    let uri = req.uri().clone();
-    let request_id = req.headers().get(REQUEST_ID_HEADER).cloned();
+    // and the access line
+    let seen = Seen::of(&req);
     let mut res = next.run(req).await;
     let status = res.status();
     if status.is_client_error() || status.is_server_error() {
-        let request_id = request_id
+        let request_id = seen
+            .request_id
             .as_ref()
             .and_then(|v| v.to_str().ok())
             .map(str::to_string);
-        res = finish_problem(res, uri.path(), request_id, state.limits.max_body_bytes);
+        res = finish_problem(
+            res,
+            seen.uri.path(),
+            request_id,
+            state.limits.max_body_bytes,
+        );
     }
     let route = res.extensions().get::<RouteLabel>();
     let route = route.map_or("unmatched", |l| l.0.as_str());
+    let latency = t0.elapsed();
     state
         .metrics
-        .record_request(route, method.as_str(), res.status().as_u16(), t0.elapsed());
+        .record_request(route, seen.method.as_str(), res.status().as_u16(), latency);
+    seen.log(&res, latency);
     res
 }
 

@@ -57,8 +57,9 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
     }
 }
 
-/// atan(k/8), k = 0…8 (correctly rounded).
-const ATAN_EIGHTHS: [f64; 9] = [
+/// atan(k/8), k = 0…8 (correctly rounded), padded to 16 entries so that an index masked
+/// with `& 15` needs no bounds check (k never exceeds 8).
+const ATAN_EIGHTHS: [f64; 16] = [
     0.0,
     0.124_354_994_546_761_44,
     0.244_978_663_126_864_14,
@@ -68,6 +69,13 @@ const ATAN_EIGHTHS: [f64; 9] = [
     0.643_501_108_793_284_4,
     0.718_829_999_621_624_5,
     std::f64::consts::FRAC_PI_4,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
+    0.0,
 ];
 
 /// atan2(y, x) in degrees, (−180°, 180°], for the hot path: [`atan2_deg_lanes`] with one lane.
@@ -87,39 +95,36 @@ pub fn atan2_deg(y: f64, x: f64) -> f64 {
 /// instruction, baseline x86-64), so 2 or 4 arc tangents cost little more than one.
 /// Every lane goes through the same IEEE operations whatever N, so a lane's value does not
 /// depend on N or on its neighbours (tested), on the machine or on the thread. Agrees with
-/// `f64::atan2` to a few ulp (tested). If any lane has a zero, infinite or NaN argument pair
-/// the lanes are done one by one, with `f64::atan2` for those.
+/// `f64::atan2` to a few ulp (tested).
+///
+/// The lanes are computed without a test first; a lane whose argument pair is zero, infinite,
+/// NaN or beyond ≈ 1.8e298 comes out NaN in a probe built from its result and b·1e10, and
+/// only such lanes are then replaced by `f64::atan2` (so the test is one vector compare per
+/// call, and a lane's value still does not depend on its neighbours). Pairs whose larger
+/// magnitude is subnormal (below 2.2e-308 m; no validated geometry comes near) keep the fast
+/// path and lose relative precision in u (1.7e-14 for (1e-310, 3e-310)).
 #[inline(always)]
 pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
-    let mut regular = true;
-    for l in 0..N {
-        let (ax, ay) = (x[l].abs(), y[l].abs());
-        regular &= (ax > 0.0 || ay > 0.0) & ax.is_finite() & ay.is_finite();
-    }
-    if !regular {
-        let mut r = [0.0; N];
-        for l in 0..N {
-            let (ax, ay) = (x[l].abs(), y[l].abs());
-            r[l] = if (ax > 0.0 || ay > 0.0) && ax.is_finite() && ay.is_finite() {
-                atan2_deg_lanes([y[l]], [x[l]])[0]
-            } else {
-                y[l].atan2(x[l]).to_degrees()
-            };
-        }
-        return r;
-    }
     let (mut a, mut b) = ([0.0; N], [0.0; N]);
     for l in 0..N {
         let (ax, ay) = (x[l].abs(), y[l].abs());
-        a[l] = ax.min(ay);
-        b[l] = ax.max(ay);
+        // min and max by one compare and two selects; a NaN lane takes the other operand
+        // on one side and shows up in the probe below
+        (a[l], b[l]) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    }
+    let mut k = [0i32; N];
+    for l in 0..N {
+        // 0 ≤ a ≤ b, so on a regular lane the rounded a/b is in [0, 1] and 8·a/b + 0.5 in
+        // [0.5, 8.5], which truncates to k = round(8·a/b) in 0..=8; the clamp (max takes the
+        // number when v is NaN) keeps every lane, regular or not, in that range.
+        let v = (a[l] / b[l] * 8.0 + 0.5).max(0.5).min(8.5);
+        // SAFETY: v is in [0.5, 8.5], within i32.
+        k[l] = unsafe { v.to_int_unchecked::<i32>() };
     }
     let (mut c, mut base) = ([0.0; N], [0.0; N]);
     for l in 0..N {
-        // a/b in [0, 1] (regular lanes), so k = round(8·a/b) in 0..=8
-        let k = crate::axis::floor_index(a[l] / b[l] * 8.0 + 0.5, 8);
-        c[l] = k as i32 as f64 * 0.125; // via i32: one conversion instruction
-        base[l] = ATAN_EIGHTHS[k & 15];
+        c[l] = k[l] as f64 * 0.125;
+        base[l] = ATAN_EIGHTHS[(k[l] & 15) as usize];
     }
     let mut r = [0.0; N];
     for l in 0..N {
@@ -131,6 +136,14 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
             + z2 * (1.0 / 5.0 + z * (-1.0 / 7.0))
             + z4 * ((1.0 / 9.0 + z * (-1.0 / 11.0)) + z2 * (1.0 / 13.0));
         r[l] = base[l] + u * q;
+    }
+    // The probe: NaN when r is (0/0 for a zero pair, ∞/∞ for two infinities, a NaN
+    // argument) or when b·1e10 overflows (b ≥ 1.8e298, where b + (k/8)·a could overflow,
+    // and b = ∞): 0·∞ = NaN. Zero (or −0) otherwise.
+    let mut irregular = false;
+    for l in 0..N {
+        let probe = r[l] + (b[l] * 1e10) * 0.0;
+        irregular |= probe.is_nan();
     }
     for l in 0..N {
         let mut v = r[l];
@@ -145,6 +158,13 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
             v
         };
         r[l] = v.copysign(y[l]).to_degrees();
+    }
+    if irregular {
+        for l in 0..N {
+            if (r[l] + (b[l] * 1e10) * 0.0).is_nan() {
+                r[l] = y[l].atan2(x[l]).to_degrees();
+            }
+        }
     }
     r
 }
@@ -505,6 +525,71 @@ mod tests {
         }
         assert_eq!(atan2_deg(10.0, 10.0), 45.0);
         assert_eq!(atan2_deg(1.0, 0.0), 90.0);
+    }
+
+    /// Zero, infinite, NaN and very large argument pairs: the probe sends them to
+    /// `f64::atan2` (same bits), whatever the other lanes hold; large finite pairs just below
+    /// the probe's threshold stay on the fast path and agree to a few ulp.
+    #[test]
+    fn special_pairs_are_those_of_std() {
+        let (inf, nan) = (f64::INFINITY, f64::NAN);
+        let specials = [
+            (0.0, 0.0),
+            (-0.0, 0.0),
+            (0.0, -0.0),
+            (-0.0, -0.0),
+            (inf, 1.0),
+            (1.0, inf),
+            (-1.0, -inf),
+            (inf, -inf),
+            (-inf, inf),
+            (nan, 1.0),
+            (1.0, nan),
+            (nan, nan),
+            (1e299, 3e298),
+            (-1.7e308, 1e308),
+            (f64::MAX, f64::MAX),
+            (5e-324, 0.0),
+        ];
+        for (y, x) in specials {
+            let want = y.atan2(x).to_degrees();
+            for got in [
+                atan2_deg(y, x),
+                atan2_deg_lanes([1.0, y], [2.0, x])[1],
+                atan2_deg_lanes([y, 0.5, -3.0, 4.0], [x, 1.0, 2.0, -1.0])[0],
+            ] {
+                if want.is_nan() {
+                    assert!(got.is_nan(), "atan2({y}, {x}) = {got}");
+                } else if x.is_finite() && y.is_finite() && x.abs().max(y.abs()) < 1e298 {
+                    assert!((got - want).abs() <= 4.0 * f64::EPSILON * want.abs());
+                } else {
+                    assert_eq!(got.to_bits(), want.to_bits(), "atan2({y}, {x})");
+                }
+            }
+        }
+        // the neighbours of a special lane keep the fast path's value
+        let fast = atan2_deg(0.5, 1.0);
+        assert_eq!(
+            atan2_deg_lanes([0.0, 0.5], [0.0, 1.0])[1].to_bits(),
+            fast.to_bits()
+        );
+        assert_eq!(
+            atan2_deg_lanes([nan, 0.5], [1.0, 1.0])[1].to_bits(),
+            fast.to_bits()
+        );
+        for (y, x) in [(1e297, 3e296), (-1e297, 1e297), (1e-300, 3e-300)] {
+            let (got, want) = (atan2_deg(y, x), y.atan2(x).to_degrees());
+            assert!(
+                (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),
+                "atan2({y}, {x})"
+            );
+        }
+        // subnormal pairs lose relative precision in u (documented; 1.7e-14 here)
+        let (got, want) = (
+            atan2_deg(1e-310, 3e-310),
+            1e-310f64.atan2(3e-310).to_degrees(),
+        );
+        assert!((got - want).abs() <= 1e-13 * want.abs(), "{got} vs {want}");
     }
 
     /// A lane's value is the same whatever the number of lanes and the other lanes' values

@@ -8,11 +8,13 @@
 /// saturating `f64 as usize` costs a compare-and-fix sequence on x86-64, and it runs several
 /// times per luminaire·point on the hot path (docs/PERFORMANCE.md). Clamping to
 /// [0, top] first (`max` takes the number when v is NaN) leaves a value that truncates the
-/// same way; `top` beyond `i32::MAX` is capped there (no axis is that long).
+/// same way. `top` is the last cell's index as a float, an integer in [0, i32::MAX]: the
+/// look-up tables store it, so the hot path does not convert it on every call.
 #[inline(always)]
-pub(crate) fn floor_index(v: f64, top: usize) -> usize {
-    let v = v.max(0.0).min(top.min(i32::MAX as usize) as f64);
-    // SAFETY: v is in [0, i32::MAX], so the truncation is in range.
+pub(crate) fn floor_index(v: f64, top: f64) -> usize {
+    debug_assert!(top >= 0.0 && top <= i32::MAX as f64 && top.fract() == 0.0);
+    let v = v.max(0.0).min(top);
+    // SAFETY: v is in [0, top] ⊂ [0, i32::MAX], so the truncation is in range.
     unsafe { v.to_int_unchecked::<i32>() as usize }
 }
 
@@ -52,6 +54,8 @@ pub(crate) struct Bucket {
     first: f64,
     inv_w: f64,
     start: Vec<u16>,
+    /// The last bucket's index (start.len() − 1) as a float, for [`floor_index`].
+    top: f64,
     /// 1/(axis[i+1] − axis[i]): fractions by multiplication (see `locate_axis`).
     inv_gap: Vec<f64>,
     /// Buckets aligned with the nodes (see the type's doc): the start cell is the cell.
@@ -108,12 +112,14 @@ impl Bucket {
             Some(w) => (w, (span / w) as usize),
             None => (gap / 2.0, (span / (gap / 2.0)).ceil() as usize + 1),
         };
-        let start = (0..=m)
+        let start: Vec<u16> = (0..=m)
             .map(|b| Self::cell(axis, axis[0] + b as f64 * w) as u16)
             .collect();
         Some(Self {
             first: axis[0],
             inv_w: 1.0 / w,
+            // at most 100 002 buckets (span/gap ≤ 50 000, two per gap)
+            top: (start.len() - 1) as f64,
             start,
             inv_gap: inverse_gaps(axis),
             aligned: aligned.is_some(),
@@ -142,7 +148,7 @@ impl Bucket {
     #[inline(always)]
     pub(crate) fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
         let n = axis.len();
-        let b = floor_index((x - self.first) * self.inv_w, self.start.len() - 1);
+        let b = floor_index((x - self.first) * self.inv_w, self.top);
         let s = self.start[b] as usize;
         let i = if self.aligned {
             s
@@ -179,7 +185,7 @@ mod tests {
         for top in [0usize, 1, 7, 8, 35, i32::MAX as usize] {
             for &v in &vs {
                 assert_eq!(
-                    floor_index(v, top),
+                    floor_index(v, top as f64),
                     (v as usize).min(top),
                     "v = {v:e}, top = {top}"
                 );

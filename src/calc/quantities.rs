@@ -39,6 +39,9 @@ pub(crate) struct ITable<'a> {
     ng: usize,
     g0: f64,
     gl: f64,
+    /// Index of the last cell of each axis (length − 2) as a float, for [`floor_index`].
+    c_top: f64,
+    g_top: f64,
 }
 
 /// Cell i with axis[i] ≤ x < axis[i+1] (clamped to the last cell) and the fraction in it,
@@ -46,11 +49,18 @@ pub(crate) struct ITable<'a> {
 /// scarcest unit on the hot path (one division or square root every ~4.5 cycles), and a
 /// reciprocal changes the fraction by an ulp at most. At a node the cell below may be
 /// chosen (fraction 1 − ulp instead of 0 in the cell above): the value differs by an ulp.
+/// `top` is the last cell's index (axis length − 2) as a float.
 #[inline(always)]
-fn locate_axis(axis: &[f64], inv_gap: &[f64], inv_step: Option<f64>, x: f64) -> (usize, f64) {
+fn locate_axis(
+    axis: &[f64],
+    inv_gap: &[f64],
+    inv_step: Option<f64>,
+    top: f64,
+    x: f64,
+) -> (usize, f64) {
     let n = axis.len();
     let i = match inv_step {
-        Some(s) => floor_index((x - axis[0]) * s, n - 2),
+        Some(s) => floor_index((x - axis[0]) * s, top),
         None => axis
             .partition_point(|&a| a <= x)
             .saturating_sub(1)
@@ -83,13 +93,15 @@ impl<'a> ITable<'a> {
             ng: g.len(),
             g0: g[0],
             gl: g[g.len() - 1],
+            c_top: c.len().saturating_sub(2).min(i32::MAX as usize) as f64,
+            g_top: g.len().saturating_sub(2).min(i32::MAX as usize) as f64,
         }
     }
 
     /// C cell and fraction for C in [0°, 360°).
     #[inline(always)]
     pub fn c_cell(&self, c: f64) -> (usize, f64) {
-        locate_axis(self.c, self.c_inv_gap, self.c_inv_step, c)
+        locate_axis(self.c, self.c_inv_gap, self.c_inv_step, self.c_top, c)
     }
 
     /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
@@ -103,14 +115,28 @@ impl<'a> ITable<'a> {
         if ng == 1 {
             return lerp(self.cd[ic], self.cd[ic + 1], tc);
         }
-        let (ig, tg) = locate_axis(self.g, self.g_inv_gap, self.g_inv_step, gamma.clamp(g0, gl));
-        let b0 = ic * ng + ig;
-        let b1 = b0 + ng;
-        lerp(
-            lerp(self.cd[b0], self.cd[b0 + 1], tg),
-            lerp(self.cd[b1], self.cd[b1 + 1], tg),
-            tc,
-        )
+        // `clamp` without its min ≤ max check (g0 ≤ gl holds for every table)
+        let gamma = if gamma < g0 { g0 } else { gamma };
+        let gamma = if gamma > gl { gl } else { gamma };
+        let (ig, tg) = locate_axis(self.g, self.g_inv_gap, self.g_inv_step, self.g_top, gamma);
+        // The cell's four corners b0, b0 + 1, b0 + ng, b0 + ng + 1 (C cell ic and ic + 1,
+        // γ cell ig and ig + 1), all below cd.len() by this one check (no overflow: each
+        // side is below cd.len()).
+        let (b0, len) = (ic.wrapping_mul(ng).wrapping_add(ig), self.cd.len());
+        assert!(
+            b0 < len && ng + 1 < len - b0,
+            "intensity cell outside the table"
+        );
+        // SAFETY: b0 + ng + 1 < len (checked above), so all four indices are in bounds.
+        let [c00, c01, c10, c11] = unsafe {
+            [
+                *self.cd.get_unchecked(b0),
+                *self.cd.get_unchecked(b0 + 1),
+                *self.cd.get_unchecked(b0 + ng),
+                *self.cd.get_unchecked(b0 + ng + 1),
+            ]
+        };
+        lerp(lerp(c00, c01, tg), lerp(c10, c11, tg), tc)
     }
 }
 
@@ -1092,14 +1118,29 @@ impl<'s> RLookup<'s> {
             return 0.0;
         }
         let nb = f.beta.len();
-        let b = beta.clamp(f.beta[0], f.beta[nb - 1]);
+        // `clamp` without its min ≤ max check (the β axis ascends)
+        let (b0, bl) = (f.beta[0], f.beta[nb - 1]);
+        let b = if beta < b0 { b0 } else { beta };
+        let b = if b > bl { bl } else { b };
         let (ib, fb) = f.beta_idx.locate(f.beta, b);
         let ib1 = (ib + 1).min(nb - 1);
         let r = f.r;
-        let r00 = r[it * nb + ib];
-        let r01 = r[it * nb + ib1];
-        let r10 = r[(it + 1) * nb + ib];
-        let r11 = r[(it + 1) * nb + ib1];
+        // The cell's corners in tan ε rows it and it + 1, β columns ib ≤ ib1: the largest
+        // index, row0 + nb + ib1, is below r.len() by this one check (no overflow).
+        let (row0, len) = (it.wrapping_mul(nb), r.len());
+        assert!(
+            row0 < len && nb + ib1 < len - row0,
+            "r cell outside the table"
+        );
+        // SAFETY: every index below is at most row0 + nb + ib1 < len (checked above).
+        let [r00, r01, r10, r11] = unsafe {
+            [
+                *r.get_unchecked(row0 + ib),
+                *r.get_unchecked(row0 + ib1),
+                *r.get_unchecked(row0 + nb + ib),
+                *r.get_unchecked(row0 + nb + ib1),
+            ]
+        };
         // Same weighted form as `surface::rtable::bilinear` (fractions by reciprocals: a few ulp).
         let a = r00 * (1.0 - fb) + r01 * fb;
         let c = r10 * (1.0 - fb) + r11 * fb;

@@ -117,6 +117,7 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
         // 0 ≤ a ≤ b, so on a regular lane the rounded a/b is in [0, 1] and 8·a/b + 0.5 in
         // [0.5, 8.5], which truncates to k = round(8·a/b) in 0..=8; the clamp (max takes the
         // number when v is NaN) keeps every lane, regular or not, in that range.
+        #[allow(clippy::manual_clamp)] // `clamp` would keep a NaN, which must become 0.5
         let v = (a[l] / b[l] * 8.0 + 0.5).max(0.5).min(8.5);
         // SAFETY: v is in [0.5, 8.5], within i32.
         k[l] = unsafe { v.to_int_unchecked::<i32>() };

@@ -612,18 +612,13 @@ fn strip_illuminance(
     if control.cancelled() {
         return Err(Cancelled);
     }
-    let g = |f: &dyn Fn(&PointIlluminance) -> f64| Grid {
-        x: xs.clone(),
-        y: ys.clone(),
-        values: pts.iter().map(f).collect(),
-    };
     let grids = IlluminanceGrids {
-        eh: g(&|p| p.eh[1]),
-        ehs: g(&|p| p.ehs[1]),
-        esc_facing_pos_x: g(&|p| p.esc_facing_pos_x[1]),
-        esc_facing_neg_x: g(&|p| p.esc_facing_neg_x[1]),
-        ev_facing_pos_x: g(&|p| p.ev_facing_pos_x[1]),
-        ev_facing_neg_x: g(&|p| p.ev_facing_neg_x[1]),
+        eh: point_grid(xs, &ys, &pts, |p| p.eh[1]),
+        ehs: point_grid(xs, &ys, &pts, |p| p.ehs[1]),
+        esc_facing_pos_x: point_grid(xs, &ys, &pts, |p| p.esc_facing_pos_x[1]),
+        esc_facing_neg_x: point_grid(xs, &ys, &pts, |p| p.esc_facing_neg_x[1]),
+        ev_facing_pos_x: point_grid(xs, &ys, &pts, |p| p.ev_facing_pos_x[1]),
+        ev_facing_neg_x: point_grid(xs, &ys, &pts, |p| p.ev_facing_neg_x[1]),
     };
     Ok(StripIlluminance {
         strip: si,
@@ -632,9 +627,25 @@ fn strip_illuminance(
         class: strip.class.clone(),
         metrics: IlluminanceMetrics::of_points(&pts, 1),
         metrics_initial: IlluminanceMetrics::of_points(&pts, 0),
-        eh_initial: g(&|p| p.eh[0]),
+        eh_initial: point_grid(xs, &ys, &pts, |p| p.eh[0]),
         grids,
     })
+}
+
+/// One quantity of the illuminance points as a grid (grid order: x-major, y fastest). `f` is
+/// inlined into the loop (a `dyn Fn` here cost an indirect call per point).
+#[inline(always)]
+fn point_grid(
+    xs: &Arc<[f64]>,
+    ys: &Arc<[f64]>,
+    pts: &[PointIlluminance],
+    f: impl Fn(&PointIlluminance) -> f64,
+) -> Grid {
+    Grid {
+        x: xs.clone(),
+        y: ys.clone(),
+        values: pts.iter().map(f).collect(),
+    }
 }
 
 /// Each row as evaluated: its placement, the resolved aiming (street side, tilt axis) and

@@ -118,18 +118,64 @@ pub struct IlluminanceGrids {
     pub ev_facing_neg_x: Grid,
 }
 
-/// Mean and minimum of a sequence (0, 0 when empty), summed in order.
-fn mean_min(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut s, mut n, mut m) = (0.0, 0usize, f64::INFINITY);
-    for x in v {
-        s += x;
-        n += 1;
-        m = m.min(x);
+/// Sums, minima and maximum of one state's point illuminances, accumulated in point order
+/// (so the means are the sums in grid order over n, as [`IlluminanceGrids::metrics`]).
+struct PointFold {
+    n: usize,
+    eh_sum: f64,
+    eh_min: f64,
+    eh_max: f64,
+    ehs_sum: f64,
+    ehs_min: f64,
+    /// Minima of E_sc facing +x, −x and E_v facing +x, −x.
+    vertical_min: [f64; 4],
+}
+
+impl PointFold {
+    /// One pass over the points (the figures of [`IlluminanceMetrics::of_points`]).
+    fn of(pts: &[crate::calc::PointIlluminance], s: usize) -> Self {
+        let inf = f64::INFINITY;
+        let mut f = PointFold {
+            n: pts.len(),
+            eh_sum: 0.0,
+            eh_min: inf,
+            eh_max: 0.0,
+            ehs_sum: 0.0,
+            ehs_min: inf,
+            vertical_min: [inf; 4],
+        };
+        for p in pts {
+            f.eh_sum += p.eh[s];
+            f.eh_min = f.eh_min.min(p.eh[s]);
+            f.eh_max = f.eh_max.max(p.eh[s]);
+            f.ehs_sum += p.ehs[s];
+            f.ehs_min = f.ehs_min.min(p.ehs[s]);
+            let v = [
+                p.esc_facing_pos_x[s],
+                p.esc_facing_neg_x[s],
+                p.ev_facing_pos_x[s],
+                p.ev_facing_neg_x[s],
+            ];
+            for (m, v) in f.vertical_min.iter_mut().zip(v) {
+                *m = m.min(v);
+            }
+        }
+        if f.n == 0 {
+            // no points: every figure 0 (means and minima alike)
+            f.eh_min = 0.0;
+            f.ehs_min = 0.0;
+            f.vertical_min = [0.0; 4];
+        }
+        f
     }
-    if n == 0 {
-        (0.0, 0.0)
-    } else {
-        (s / n as f64, m)
+
+    /// Mean of a sum over the points (0 when there are none).
+    fn mean(&self, sum: f64) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            sum / self.n as f64
+        }
     }
 }
 
@@ -158,13 +204,10 @@ impl IlluminanceMetrics {
     /// Figures straight from the point values (grid order), state `s` (0 initial,
     /// 1 maintained) — the same numbers as [`IlluminanceGrids::metrics`] on the grids.
     pub fn of_points(pts: &[crate::calc::PointIlluminance], s: usize) -> Self {
-        let (eav, emin) = mean_min(pts.iter().map(|p| p.eh[s]));
-        let emax = pts.iter().map(|p| p.eh[s]).fold(0.0, f64::max);
-        let (ehs_av, ehs_min) = mean_min(pts.iter().map(|p| p.ehs[s]));
-        let (_, scp) = mean_min(pts.iter().map(|p| p.esc_facing_pos_x[s]));
-        let (_, scn) = mean_min(pts.iter().map(|p| p.esc_facing_neg_x[s]));
-        let (_, evp) = mean_min(pts.iter().map(|p| p.ev_facing_pos_x[s]));
-        let (_, evn) = mean_min(pts.iter().map(|p| p.ev_facing_neg_x[s]));
+        let f = PointFold::of(pts, s);
+        let (eav, emin, emax) = (f.mean(f.eh_sum), f.eh_min, f.eh_max);
+        let (ehs_av, ehs_min) = (f.mean(f.ehs_sum), f.ehs_min);
+        let [scp, scn, evp, evn] = f.vertical_min;
         IlluminanceMetrics {
             eav,
             emin,
@@ -207,6 +250,61 @@ impl IlluminanceGrids {
             ev_min_facing_pos_x: evp,
             ev_min_facing_neg_x: evn,
             ev_min: evp.min(evn),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calc::PointIlluminance;
+
+    /// The one-pass figures of the points equal the grids' figures bit for bit, for both
+    /// states, with point values that make the order of the sums matter, and with no point.
+    #[test]
+    fn point_figures_equal_the_grid_figures() {
+        let pts: Vec<PointIlluminance> = (0..37)
+            .map(|i| {
+                let v = |k: u32| {
+                    let t = (i as f64 * 0.618_033_988_7 + k as f64 * 0.414_213_562).fract();
+                    t * 10f64.powi(i % 7 - 3) + if i % 11 == 0 { 1e9 } else { 0.0 }
+                };
+                PointIlluminance {
+                    eh: [v(0), v(1)],
+                    ehs: [v(2), v(3)],
+                    esc_facing_pos_x: [v(4), v(5)],
+                    esc_facing_neg_x: [v(6), v(7)],
+                    ev_facing_pos_x: [v(8), v(9)],
+                    ev_facing_neg_x: [v(10), if i == 5 { 0.0 } else { v(11) }],
+                }
+            })
+            .collect();
+        for pts in [&pts[..], &pts[..1], &[]] {
+            for s in 0..2 {
+                let (xs, ys): (std::sync::Arc<[f64]>, std::sync::Arc<[f64]>) =
+                    ((0..pts.len()).map(|i| i as f64).collect(), [0.0].into());
+                let grid = |f: fn(&PointIlluminance) -> [f64; 2]| Grid {
+                    x: xs.clone(),
+                    y: ys.clone(),
+                    values: pts.iter().map(|p| f(p)[s]).collect(),
+                };
+                let grids = IlluminanceGrids {
+                    eh: grid(|p| p.eh),
+                    ehs: grid(|p| p.ehs),
+                    esc_facing_pos_x: grid(|p| p.esc_facing_pos_x),
+                    esc_facing_neg_x: grid(|p| p.esc_facing_neg_x),
+                    ev_facing_pos_x: grid(|p| p.ev_facing_pos_x),
+                    ev_facing_neg_x: grid(|p| p.ev_facing_neg_x),
+                };
+                let (a, b) = (IlluminanceMetrics::of_points(pts, s), grids.metrics());
+                assert_eq!(
+                    format!("{a:?}"),
+                    format!("{b:?}"),
+                    "{} points, state {s}",
+                    pts.len()
+                );
+                assert_eq!(a, b);
+            }
         }
     }
 }

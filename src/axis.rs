@@ -51,6 +51,9 @@ pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
 /// no compare (same cell, same fraction, so the same numbers bit for bit).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Bucket {
+    /// The axis itself (n ≥ 2 nodes), so that [`Bucket::locate`] reads only arrays whose
+    /// lengths it fixed: `start` holds cells ≤ n − 2, `inv_gap` has n − 1 entries.
+    axis: Vec<f64>,
     first: f64,
     inv_w: f64,
     start: Vec<u16>,
@@ -90,7 +93,7 @@ impl Bucket {
     /// Bytes of its look-up arrays on the heap.
     pub(crate) fn heap_bytes(&self) -> usize {
         self.start.capacity() * std::mem::size_of::<u16>()
-            + self.inv_gap.capacity() * std::mem::size_of::<f64>()
+            + (self.inv_gap.capacity() + self.axis.capacity()) * std::mem::size_of::<f64>()
     }
 
     pub(crate) fn new(axis: &[f64]) -> Option<Self> {
@@ -116,6 +119,7 @@ impl Bucket {
             .map(|b| Self::cell(axis, axis[0] + b as f64 * w) as u16)
             .collect();
         Some(Self {
+            axis: axis.to_vec(),
             first: axis[0],
             inv_w: 1.0 / w,
             // at most 100 002 buckets (span/gap ≤ 50 000, two per gap)
@@ -139,24 +143,37 @@ impl Bucket {
             .min(axis.len() - 2)
     }
 
-    /// Same cell as [`Bucket::cell`] for x in [axis[0], axis[n − 1]], and its fraction.
-    /// x lies within a bucket width (plus rounding) of its bucket's start, and no two nodes
-    /// are that close, so the cell is the start's cell, one below (x rounded into the bucket
-    /// from below a node) or one above (a node between the start and x).
+    /// Same cell as [`Bucket::cell`] on the bucket's own axis for x in [axis[0], axis[n − 1]],
+    /// and its fraction. x lies within a bucket width (plus rounding) of its bucket's start,
+    /// and no two nodes are that close, so the cell is the start's cell, one below (x rounded
+    /// into the bucket from below a node) or one above (a node between the start and x).
     /// With aligned buckets the start's cell is the cell (b = ⌊x/w⌋ exactly, no node inside
     /// the bucket; below 0 and beyond the last node the clamped buckets give the clamped cells).
+    ///
+    /// The reads go without bounds checks: `new` fixed every length they depend on (see
+    /// the SAFETY notes), and this look-up runs for every r value on the hot path.
     #[inline(always)]
-    pub(crate) fn locate(&self, axis: &[f64], x: f64) -> (usize, f64) {
-        let n = axis.len();
+    pub(crate) fn locate(&self, x: f64) -> (usize, f64) {
+        let (axis, n) = (&self.axis, self.axis.len());
         let b = floor_index((x - self.first) * self.inv_w, self.top);
-        let s = self.start[b] as usize;
+        debug_assert!(b < self.start.len());
+        // SAFETY: b ≤ top = start.len() − 1 (floor_index clamps to top).
+        let s = unsafe { *self.start.get_unchecked(b) } as usize;
+        debug_assert!(s + 2 <= n && self.inv_gap.len() == n - 1);
         let i = if self.aligned {
             s
         } else {
-            let i = s - (s > 0 && axis[s] > x) as usize;
-            i + (i + 2 < n && axis[i + 1] <= x) as usize
+            // SAFETY: s ≤ n − 2 (every start is a `cell`, clamped to n − 2); i + 1 is read
+            // only when i + 2 < n.
+            unsafe {
+                let i = s - (s > 0 && *axis.get_unchecked(s) > x) as usize;
+                i + (i + 2 < n && *axis.get_unchecked(i + 1) <= x) as usize
+            }
         };
-        (i, ((x - axis[i]) * self.inv_gap[i]).clamp(0.0, 1.0))
+        // SAFETY: i ≤ n − 2 (s ≤ n − 2, one down only from s > 0, one up only when
+        // i + 2 < n), inv_gap.len() = n − 1.
+        let (a, g) = unsafe { (*axis.get_unchecked(i), *self.inv_gap.get_unchecked(i)) };
+        (i, ((x - a) * g).clamp(0.0, 1.0))
     }
 }
 
@@ -265,11 +282,7 @@ mod tests {
                 xs.retain(|x| (lo..=hi).contains(x));
             }
             for x in xs {
-                assert_eq!(
-                    bk.locate(&axis, x).0,
-                    Bucket::cell(&axis, x),
-                    "x {x} on {axis:?}"
-                );
+                assert_eq!(bk.locate(x).0, Bucket::cell(&axis, x), "x {x} on {axis:?}");
             }
         }
     }

@@ -50,8 +50,13 @@ pub(crate) struct ITable<'a> {
 /// reciprocal changes the fraction by an ulp at most. At a node the cell below may be
 /// chosen (fraction 1 − ulp instead of 0 in the cell above): the value differs by an ulp.
 /// `top` is the last cell's index (axis length − 2) as a float.
+///
+/// # Safety
+/// `axis.len() ≥ 2`, `inv_gap.len() = axis.len() − 1` and `top = axis.len() − 2`
+/// ([`ITable::new`] checks them once); then every read below is in bounds, and the hot path
+/// runs without its three bounds checks.
 #[inline(always)]
-fn locate_axis(
+unsafe fn locate_axis(
     axis: &[f64],
     inv_gap: &[f64],
     inv_step: Option<f64>,
@@ -59,14 +64,18 @@ fn locate_axis(
     x: f64,
 ) -> (usize, f64) {
     let n = axis.len();
+    debug_assert!(n >= 2 && inv_gap.len() == n - 1 && top == (n - 2) as f64);
     let i = match inv_step {
-        Some(s) => floor_index((x - axis[0]) * s, top),
+        // SAFETY: n ≥ 2; floor_index clamps to top = n − 2.
+        Some(s) => floor_index((x - unsafe { *axis.get_unchecked(0) }) * s, top),
         None => axis
             .partition_point(|&a| a <= x)
             .saturating_sub(1)
             .min(n - 2),
     };
-    (i, ((x - axis[i]) * inv_gap[i]).clamp(0.0, 1.0))
+    // SAFETY: i ≤ n − 2 on both branches, and inv_gap.len() = n − 1.
+    let (a, g) = unsafe { (*axis.get_unchecked(i), *inv_gap.get_unchecked(i)) };
+    (i, ((x - a) * g).clamp(0.0, 1.0))
 }
 
 #[inline(always)]
@@ -78,6 +87,13 @@ impl<'a> ITable<'a> {
     pub fn new(t: &'a crate::photometry::IntensityTable) -> Self {
         let c = t.c_angles();
         let g = t.gamma_angles();
+        let (c_inv_gap, g_inv_gap) = (t.c_inv_gaps(), t.gamma_inv_gaps());
+        // `locate_axis`'s contract, for C always and for γ when there is a γ cell (a
+        // single γ angle is never located); `IntensityTable::new` guarantees it.
+        assert!(c.len() >= 2 && c_inv_gap.len() == c.len() - 1 && c.len() - 2 <= i32::MAX as usize);
+        assert!(
+            g.len() < 2 || (g_inv_gap.len() == g.len() - 1 && g.len() - 2 <= i32::MAX as usize)
+        );
         Self {
             c,
             g,
@@ -88,8 +104,8 @@ impl<'a> ITable<'a> {
             } else {
                 None
             },
-            c_inv_gap: t.c_inv_gaps(),
-            g_inv_gap: t.gamma_inv_gaps(),
+            c_inv_gap,
+            g_inv_gap,
             ng: g.len(),
             g0: g[0],
             gl: g[g.len() - 1],
@@ -101,7 +117,8 @@ impl<'a> ITable<'a> {
     /// C cell and fraction for C in [0°, 360°).
     #[inline(always)]
     pub fn c_cell(&self, c: f64) -> (usize, f64) {
-        locate_axis(self.c, self.c_inv_gap, self.c_inv_step, self.c_top, c)
+        // SAFETY: `new` checked the C axis against `locate_axis`'s contract.
+        unsafe { locate_axis(self.c, self.c_inv_gap, self.c_inv_step, self.c_top, c) }
     }
 
     /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
@@ -118,7 +135,9 @@ impl<'a> ITable<'a> {
         // `clamp` without its min ≤ max check (g0 ≤ gl holds for every table)
         let gamma = if gamma < g0 { g0 } else { gamma };
         let gamma = if gamma > gl { gl } else { gamma };
-        let (ig, tg) = locate_axis(self.g, self.g_inv_gap, self.g_inv_step, self.g_top, gamma);
+        // SAFETY: ng ≥ 2 here, and `new` checked the γ axis against `locate_axis`'s contract.
+        let (ig, tg) =
+            unsafe { locate_axis(self.g, self.g_inv_gap, self.g_inv_step, self.g_top, gamma) };
         // The cell's four corners b0, b0 + 1, b0 + ng, b0 + ng + 1 (C cell ic and ic + 1,
         // γ cell ig and ig + 1), all below cd.len() by this one check (no overflow: each
         // side is below cd.len()).
@@ -1099,7 +1118,7 @@ impl<'s> RLookup<'s> {
             return TanCell::Zero;
         }
         let t = tan_eps.max(f.tan[0]);
-        let (it, ft) = f.tan_idx.locate(f.tan, t);
+        let (it, ft) = f.tan_idx.locate(t);
         TanCell::Cell(it, ft)
     }
 
@@ -1122,7 +1141,7 @@ impl<'s> RLookup<'s> {
         let (b0, bl) = (f.beta[0], f.beta[nb - 1]);
         let b = if beta < b0 { b0 } else { beta };
         let b = if b > bl { bl } else { b };
-        let (ib, fb) = f.beta_idx.locate(f.beta, b);
+        let (ib, fb) = f.beta_idx.locate(b);
         let ib1 = (ib + 1).min(nb - 1);
         let r = f.r;
         // The cell's corners in tan ε rows it and it + 1, β columns ib ≤ ib1: the largest

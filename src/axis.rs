@@ -130,6 +130,11 @@ impl Bucket {
         })
     }
 
+    /// The axis the index was built on.
+    pub(crate) fn axis(&self) -> &[f64] {
+        &self.axis
+    }
+
     /// True when the buckets are aligned with the nodes (see the type's doc).
     #[cfg(test)]
     pub(crate) fn is_aligned(&self) -> bool {

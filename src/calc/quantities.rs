@@ -116,21 +116,26 @@ impl<'a> ITable<'a> {
 
     /// C cell and fraction for C in [0°, 360°).
     #[inline(always)]
-    pub fn c_cell(&self, c: f64) -> (usize, f64) {
+    pub fn c_cell(&self, c: f64) -> CCell {
         // SAFETY: `new` checked the C axis against `locate_axis`'s contract.
-        unsafe { locate_axis(self.c, self.c_inv_gap, self.c_inv_step, self.c_top, c) }
+        let (ic, tc) =
+            unsafe { locate_axis(self.c, self.c_inv_gap, self.c_inv_step, self.c_top, c) };
+        CCell { ic, tc }
     }
 
     /// I (cd) in C cell `cc` at γ (degrees); 0 outside the measured γ range.
     #[inline(always)]
-    pub fn at(&self, cc: (usize, f64), gamma: f64) -> f64 {
+    pub fn at(&self, cc: CCell, gamma: f64) -> f64 {
         let (ng, g0, gl) = (self.ng, self.g0, self.gl);
         if !(gamma >= g0 - 1e-9 && gamma <= gl + 1e-9) {
             return 0.0;
         }
-        let (ic, tc) = cc;
+        let CCell { ic, tc } = cc;
+        let cd = self.cd;
         if ng == 1 {
-            return lerp(self.cd[ic], self.cd[ic + 1], tc);
+            // SAFETY: ic ≤ nc − 2 (a `CCell` comes from `c_cell`), cd.len() = nc (checked in `new`).
+            let (c0, c1) = unsafe { (*cd.get_unchecked(ic), *cd.get_unchecked(ic + 1)) };
+            return lerp(c0, c1, tc);
         }
         // `clamp` without its min ≤ max check (g0 ≤ gl holds for every table)
         let gamma = if gamma < g0 { g0 } else { gamma };
@@ -139,24 +144,29 @@ impl<'a> ITable<'a> {
         let (ig, tg) =
             unsafe { locate_axis(self.g, self.g_inv_gap, self.g_inv_step, self.g_top, gamma) };
         // The cell's four corners b0, b0 + 1, b0 + ng, b0 + ng + 1 (C cell ic and ic + 1,
-        // γ cell ig and ig + 1), all below cd.len() by this one check (no overflow: each
-        // side is below cd.len()).
-        let (b0, len) = (ic.wrapping_mul(ng).wrapping_add(ig), self.cd.len());
-        assert!(
-            b0 < len && ng + 1 < len - b0,
-            "intensity cell outside the table"
-        );
-        // SAFETY: b0 + ng + 1 < len (checked above), so all four indices are in bounds.
+        // γ cell ig and ig + 1).
+        let b0 = ic * ng + ig;
+        // SAFETY: ic ≤ nc − 2 (a `CCell` comes from `c_cell`) and ig ≤ ng − 2 (`locate_axis`),
+        // so b0 + ng + 1 ≤ (nc − 2)·ng + ng − 2 + ng + 1 = nc·ng − 1 < cd.len() = nc·ng
+        // (checked in `new`): all four indices are in bounds.
         let [c00, c01, c10, c11] = unsafe {
             [
-                *self.cd.get_unchecked(b0),
-                *self.cd.get_unchecked(b0 + 1),
-                *self.cd.get_unchecked(b0 + ng),
-                *self.cd.get_unchecked(b0 + ng + 1),
+                *cd.get_unchecked(b0),
+                *cd.get_unchecked(b0 + 1),
+                *cd.get_unchecked(b0 + ng),
+                *cd.get_unchecked(b0 + ng + 1),
             ]
         };
         lerp(lerp(c00, c01, tg), lerp(c10, c11, tg), tc)
     }
+}
+
+/// A C cell of an [`ITable`] and the fraction in it, made only by [`ITable::c_cell`] (so
+/// `ic` ≤ number of C angles − 2, which [`ITable::at`] relies on to read without checks).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CCell {
+    ic: usize,
+    tc: f64,
 }
 
 /// One row prepared for evaluation.
@@ -574,7 +584,7 @@ impl<'a> RowCalc<'a> {
 
     /// C cell of an untilted row for plan azimuth `phi_deg` (C = azimuth − ψ, in [0°, 360°)).
     #[inline(always)]
-    fn c_cell(&self, phi_deg: f64) -> (usize, f64) {
+    fn c_cell(&self, phi_deg: f64) -> CCell {
         let mut c = phi_deg - self.psi;
         if c < 0.0 {
             c += 360.0;
@@ -1046,7 +1056,16 @@ pub(crate) enum TanCell {
     /// r = 0 for every β (tan ε beyond the table, negative or NaN).
     Zero,
     /// Interval index and fraction on the tan ε axis.
-    Cell(usize, f64),
+    Cell(TanIdx),
+}
+
+/// A tan ε cell of the fast table and the fraction in it, made only by
+/// [`RLookup::tan_cell`] (so `it` ≤ number of tan ε rows − 2, which [`RLookup::r_in`]
+/// relies on to read without checks).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TanIdx {
+    it: usize,
+    ft: f64,
 }
 
 /// r look-up prepared for the hot path. For a tabulated surface with the default options
@@ -1060,12 +1079,17 @@ pub(crate) struct RLookup<'s> {
     tan_max: f64,
 }
 
+/// The r-table of a tabulated surface for the default options, r row-major by tan ε
+/// (nt rows of nb values), with the β range hoisted out of the look-up.
 struct FastTable<'s> {
-    tan: &'s [f64],
-    beta: &'s [f64],
     r: &'s [f64],
     tan_idx: &'s Bucket,
     beta_idx: &'s Bucket,
+    /// First tan ε; number of β angles, first and last β.
+    t0: f64,
+    nb: usize,
+    b0: f64,
+    bl: f64,
 }
 
 impl<'s> RLookup<'s> {
@@ -1077,12 +1101,19 @@ impl<'s> RLookup<'s> {
             if opts == LookupOptions::default()
                 && let Some((tan_idx, beta_idx)) = t.axis_index()
             {
+                let (tan, beta) = (tan_idx.axis(), beta_idx.axis());
+                let r = &t.reference_plane().r;
+                // `r_in`'s reads: nt × nb values, both axes with at least two nodes (a
+                // `Bucket` has them)
+                assert!(r.len() == tan.len() * beta.len() && tan.len() >= 2 && beta.len() >= 2);
                 fast = Some(FastTable {
-                    tan: t.tan_eps(),
-                    beta: t.beta(),
-                    r: &t.reference_plane().r,
+                    r,
                     tan_idx,
                     beta_idx,
+                    t0: tan[0],
+                    nb: beta.len(),
+                    b0: beta[0],
+                    bl: beta[beta.len() - 1],
                 });
             }
         }
@@ -1117,18 +1148,18 @@ impl<'s> RLookup<'s> {
         if tan_eps.is_nan() || tan_eps < 0.0 || tan_eps > self.tan_max {
             return TanCell::Zero;
         }
-        let t = tan_eps.max(f.tan[0]);
+        let t = tan_eps.max(f.t0);
         let (it, ft) = f.tan_idx.locate(t);
-        TanCell::Cell(it, ft)
+        TanCell::Cell(TanIdx { it, ft })
     }
 
     /// r(β, tan ε) with the tan ε cell from [`RLookup::tan_cell`].
     #[inline(always)]
     pub fn r_in(&self, tc: &TanCell, beta: f64) -> f64 {
-        let (it, ft) = match *tc {
+        let TanIdx { it, ft } = match *tc {
             TanCell::Slow(tan_eps) => return self.surface.r_with(beta, tan_eps, &self.opts),
             TanCell::Zero => return 0.0,
-            TanCell::Cell(it, ft) => (it, ft),
+            TanCell::Cell(c) => c,
         };
         let Some(f) = &self.fast else {
             unreachable!("a tan ε cell comes from the fast table")
@@ -1136,28 +1167,22 @@ impl<'s> RLookup<'s> {
         if !beta.is_finite() {
             return 0.0;
         }
-        let nb = f.beta.len();
+        let nb = f.nb;
         // `clamp` without its min ≤ max check (the β axis ascends)
-        let (b0, bl) = (f.beta[0], f.beta[nb - 1]);
-        let b = if beta < b0 { b0 } else { beta };
-        let b = if b > bl { bl } else { b };
+        let b = if beta < f.b0 { f.b0 } else { beta };
+        let b = if b > f.bl { f.bl } else { b };
         let (ib, fb) = f.beta_idx.locate(b);
-        let ib1 = (ib + 1).min(nb - 1);
-        let r = f.r;
-        // The cell's corners in tan ε rows it and it + 1, β columns ib ≤ ib1: the largest
-        // index, row0 + nb + ib1, is below r.len() by this one check (no overflow).
-        let (row0, len) = (it.wrapping_mul(nb), r.len());
-        assert!(
-            row0 < len && nb + ib1 < len - row0,
-            "r cell outside the table"
-        );
-        // SAFETY: every index below is at most row0 + nb + ib1 < len (checked above).
+        // The cell's corners in tan ε rows it and it + 1, β columns ib and ib + 1.
+        let (row0, r) = (it * nb, f.r);
+        // SAFETY: it ≤ nt − 2 (a `TanIdx` comes from `tan_cell`) and ib ≤ nb − 2 (a
+        // `Bucket` cell), so the largest index, row0 + nb + ib + 1, is at most
+        // (nt − 2)·nb + nb + nb − 1 = nt·nb − 1 < r.len() = nt·nb (checked in `new`).
         let [r00, r01, r10, r11] = unsafe {
             [
                 *r.get_unchecked(row0 + ib),
-                *r.get_unchecked(row0 + ib1),
+                *r.get_unchecked(row0 + ib + 1),
                 *r.get_unchecked(row0 + nb + ib),
-                *r.get_unchecked(row0 + nb + ib1),
+                *r.get_unchecked(row0 + nb + ib + 1),
             ]
         };
         // Same weighted form as `surface::rtable::bilinear` (fractions by reciprocals: a few ulp).

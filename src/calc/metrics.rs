@@ -131,6 +131,22 @@ struct PointFold {
     vertical_min: [f64; 4],
 }
 
+/// `m.min(v)` for a running minimum m that is never NaN (it starts at +∞ and only takes
+/// values v that are smaller): a NaN v keeps m, as `f64::min` does. One `minsd` instead
+/// of `f64::min`'s NaN fix-up, once per point and figure. Equal values keep m: the two
+/// differ only for m = ±0, v = ∓0, and the illuminance sums start at +0 and add
+/// non-negative terms, so they are never −0.
+#[inline(always)]
+fn lower(m: f64, v: f64) -> f64 {
+    if v < m { v } else { m }
+}
+
+/// `m.max(v)` for a running maximum that is never NaN (see [`lower`]).
+#[inline(always)]
+fn higher(m: f64, v: f64) -> f64 {
+    if v > m { v } else { m }
+}
+
 impl PointFold {
     /// One pass over the points (the figures of [`IlluminanceMetrics::of_points`]).
     fn of(pts: &[crate::calc::PointIlluminance], s: usize) -> Self {
@@ -146,10 +162,10 @@ impl PointFold {
         };
         for p in pts {
             f.eh_sum += p.eh[s];
-            f.eh_min = f.eh_min.min(p.eh[s]);
-            f.eh_max = f.eh_max.max(p.eh[s]);
+            f.eh_min = lower(f.eh_min, p.eh[s]);
+            f.eh_max = higher(f.eh_max, p.eh[s]);
             f.ehs_sum += p.ehs[s];
-            f.ehs_min = f.ehs_min.min(p.ehs[s]);
+            f.ehs_min = lower(f.ehs_min, p.ehs[s]);
             let v = [
                 p.esc_facing_pos_x[s],
                 p.esc_facing_neg_x[s],
@@ -157,7 +173,7 @@ impl PointFold {
                 p.ev_facing_neg_x[s],
             ];
             for (m, v) in f.vertical_min.iter_mut().zip(v) {
-                *m = m.min(v);
+                *m = lower(*m, v);
             }
         }
         if f.n == 0 {

@@ -316,6 +316,32 @@ fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
     }
 }
 
+/// The values `f(point)` of `n` calculation points, collected straight into a vector (no
+/// zeroed buffer written twice), in parallel or as a plain loop by the same rule as
+/// [`fill`]; each value comes from one call, so the result does not depend on the thread
+/// count. Once the cancel flag is set the remaining points get `T::default()` without a
+/// call; the caller checks the flag afterwards.
+fn collect_points<T: Send + Default, F: Fn(usize) -> T + Sync>(
+    n: usize,
+    per_point: f64,
+    control: &Control<'_>,
+    f: F,
+) -> Vec<T> {
+    let run = |p: usize| -> T {
+        if control.cancelled() {
+            return T::default();
+        }
+        let v = f(p);
+        control.tick(1);
+        v
+    };
+    if rayon::current_num_threads() == 1 || (n as f64) * per_point < PARALLEL_MIN_CONTRIBUTIONS {
+        (0..n).map(run).collect()
+    } else {
+        (0..n).into_par_iter().with_min_len(4).map(run).collect()
+    }
+}
+
 fn to_grid(x: &Arc<[f64]>, y: &Arc<[f64]>, flat: &[f64], stride: usize, offset: usize) -> Grid {
     let ny = y.len();
     Grid {
@@ -595,18 +621,16 @@ fn strip_illuminance(
     )
     .into();
     let ny = ys.len();
-    let mut pts = vec![PointIlluminance::default(); xs.len() * ny];
-    fill(
-        &mut pts,
-        1,
+    let pts = collect_points(
+        xs.len() * ny,
         calc.illuminance_window_luminaires(),
         control,
-        |p, out| {
+        |p| {
             let (x, y) = (xs[p / ny], ys[p % ny]);
-            out[0] = on_isa!(isa, (calc: &Calculator<'_> = calc, x: f64 = x, y: f64 = y)
+            on_isa!(isa, (calc: &Calculator<'_> = calc, x: f64 = x, y: f64 = y)
                 -> PointIlluminance {
                 calc.illuminance(x, y)
-            });
+            })
         },
     );
     if control.cancelled() {
@@ -814,16 +838,14 @@ fn eir_of(
     let w = rules.eir_width_m(strip.width());
     let n = ys.len() / 4;
     let per_strip = xs.len() * n;
-    let mut vals = vec![0.0; 4 * per_strip];
-    fill(
-        &mut vals,
-        1,
+    let vals = collect_points(
+        4 * per_strip,
         calc.illuminance_window_luminaires(),
         control,
-        |p, out| {
+        |p| {
             let (s, q) = (p / per_strip, p % per_strip);
             let (i, a) = (q / n, s * n + q % n);
-            out[0] = match lum.index[a] {
+            match lum.index[a] {
                 Some(j) => lum.flat[(i * lum.ny + j) * lum.stride + lum.stride - 1],
                 None => {
                     let (x, y) = (xs[i], ys[a]);
@@ -831,7 +853,7 @@ fn eir_of(
                         calc.eh(x, y)[1]
                     })
                 }
-            };
+            }
         },
     );
     if control.cancelled() {

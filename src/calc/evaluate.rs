@@ -283,62 +283,66 @@ pub fn luminance_points_across(strip: &Strip, rules: &Rules) -> Vec<f64> {
 /// than 1).
 const PARALLEL_MIN_CONTRIBUTIONS: f64 = 4096.0;
 
-/// Fill `out` in chunks of `stride` (one chunk per calculation point) with `f(point, chunk)`:
-/// in parallel on the current rayon pool, or as a plain loop on a 1-thread pool (no task
-/// overhead — the optimiser runs many single-threaded evaluations side by side) and for small
-/// jobs (`per_point` ≈ contributions per point, total below [`PARALLEL_MIN_CONTRIBUTIONS`]).
-/// Each chunk is written by one call, so the result does not depend on the thread count or on
-/// the choice. Stops early (leaving zeros) when the cancel flag is set; the caller checks the
-/// flag afterwards.
+/// Points per parallel task of [`fill`] and [`collect_points`].
+const POINTS_PER_TASK: usize = 4;
+
+/// True when a job of `points` points with `per_point` contributions each runs as one plain
+/// loop: on a 1-thread pool (no task overhead; the optimiser runs many single-threaded
+/// evaluations side by side) and for small jobs (total below [`PARALLEL_MIN_CONTRIBUTIONS`]).
+fn sequential(points: usize, per_point: f64) -> bool {
+    rayon::current_num_threads() == 1 || (points as f64) * per_point < PARALLEL_MIN_CONTRIBUTIONS
+}
+
+/// Fill `out`, `stride` values per calculation point, by `f(first, block)` over blocks of
+/// whole points (`first` = index of the block's first point): one block for a sequential job
+/// ([`sequential`]), else blocks of [`POINTS_PER_TASK`] points in parallel on the current
+/// rayon pool. `f` runs the per-point loop itself, so that a loop compiled for an instruction
+/// set (`on_isa!`) is entered once per block, not once per point. Each point is written by
+/// one iteration, so the result does not depend on the thread count or on the blocks. `f`
+/// stops early (leaving zeros) when the cancel flag is set; the caller checks the flag
+/// afterwards.
 fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
     out: &mut [T],
     stride: usize,
     per_point: f64,
-    control: &Control<'_>,
     f: F,
 ) {
-    let points = out.len() / stride.max(1);
-    let run = |(p, chunk): (usize, &mut [T])| {
-        if control.cancelled() {
-            return;
-        }
-        f(p, chunk);
-        control.tick(1);
-    };
-    if rayon::current_num_threads() == 1 || (points as f64) * per_point < PARALLEL_MIN_CONTRIBUTIONS
-    {
-        out.chunks_mut(stride).enumerate().for_each(run);
+    let stride = stride.max(1);
+    if sequential(out.len() / stride, per_point) {
+        f(0, out);
     } else {
-        out.par_chunks_mut(stride)
-            .with_min_len(4)
+        out.par_chunks_mut(stride * POINTS_PER_TASK)
             .enumerate()
-            .for_each(run);
+            .for_each(|(b, block)| f(b * POINTS_PER_TASK, block));
     }
 }
 
-/// The values `f(point)` of `n` calculation points, collected straight into a vector (no
-/// zeroed buffer written twice), in parallel or as a plain loop by the same rule as
-/// [`fill`]; each value comes from one call, so the result does not depend on the thread
-/// count. Once the cancel flag is set the remaining points get `T::default()` without a
-/// call; the caller checks the flag afterwards.
-fn collect_points<T: Send + Default, F: Fn(usize) -> T + Sync>(
+/// The values of `n` calculation points collected straight into a vector (no zeroed buffer
+/// written twice): `f(range, out)` pushes the values of the points in `range`, in order,
+/// onto `out` (so that, as in [`fill`], a loop compiled for an instruction set is entered
+/// once per range). One range for a sequential job, else ranges of [`POINTS_PER_TASK`]
+/// points in parallel, joined in order; the result does not depend on the thread count. `f`
+/// stops early when the cancel flag is set; the caller checks the flag afterwards.
+fn collect_points<T: Send, F: Fn(std::ops::Range<usize>, &mut Vec<T>) + Sync>(
     n: usize,
     per_point: f64,
-    control: &Control<'_>,
     f: F,
 ) -> Vec<T> {
-    let run = |p: usize| -> T {
-        if control.cancelled() {
-            return T::default();
-        }
-        let v = f(p);
-        control.tick(1);
-        v
-    };
-    if rayon::current_num_threads() == 1 || (n as f64) * per_point < PARALLEL_MIN_CONTRIBUTIONS {
-        (0..n).map(run).collect()
+    if sequential(n, per_point) {
+        let mut out = Vec::with_capacity(n);
+        f(0..n, &mut out);
+        out
     } else {
-        (0..n).into_par_iter().with_min_len(4).map(run).collect()
+        let parts: Vec<Vec<T>> = (0..n.div_ceil(POINTS_PER_TASK))
+            .into_par_iter()
+            .map(|b| {
+                let r = b * POINTS_PER_TASK..((b + 1) * POINTS_PER_TASK).min(n);
+                let mut out = Vec::with_capacity(r.len());
+                f(r, &mut out);
+                out
+            })
+            .collect();
+        parts.into_iter().flatten().collect()
     }
 }
 
@@ -494,24 +498,31 @@ fn luminance_pass(
     control: &Control<'_>,
 ) -> Result<Vec<f64>, Cancelled> {
     let (ny, no, stride) = (pts.ys.len(), pts.observers.len(), pts.stride());
-    let (with_alpha, with_eh) = (pts.with_alpha, pts.with_eh());
     let mut flat = vec![0.0; xs.len() * ny * stride];
     let per_point = no as f64 * calc.luminance_window_luminaires();
-    fill(&mut flat, stride, per_point, control, |p, out| {
-        let (x, y) = (xs[p / ny], pts.ys[p % ny]);
-        let (lum, eh) = out.split_at_mut(3 * no);
-        let eh = with_eh.then_some(&mut eh[0]);
+    fill(&mut flat, stride, per_point, |first, block| {
         on_isa!(isa, (
             calc: &Calculator<'_> = calc,
             look: &RLookup<'_> = look,
-            x: f64 = x,
-            y: f64 = y,
-            observers: &[Observer] = &pts.observers,
-            with_alpha: bool = with_alpha,
-            lum: &mut [f64] = lum,
-            eh: Option<&mut f64> = eh,
+            xs: &[f64] = xs,
+            pts: &LuminancePoints = pts,
+            control: &Control<'_> = control,
+            first: usize = first,
+            block: &mut [f64] = block,
         ) -> () {
-            calc.luminance_multi(look, x, y, observers, with_alpha, lum, eh)
+            let (ny, no, stride) = (pts.ys.len(), pts.observers.len(), pts.stride());
+            let (with_alpha, with_eh) = (pts.with_alpha, pts.with_eh());
+            for (q, out) in block.chunks_mut(stride).enumerate() {
+                if control.cancelled() {
+                    return;
+                }
+                let p = first + q;
+                let (x, y) = (xs[p / ny], pts.ys[p % ny]);
+                let (lum, eh) = out.split_at_mut(3 * no);
+                let eh = with_eh.then_some(&mut eh[0]);
+                calc.luminance_multi(look, x, y, &pts.observers, with_alpha, lum, eh);
+                control.tick(1);
+            }
         });
     });
     if control.cancelled() {
@@ -621,18 +632,26 @@ fn strip_illuminance(
     )
     .into();
     let ny = ys.len();
-    let pts = collect_points(
-        xs.len() * ny,
-        calc.illuminance_window_luminaires(),
-        control,
-        |p| {
-            let (x, y) = (xs[p / ny], ys[p % ny]);
-            on_isa!(isa, (calc: &Calculator<'_> = calc, x: f64 = x, y: f64 = y)
-                -> PointIlluminance {
-                calc.illuminance(x, y)
-            })
-        },
-    );
+    let per_point = calc.illuminance_window_luminaires();
+    let pts = collect_points(xs.len() * ny, per_point, |range, out| {
+        on_isa!(isa, (
+            calc: &Calculator<'_> = calc,
+            xs: &[f64] = xs,
+            ys: &[f64] = &ys,
+            control: &Control<'_> = control,
+            range: std::ops::Range<usize> = range,
+            out: &mut Vec<PointIlluminance> = out,
+        ) -> () {
+            let ny = ys.len();
+            for p in range {
+                if control.cancelled() {
+                    return;
+                }
+                out.push(calc.illuminance(xs[p / ny], ys[p % ny]));
+                control.tick(1);
+            }
+        });
+    });
     if control.cancelled() {
         return Err(Cancelled);
     }
@@ -841,19 +860,31 @@ fn eir_of(
     let vals = collect_points(
         4 * per_strip,
         calc.illuminance_window_luminaires(),
-        control,
-        |p| {
-            let (s, q) = (p / per_strip, p % per_strip);
-            let (i, a) = (q / n, s * n + q % n);
-            match lum.index[a] {
-                Some(j) => lum.flat[(i * lum.ny + j) * lum.stride + lum.stride - 1],
-                None => {
-                    let (x, y) = (xs[i], ys[a]);
-                    on_isa!(isa, (calc: &Calculator<'_> = calc, x: f64 = x, y: f64 = y) -> f64 {
-                        calc.eh(x, y)[1]
-                    })
+        |range, out| {
+            on_isa!(isa, (
+                calc: &Calculator<'_> = calc,
+                xs: &[f64] = xs,
+                ys: &[f64] = ys,
+                lum: LumEh<'_> = lum,
+                control: &Control<'_> = control,
+                range: std::ops::Range<usize> = range,
+                out: &mut Vec<f64> = out,
+            ) -> () {
+                let n = ys.len() / 4;
+                let per_strip = xs.len() * n;
+                for p in range {
+                    if control.cancelled() {
+                        return;
+                    }
+                    let (s, q) = (p / per_strip, p % per_strip);
+                    let (i, a) = (q / n, s * n + q % n);
+                    out.push(match lum.index[a] {
+                        Some(j) => lum.flat[(i * lum.ny + j) * lum.stride + lum.stride - 1],
+                        None => calc.eh(xs[i], ys[a])[1],
+                    });
+                    control.tick(1);
                 }
-            }
+            });
         },
     );
     if control.cancelled() {

@@ -268,6 +268,42 @@ pub fn moving_observer_ti_on(
     } = path;
     let sigma = obs.direction.sign();
     let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
+    // the whole path in one call compiled for `isa` (not one call per position)
+    let (out, best, best_lv) = on_isa!(isa, (
+        calc: &Calculator<'_> = calc,
+        obs: &Observer = obs,
+        rules: &TiRules = rules,
+        cancel: &AtomicBool = cancel,
+        first: f64 = first,
+        step: f64 = step,
+        positions: usize = positions,
+        lav: f64 = lav,
+    ) -> Option<(Vec<TiPosition>, Option<f64>, f64)> {
+        ti_positions(calc, obs, rules, cancel, (first, step, positions), lav)
+    })?;
+    Some(TiResult {
+        ti: best,
+        lv: best_lv,
+        lav,
+        state: rules.state,
+        positions: out,
+    })
+}
+
+/// The positions of [`moving_observer_ti_on`]: the eye at `first` + σ·`step`·i for
+/// i < `positions`, each position's veiling luminance and TI, and the maximum TI (None as
+/// soon as one position has none) with its L_v; None when `cancel` is set (read before
+/// every position).
+#[inline(always)]
+fn ti_positions(
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    rules: &TiRules,
+    cancel: &AtomicBool,
+    (first, step, positions): (f64, f64, usize),
+    lav: f64,
+) -> Option<(Vec<TiPosition>, Option<f64>, f64)> {
+    let sigma = obs.direction.sign();
     let mut out = Vec::with_capacity(positions);
     let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
     for i in 0..positions {
@@ -277,14 +313,7 @@ pub fn moving_observer_ti_on(
         let x = first + sigma * step * i as f64;
         let eye = Observer { x, ..*obs };
         let mut screened = Vec::new();
-        let (lv, counted) = on_isa!(isa, (
-            calc: &Calculator<'_> = calc,
-            eye: &Observer = &eye,
-            rules: &TiRules = rules,
-            screened: &mut Vec<LuminaireRef> = &mut screened,
-        ) -> (f64, usize) {
-            veiling_luminance(calc, eye, rules, rules.state, screened)
-        });
+        let (lv, counted) = veiling_luminance(calc, &eye, rules, rules.state, &mut screened);
         let ti = f_ti(lv, lav);
         best = match (best, ti) {
             (None, _) | (_, None) => None,
@@ -307,11 +336,5 @@ pub fn moving_observer_ti_on(
             counted,
         });
     }
-    Some(TiResult {
-        ti: best,
-        lv: best_lv,
-        lav,
-        state: rules.state,
-        positions: out,
-    })
+    Some((out, best, best_lv))
 }

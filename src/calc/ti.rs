@@ -17,17 +17,36 @@ pub fn age_factor(age_years: f64) -> f64 {
 /// fTI in % (STANDARDS.md §5, EN 13201-3:2015 / CIE 140:2019): 65·L_v/L̄^0.8 for L̄ ≤ 5 cd/m²,
 /// 95·L_v/L̄^1.05 above. 0 when L_v = 0; None when L̄ = 0 but L_v > 0 (undefined).
 pub fn f_ti(lv: f64, lav: f64) -> Option<f64> {
-    if lv <= 0.0 {
-        return Some(0.0);
+    FTi::new(lav).of(lv)
+}
+
+/// [`f_ti`] for one L̄ and many L_v (the positions of a moving observer): the power of L̄
+/// taken once, the same operations per L_v, so the same numbers.
+#[derive(Debug, Clone, Copy)]
+struct FTi {
+    /// (65, L̄^0.8) or (95, L̄^1.05); None when L̄ is 0, negative or NaN.
+    scale: Option<(f64, f64)>,
+}
+
+impl FTi {
+    fn new(lav: f64) -> Self {
+        let scale = if lav.is_nan() || lav <= 0.0 {
+            None
+        } else if lav <= 5.0 {
+            Some((65.0, lav.powf(0.8)))
+        } else {
+            Some((95.0, lav.powf(1.05)))
+        };
+        Self { scale }
     }
-    if lav.is_nan() || lav <= 0.0 {
-        return None;
+
+    fn of(&self, lv: f64) -> Option<f64> {
+        if lv <= 0.0 {
+            return Some(0.0);
+        }
+        let (k, p) = self.scale?;
+        Some(k * lv / p)
     }
-    Some(if lav <= 5.0 {
-        65.0 * lv / lav.powf(0.8)
-    } else {
-        95.0 * lv / lav.powf(1.05)
-    })
 }
 
 /// A luminaire by row index and index k within the row, with its position.
@@ -82,11 +101,25 @@ pub fn veiling_luminance(
     screened: &mut Vec<LuminaireRef>,
 ) -> (f64, usize) {
     let sight = Sight::new(obs.direction.sign(), rules);
-    let k_age = age_factor(rules.age_years);
+    veiling_luminance_in(calc, obs, rules, state, &sight, screened)
+}
+
+/// [`veiling_luminance`] with the line of sight given (the same for every position of a
+/// moving observer).
+#[inline(always)]
+fn veiling_luminance_in(
+    calc: &Calculator<'_>,
+    obs: &Observer,
+    rules: &TiRules,
+    state: State,
+    sight: &Sight,
+    screened: &mut Vec<LuminaireRef>,
+) -> (f64, usize) {
+    let k_age = sight.k_age;
     let mut lv = 0.0;
     let mut counted = 0;
     for (ri, row) in calc.rows.iter().enumerate() {
-        let (sum, n) = row_veiling_sum(row, obs, &sight, rules, |k, x| {
+        let (sum, n) = row_veiling_sum(row, obs, sight, rules, |k, x| {
             screened.push(LuminaireRef {
                 row: ri,
                 k,
@@ -101,13 +134,14 @@ pub fn veiling_luminance(
 }
 
 /// The eye's line of sight, shared by every row: unit vector `sight_down_deg` below the
-/// horizontal in the viewing direction σ (±1), and tan of the screening angle (STANDARDS.md
-/// §4.6).
+/// horizontal in the viewing direction σ (±1), tan of the screening angle (STANDARDS.md
+/// §4.6), and the age factor k_age of the rules (§5).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Sight {
     sigma: f64,
     s: [f64; 3],
     tan_screen: f64,
+    k_age: f64,
 }
 
 impl Sight {
@@ -117,6 +151,7 @@ impl Sight {
             sigma,
             s: [sigma * cd, 0.0, -sd],
             tan_screen: rules.screen_angle_deg.to_radians().tan(),
+            k_age: age_factor(rules.age_years),
         }
     }
 }
@@ -304,6 +339,7 @@ fn ti_positions(
     lav: f64,
 ) -> Option<(Vec<TiPosition>, Option<f64>, f64)> {
     let sigma = obs.direction.sign();
+    let (sight, fti) = (Sight::new(sigma, rules), FTi::new(lav));
     let mut out = Vec::with_capacity(positions);
     let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
     for i in 0..positions {
@@ -313,8 +349,9 @@ fn ti_positions(
         let x = first + sigma * step * i as f64;
         let eye = Observer { x, ..*obs };
         let mut screened = Vec::new();
-        let (lv, counted) = veiling_luminance(calc, &eye, rules, rules.state, &mut screened);
-        let ti = f_ti(lv, lav);
+        let (lv, counted) =
+            veiling_luminance_in(calc, &eye, rules, rules.state, &sight, &mut screened);
+        let ti = fti.of(lv);
         best = match (best, ti) {
             (None, _) | (_, None) => None,
             (Some(a), Some(b)) => {

@@ -49,8 +49,9 @@ impl Isa {
 /// evaluator (`calc::evaluate`) run with four lanes per instruction without a second copy of
 /// their source. The evaluator puts whole loops over points in the block (a call per point
 /// would save registers, spill the loop invariants and zero its arrays every time: 3.6 % of
-/// the instructions, docs/PERFORMANCE.md "Eighth session"). Same source, same IEEE operations in the same order (no FMA: Rust never
-/// fuses), so the same numbers bit for bit (`tests/optimise_fast.rs` compares whole evaluations).
+/// the instructions, docs/PERFORMANCE.md "Eighth session"). Same source, same IEEE
+/// operations in the same order (no FMA: Rust never fuses), so the same numbers bit for bit
+/// (`tests/optimise_fast.rs` compares whole evaluations).
 /// The arguments' types must be nameable with elided lifetimes only.
 macro_rules! on_isa {
     ($isa:expr, ($($arg:ident: $ty:ty = $val:expr),* $(,)?) -> $ret:ty $body:block) => {{

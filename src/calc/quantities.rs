@@ -94,6 +94,8 @@ impl<'a> ITable<'a> {
         assert!(
             g.len() < 2 || (g_inv_gap.len() == g.len() - 1 && g.len() - 2 <= i32::MAX as usize)
         );
+        // `at`'s reads: the table is C-major, nc × ng values, ng ≥ 1
+        assert!(!g.is_empty() && t.values().len() == c.len() * g.len());
         Self {
             c,
             g,
@@ -133,6 +135,7 @@ impl<'a> ITable<'a> {
         let CCell { ic, tc } = cc;
         let cd = self.cd;
         if ng == 1 {
+            debug_assert!(ic + 1 < cd.len());
             // SAFETY: ic ≤ nc − 2 (a `CCell` comes from `c_cell`), cd.len() = nc (checked in `new`).
             let (c0, c1) = unsafe { (*cd.get_unchecked(ic), *cd.get_unchecked(ic + 1)) };
             return lerp(c0, c1, tc);
@@ -146,6 +149,7 @@ impl<'a> ITable<'a> {
         // The cell's four corners b0, b0 + 1, b0 + ng, b0 + ng + 1 (C cell ic and ic + 1,
         // γ cell ig and ig + 1).
         let b0 = ic * ng + ig;
+        debug_assert!(b0 + ng + 1 < cd.len());
         // SAFETY: ic ≤ nc − 2 (a `CCell` comes from `c_cell`) and ig ≤ ng − 2 (`locate_axis`),
         // so b0 + ng + 1 ≤ (nc − 2)·ng + ng − 2 + ng + 1 = nc·ng − 1 < cd.len() = nc·ng
         // (checked in `new`): all four indices are in bounds.
@@ -1174,6 +1178,7 @@ impl<'s> RLookup<'s> {
         let (ib, fb) = f.beta_idx.locate(b);
         // The cell's corners in tan ε rows it and it + 1, β columns ib and ib + 1.
         let (row0, r) = (it * nb, f.r);
+        debug_assert!(row0 + nb + ib + 1 < r.len());
         // SAFETY: it ≤ nt − 2 (a `TanIdx` comes from `tan_cell`) and ib ≤ nb − 2 (a
         // `Bucket` cell), so the largest index, row0 + nb + ib + 1, is at most
         // (nt − 2)·nb + nb + nb − 1 = nt·nb − 1 < r.len() = nt·nb (checked in `new`).
@@ -1288,6 +1293,81 @@ mod tests {
     /// peak: reciprocals instead of divisions) for C in [0°, 360°) and any γ, on every
     /// fixture photometry (fails if the model's interpolation changes and this copy is not
     /// updated).
+    /// The unchecked reads of the hot-path look-ups stay inside their tables for any input
+    /// a bug upstream could send: NaN, infinities, huge values, both ends of every axis and
+    /// one ulp beyond. In this debug build the index bounds are `debug_assert`ed at each
+    /// read, so a cell outside a table fails here instead of reading past it.
+    #[test]
+    fn unchecked_look_ups_stay_inside_their_tables() {
+        let hostile = |axis: &[f64]| -> Vec<f64> {
+            let (lo, hi) = (axis[0], axis[axis.len() - 1]);
+            let mut v = vec![
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                -1e300,
+                1e300,
+                -0.0,
+                0.0,
+                lo,
+                hi,
+                lo.next_down(),
+                hi.next_up(),
+                hi + 1e-9,
+                lo - 1.0,
+                hi + 1.0,
+            ];
+            v.extend(axis.iter().flat_map(|&a| [a.next_down(), a, a.next_up()]));
+            v
+        };
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
+        let mut tables = vec![Photometry::analytic("cos", |_, g| {
+            1000.0 * g.to_radians().cos().max(0.0)
+        })];
+        for e in std::fs::read_dir(dir).unwrap() {
+            let Ok(text) = std::fs::read_to_string(e.unwrap().path()) else {
+                continue;
+            };
+            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
+                tables.push(parsed.photometry);
+            }
+        }
+        assert!(tables.len() > 10);
+        for p in &tables {
+            let it = ITable::new(&p.table);
+            let (cs, gs) = (hostile(p.table.c_angles()), hostile(p.table.gamma_angles()));
+            for &c in &cs {
+                let cc = it.c_cell(c);
+                assert!(cc.ic + 2 <= p.table.c_angles().len(), "C {c}");
+                for &g in &gs {
+                    let v = it.at(cc, g);
+                    assert!(
+                        v.is_nan() || v >= 0.0,
+                        "{}: C {c} γ {g}: {v}",
+                        p.meta.luminaire
+                    );
+                }
+            }
+        }
+        for name in builtin_names() {
+            let s = Surface::builtin(name).unwrap();
+            let look = RLookup::new(&s, LookupOptions::default());
+            let Surface::Table(t) = &s else {
+                unreachable!()
+            };
+            for te in hostile(t.tan_eps()) {
+                let tc = look.tan_cell(te);
+                if let TanCell::Cell(c) = tc {
+                    assert!(c.it + 2 <= t.tan_eps().len(), "{name}: tan ε {te}");
+                }
+                for b in hostile(t.beta()) {
+                    let r = look.r_in(&tc, b);
+                    assert!(r.is_finite() && r >= 0.0, "{name}: β {b} tan ε {te}: {r}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn restated_intensity_lookup_equals_the_photometry_model() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");

@@ -4,17 +4,34 @@
 //! optimiser scores thousands of layouts with the same photometry and surface) does not
 //! rebuild them.
 
+/// The last cell's index of an axis as a float, an integer in [0, i32::MAX]: the bound of
+/// [`floor_index`], made only by [`CellTop::new`], so that the truncation there is always in
+/// range. The look-up tables store it, so the hot path does not convert it on every call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CellTop(f64);
+
+impl CellTop {
+    /// The bound for last cell index `last` (clamped to i32::MAX; no axis here comes near).
+    pub(crate) fn new(last: usize) -> Self {
+        CellTop(last.min(i32::MAX as usize) as f64)
+    }
+
+    /// The index as an integer.
+    pub(crate) fn index(self) -> usize {
+        self.0 as usize
+    }
+}
+
 /// `(v as usize).min(top)` (NaN → 0, below 0 → 0) by one truncating conversion: Rust's
 /// saturating `f64 as usize` costs a compare-and-fix sequence on x86-64, and it runs several
 /// times per luminaire·point on the hot path (docs/PERFORMANCE.md). Clamping to
 /// [0, top] first (`max` takes the number when v is NaN) leaves a value that truncates the
-/// same way. `top` is the last cell's index as a float, an integer in [0, i32::MAX]: the
-/// look-up tables store it, so the hot path does not convert it on every call.
+/// same way.
 #[inline(always)]
-pub(crate) fn floor_index(v: f64, top: f64) -> usize {
-    debug_assert!(top >= 0.0 && top <= i32::MAX as f64 && top.fract() == 0.0);
-    let v = v.max(0.0).min(top);
-    // SAFETY: v is in [0, top] ⊂ [0, i32::MAX], so the truncation is in range.
+pub(crate) fn floor_index(v: f64, top: CellTop) -> usize {
+    let v = v.max(0.0).min(top.0);
+    // SAFETY: v is in [0, top] ⊂ [0, i32::MAX] (a `CellTop` is an integer in that range),
+    // so the truncation is in range.
     unsafe { v.to_int_unchecked::<i32>() as usize }
 }
 
@@ -57,8 +74,8 @@ pub(crate) struct Bucket {
     first: f64,
     inv_w: f64,
     start: Vec<u16>,
-    /// The last bucket's index (start.len() − 1) as a float, for [`floor_index`].
-    top: f64,
+    /// The last bucket's index (start.len() − 1), for [`floor_index`].
+    top: CellTop,
     /// 1/(axis[i+1] − axis[i]): fractions by multiplication (see `locate_axis`).
     inv_gap: Vec<f64>,
     /// Buckets aligned with the nodes (see the type's doc): the start cell is the cell.
@@ -106,7 +123,9 @@ impl Bucket {
             .map(|w| w[1] - w[0])
             .fold(f64::INFINITY, f64::min);
         let span = axis[n - 1] - axis[0];
-        if gap.is_nan() || gap <= 0.0 || span / gap > 50_000.0 {
+        // half the gap must be a normal number (the bucket width; subnormal gaps such as
+        // [0, 5e-324] would give zero-width buckets)
+        if gap.is_nan() || !(gap / 2.0).is_normal() || span / gap > 50_000.0 {
             return None;
         }
         let aligned = aligned_width(axis, gap, span);
@@ -123,7 +142,7 @@ impl Bucket {
             first: axis[0],
             inv_w: 1.0 / w,
             // at most 100 002 buckets (span/gap ≤ 50 000, two per gap)
-            top: (start.len() - 1) as f64,
+            top: CellTop::new(start.len() - 1),
             start,
             inv_gap: inverse_gaps(axis),
             aligned: aligned.is_some(),
@@ -207,7 +226,7 @@ mod tests {
         for top in [0usize, 1, 7, 8, 35, i32::MAX as usize] {
             for &v in &vs {
                 assert_eq!(
-                    floor_index(v, top as f64),
+                    floor_index(v, CellTop::new(top)),
                     (v as usize).min(top),
                     "v = {v:e}, top = {top}"
                 );
@@ -217,6 +236,25 @@ mod tests {
 
     /// The bucket cell is the binary-search cell on every axis of the built-in tables and the
     /// fixture photometry, at nodes, one ulp either side of them, between them and at random.
+    /// Axes whose smallest gap is subnormal (or whose half-gap rounds to zero) get no bucket
+    /// index, and no panic: their look-ups fall back to the binary search.
+    #[test]
+    fn subnormal_gaps_get_no_bucket() {
+        for axis in [
+            vec![0.0, 5e-324],
+            vec![0.0, 1e-310, 1.0],
+            vec![1.0, 1.0 + f64::EPSILON],
+        ] {
+            let b = Bucket::new(&axis);
+            if let Some(b) = &b {
+                for x in [axis[0], axis[axis.len() - 1], f64::NAN] {
+                    assert!(b.locate(x).0 + 2 <= axis.len(), "{axis:?} at {x}");
+                }
+            }
+            assert!(b.is_none() || axis[1] - axis[0] > 1e-300, "{axis:?}");
+        }
+    }
+
     #[test]
     fn bucket_cell_equals_binary_search() {
         let mut axes: Vec<Vec<f64>> = Vec::new();

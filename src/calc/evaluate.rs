@@ -322,13 +322,14 @@ fn fill<T: Send, F: Fn(usize, &mut [T]) + Sync>(
 /// onto `out` (so that, as in [`fill`], a loop compiled for an instruction set is entered
 /// once per range). One range for a sequential job, else ranges of [`POINTS_PER_TASK`]
 /// points in parallel, joined in order; the result does not depend on the thread count. `f`
-/// stops early when the cancel flag is set; the caller checks the flag afterwards.
+/// stops early when the cancel flag is set: then fewer than `n` values come back, and that
+/// is `Cancelled` whatever the flag says by then.
 fn collect_points<T: Send, F: Fn(std::ops::Range<usize>, &mut Vec<T>) + Sync>(
     n: usize,
     per_point: f64,
     f: F,
-) -> Vec<T> {
-    if sequential(n, per_point) {
+) -> Result<Vec<T>, Cancelled> {
+    let out = if sequential(n, per_point) {
         let mut out = Vec::with_capacity(n);
         f(0..n, &mut out);
         out
@@ -343,6 +344,11 @@ fn collect_points<T: Send, F: Fn(std::ops::Range<usize>, &mut Vec<T>) + Sync>(
             })
             .collect();
         parts.into_iter().flatten().collect()
+    };
+    if out.len() == n {
+        Ok(out)
+    } else {
+        Err(Cancelled)
     }
 }
 
@@ -651,7 +657,7 @@ fn strip_illuminance(
                 control.tick(1);
             }
         });
-    });
+    })?;
     if control.cancelled() {
         return Err(Cancelled);
     }
@@ -886,7 +892,7 @@ fn eir_of(
                 }
             });
         },
-    );
+    )?;
     if control.cancelled() {
         return Err(Cancelled);
     }

@@ -1,7 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
-use crate::axis::{Bucket, floor_index, uniform_step};
+use crate::axis::{Bucket, CellTop, floor_index, uniform_step};
 use crate::calc::frame::{Aim, Attitude, atan2_deg, atan2_deg_lanes};
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
@@ -39,9 +39,12 @@ pub(crate) struct ITable<'a> {
     ng: usize,
     g0: f64,
     gl: f64,
-    /// Index of the last cell of each axis (length − 2) as a float, for [`floor_index`].
-    c_top: f64,
-    g_top: f64,
+    /// Index of the last cell of each axis (length − 2), for [`floor_index`].
+    c_top: CellTop,
+    g_top: CellTop,
+    /// The last C cell's index (nc − 2): [`ITable::at`] clamps a [`CCell`] to it, so that
+    /// a cell of another table cannot read past this one.
+    c_last: usize,
 }
 
 /// Cell i with axis[i] ≤ x < axis[i+1] (clamped to the last cell) and the fraction in it,
@@ -49,22 +52,22 @@ pub(crate) struct ITable<'a> {
 /// scarcest unit on the hot path (one division or square root every ~4.5 cycles), and a
 /// reciprocal changes the fraction by an ulp at most. At a node the cell below may be
 /// chosen (fraction 1 − ulp instead of 0 in the cell above): the value differs by an ulp.
-/// `top` is the last cell's index (axis length − 2) as a float.
+/// `top` is the last cell's index (axis length − 2).
 ///
 /// # Safety
-/// `axis.len() ≥ 2`, `inv_gap.len() = axis.len() − 1` and `top = axis.len() − 2`
-/// ([`ITable::new`] checks them once); then every read below is in bounds, and the hot path
-/// runs without its three bounds checks.
+/// `axis.len() ≥ 2`, `inv_gap.len() = axis.len() − 1` and `top = axis.len() − 2` (so
+/// `axis.len() − 2 ≤ i32::MAX`; [`ITable::new`] checks them once); then every read below is
+/// in bounds, and the hot path runs without its three bounds checks.
 #[inline(always)]
 unsafe fn locate_axis(
     axis: &[f64],
     inv_gap: &[f64],
     inv_step: Option<f64>,
-    top: f64,
+    top: CellTop,
     x: f64,
 ) -> (usize, f64) {
     let n = axis.len();
-    debug_assert!(n >= 2 && inv_gap.len() == n - 1 && top == (n - 2) as f64);
+    debug_assert!(n >= 2 && inv_gap.len() == n - 1 && top.index() == n - 2);
     let i = match inv_step {
         // SAFETY: n ≥ 2; floor_index clamps to top = n − 2.
         Some(s) => floor_index((x - unsafe { *axis.get_unchecked(0) }) * s, top),
@@ -95,7 +98,7 @@ impl<'a> ITable<'a> {
             g.len() < 2 || (g_inv_gap.len() == g.len() - 1 && g.len() - 2 <= i32::MAX as usize)
         );
         // `at`'s reads: the table is C-major, nc × ng values, ng ≥ 1
-        assert!(!g.is_empty() && t.values().len() == c.len() * g.len());
+        assert!(!g.is_empty() && c.len().checked_mul(g.len()) == Some(t.values().len()));
         Self {
             c,
             g,
@@ -111,8 +114,9 @@ impl<'a> ITable<'a> {
             ng: g.len(),
             g0: g[0],
             gl: g[g.len() - 1],
-            c_top: c.len().saturating_sub(2).min(i32::MAX as usize) as f64,
-            g_top: g.len().saturating_sub(2).min(i32::MAX as usize) as f64,
+            c_top: CellTop::new(c.len() - 2),
+            g_top: CellTop::new(g.len().saturating_sub(2)),
+            c_last: c.len() - 2,
         }
     }
 
@@ -133,10 +137,12 @@ impl<'a> ITable<'a> {
             return 0.0;
         }
         let CCell { ic, tc } = cc;
+        // a cell of this table already is ≤ c_last; this keeps one of another table inside
+        let ic = ic.min(self.c_last);
         let cd = self.cd;
         if ng == 1 {
             debug_assert!(ic + 1 < cd.len());
-            // SAFETY: ic ≤ nc − 2 (a `CCell` comes from `c_cell`), cd.len() = nc (checked in `new`).
+            // SAFETY: ic ≤ c_last = nc − 2 (clamped above), cd.len() = nc (checked in `new`).
             let (c0, c1) = unsafe { (*cd.get_unchecked(ic), *cd.get_unchecked(ic + 1)) };
             return lerp(c0, c1, tc);
         }
@@ -150,7 +156,7 @@ impl<'a> ITable<'a> {
         // γ cell ig and ig + 1).
         let b0 = ic * ng + ig;
         debug_assert!(b0 + ng + 1 < cd.len());
-        // SAFETY: ic ≤ nc − 2 (a `CCell` comes from `c_cell`) and ig ≤ ng − 2 (`locate_axis`),
+        // SAFETY: ic ≤ c_last = nc − 2 (clamped above) and ig ≤ ng − 2 (`locate_axis`),
         // so b0 + ng + 1 ≤ (nc − 2)·ng + ng − 2 + ng + 1 = nc·ng − 1 < cd.len() = nc·ng
         // (checked in `new`): all four indices are in bounds.
         let [c00, c01, c10, c11] = unsafe {
@@ -166,7 +172,8 @@ impl<'a> ITable<'a> {
 }
 
 /// A C cell of an [`ITable`] and the fraction in it, made only by [`ITable::c_cell`] (so
-/// `ic` ≤ number of C angles − 2, which [`ITable::at`] relies on to read without checks).
+/// `ic` ≤ number of C angles − 2; [`ITable::at`] clamps it to its own table's last cell,
+/// one `min`, so that a cell of another table cannot make it read out of bounds).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CCell {
     ic: usize,
@@ -1064,8 +1071,9 @@ pub(crate) enum TanCell {
 }
 
 /// A tan ε cell of the fast table and the fraction in it, made only by
-/// [`RLookup::tan_cell`] (so `it` ≤ number of tan ε rows − 2, which [`RLookup::r_in`]
-/// relies on to read without checks).
+/// [`RLookup::tan_cell`] (so `it` ≤ number of tan ε rows − 2; [`RLookup::r_in`] clamps it to
+/// its own table's last row, one `min`, so that a cell of another table cannot make it read
+/// out of bounds).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TanIdx {
     it: usize,
@@ -1089,8 +1097,10 @@ struct FastTable<'s> {
     r: &'s [f64],
     tan_idx: &'s Bucket,
     beta_idx: &'s Bucket,
-    /// First tan ε; number of β angles, first and last β.
+    /// First tan ε and the last tan ε cell's index (nt − 2); number of β angles, first and
+    /// last β.
     t0: f64,
+    t_last: usize,
     nb: usize,
     b0: f64,
     bl: f64,
@@ -1109,12 +1119,17 @@ impl<'s> RLookup<'s> {
                 let r = &t.reference_plane().r;
                 // `r_in`'s reads: nt × nb values, both axes with at least two nodes (a
                 // `Bucket` has them)
-                assert!(r.len() == tan.len() * beta.len() && tan.len() >= 2 && beta.len() >= 2);
+                assert!(
+                    tan.len() >= 2
+                        && beta.len() >= 2
+                        && tan.len().checked_mul(beta.len()) == Some(r.len())
+                );
                 fast = Some(FastTable {
                     r,
                     tan_idx,
                     beta_idx,
                     t0: tan[0],
+                    t_last: tan.len() - 2,
                     nb: beta.len(),
                     b0: beta[0],
                     bl: beta[beta.len() - 1],
@@ -1177,9 +1192,11 @@ impl<'s> RLookup<'s> {
         let b = if b > f.bl { f.bl } else { b };
         let (ib, fb) = f.beta_idx.locate(b);
         // The cell's corners in tan ε rows it and it + 1, β columns ib and ib + 1.
+        // a cell of this table already is ≤ t_last; this keeps one of another table inside
+        let it = it.min(f.t_last);
         let (row0, r) = (it * nb, f.r);
         debug_assert!(row0 + nb + ib + 1 < r.len());
-        // SAFETY: it ≤ nt − 2 (a `TanIdx` comes from `tan_cell`) and ib ≤ nb − 2 (a
+        // SAFETY: it ≤ t_last = nt − 2 (clamped above) and ib ≤ nb − 2 (a
         // `Bucket` cell), so the largest index, row0 + nb + ib + 1, is at most
         // (nt − 2)·nb + nb + nb − 1 = nt·nb − 1 < r.len() = nt·nb (checked in `new`).
         let [r00, r01, r10, r11] = unsafe {
@@ -1289,10 +1306,6 @@ mod tests {
         }
     }
 
-    /// The restated intensity look-up gives `IntensityTable::intensity` (to a few ulp of the
-    /// peak: reciprocals instead of divisions) for C in [0°, 360°) and any γ, on every
-    /// fixture photometry (fails if the model's interpolation changes and this copy is not
-    /// updated).
     /// The unchecked reads of the hot-path look-ups stay inside their tables for any input
     /// a bug upstream could send: NaN, infinities, huge values, both ends of every axis and
     /// one ulp beyond. In this debug build the index bounds are `debug_assert`ed at each
@@ -1349,6 +1362,18 @@ mod tests {
                 }
             }
         }
+        // a cell of a table with more C angles, given to one with fewer, stays inside too
+        let nc = |p: &&Photometry| p.table.c_angles().len();
+        let small = tables.iter().min_by_key(nc).unwrap();
+        let large = tables.iter().max_by_key(nc).unwrap();
+        assert!(large.table.c_angles().len() > small.table.c_angles().len());
+        let (its, itl) = (ITable::new(&small.table), ITable::new(&large.table));
+        for &c in &hostile(large.table.c_angles()) {
+            for &g in &hostile(small.table.gamma_angles()) {
+                let v = its.at(itl.c_cell(c), g);
+                assert!(v.is_nan() || v >= 0.0, "C {c} γ {g}: {v}");
+            }
+        }
         for name in builtin_names() {
             let s = Surface::builtin(name).unwrap();
             let look = RLookup::new(&s, LookupOptions::default());
@@ -1368,6 +1393,10 @@ mod tests {
         }
     }
 
+    /// The restated intensity look-up gives `IntensityTable::intensity` (to a few ulp of the
+    /// peak: reciprocals instead of divisions) for C in [0°, 360°) and any γ, on every
+    /// fixture photometry (fails if the model's interpolation changes and this copy is not
+    /// updated).
     #[test]
     fn restated_intensity_lookup_equals_the_photometry_model() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");

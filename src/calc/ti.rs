@@ -115,7 +115,7 @@ fn veiling_luminance_in(
     sight: &Sight,
     screened: &mut Vec<LuminaireRef>,
 ) -> (f64, usize) {
-    let k_age = sight.k_age;
+    let k_age = sight.k_age();
     let mut lv = 0.0;
     let mut counted = 0;
     for (ri, row) in calc.rows.iter().enumerate() {
@@ -145,6 +145,11 @@ pub(crate) struct Sight {
 }
 
 impl Sight {
+    /// The age factor k_age of the rules (STANDARDS.md §5).
+    pub(crate) fn k_age(&self) -> f64 {
+        self.k_age
+    }
+
     pub(crate) fn new(sigma: f64, rules: &TiRules) -> Self {
         let (sd, cd) = rules.sight_down_deg.to_radians().sin_cos();
         Self {

@@ -41,7 +41,7 @@ use crate::calc::quantities::{Calculator, RLookup, RowCalc};
 use crate::calc::ti::{Sight, f_ti, row_veiling_sum};
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
-    StripIlluminance, TiResult, Worst, age_factor, luminance_points_across, observers_of,
+    StripIlluminance, TiResult, Worst, luminance_points_across, observers_of,
 };
 use crate::calc::{Grid, IlluminanceGrids};
 use crate::scheme::{Direction, Scheme, State, centred_points, illuminance_n_across};
@@ -698,7 +698,7 @@ fn ti_raw(
     let sigma = obs.direction.sign();
     let first = field_start - sigma * rules.first_position_factor * (h_ref - obs.z);
     let sight = Sight::new(sigma, rules);
-    let k_age = age_factor(rules.age_years);
+    let k_age = sight.k_age();
     for i in 0..npos {
         let eye = Observer {
             x: first + sigma * step * i as f64,

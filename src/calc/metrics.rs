@@ -221,9 +221,21 @@ impl IlluminanceMetrics {
     /// 1 maintained) — the same numbers as [`IlluminanceGrids::metrics`] on the grids.
     pub fn of_points(pts: &[crate::calc::PointIlluminance], s: usize) -> Self {
         let f = PointFold::of(pts, s);
-        let (eav, emin, emax) = (f.mean(f.eh_sum), f.eh_min, f.eh_max);
-        let (ehs_av, ehs_min) = (f.mean(f.ehs_sum), f.ehs_min);
-        let [scp, scn, evp, evn] = f.vertical_min;
+        Self::of_figures(
+            [f.mean(f.eh_sum), f.eh_min, f.eh_max],
+            [f.mean(f.ehs_sum), f.ehs_min],
+            f.vertical_min,
+        )
+    }
+
+    /// The figures from the measured ones, [Ē, E_min, E_max], [Ē_hs, E_hs,min] and the
+    /// minima [E_sc +x, E_sc −x, E_v +x, E_v −x]: the uniformities and the minima over
+    /// both facings derived here, once for the point and the grid paths.
+    fn of_figures(
+        [eav, emin, emax]: [f64; 3],
+        [ehs_av, ehs_min]: [f64; 2],
+        [scp, scn, evp, evn]: [f64; 4],
+    ) -> Self {
         IlluminanceMetrics {
             eav,
             emin,
@@ -244,29 +256,16 @@ impl IlluminanceMetrics {
 
 impl IlluminanceGrids {
     pub fn metrics(&self) -> IlluminanceMetrics {
-        let eav = self.eh.mean();
-        let emin = self.eh.min();
-        let ehs_av = self.ehs.mean();
-        let ehs_min = self.ehs.min();
-        let scp = self.esc_facing_pos_x.min();
-        let scn = self.esc_facing_neg_x.min();
-        let evp = self.ev_facing_pos_x.min();
-        let evn = self.ev_facing_neg_x.min();
-        IlluminanceMetrics {
-            eav,
-            emin,
-            emax: self.eh.max(),
-            uo: ratio(emin, eav),
-            ehs_av,
-            ehs_min,
-            ehs_uo: ratio(ehs_min, ehs_av),
-            esc_min_facing_pos_x: scp,
-            esc_min_facing_neg_x: scn,
-            esc_min: scp.min(scn),
-            ev_min_facing_pos_x: evp,
-            ev_min_facing_neg_x: evn,
-            ev_min: evp.min(evn),
-        }
+        IlluminanceMetrics::of_figures(
+            [self.eh.mean(), self.eh.min(), self.eh.max()],
+            [self.ehs.mean(), self.ehs.min()],
+            [
+                self.esc_facing_pos_x.min(),
+                self.esc_facing_neg_x.min(),
+                self.ev_facing_pos_x.min(),
+                self.ev_facing_neg_x.min(),
+            ],
+        )
     }
 }
 

@@ -23,13 +23,13 @@ pub fn f_ti(lv: f64, lav: f64) -> Option<f64> {
 /// [`f_ti`] for one L̄ and many L_v (the positions of a moving observer): the power of L̄
 /// taken once, the same operations per L_v, so the same numbers.
 #[derive(Debug, Clone, Copy)]
-struct FTi {
+pub(crate) struct FTi {
     /// (65, L̄^0.8) or (95, L̄^1.05); None when L̄ is 0, negative or NaN.
     scale: Option<(f64, f64)>,
 }
 
 impl FTi {
-    fn new(lav: f64) -> Self {
+    pub(crate) fn new(lav: f64) -> Self {
         let scale = if lav.is_nan() || lav <= 0.0 {
             None
         } else if lav <= 5.0 {
@@ -40,12 +40,45 @@ impl FTi {
         Self { scale }
     }
 
-    fn of(&self, lv: f64) -> Option<f64> {
+    pub(crate) fn of(&self, lv: f64) -> Option<f64> {
         if lv <= 0.0 {
             return Some(0.0);
         }
         let (k, p) = self.scale?;
         Some(k * lv / p)
+    }
+}
+
+/// The moving observer's fTI over its positions (STANDARDS.md §4.6): the maximum, None as
+/// soon as one position has none, and the L_v where it was reached (the first position's
+/// when no later one is higher). Shared by the evaluator and the optimiser's scorer.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct TiMax {
+    pub ti: Option<f64>,
+    pub lv: f64,
+}
+
+impl TiMax {
+    pub(crate) fn new() -> Self {
+        Self {
+            ti: Some(0.0),
+            lv: 0.0,
+        }
+    }
+
+    /// Position `i` with veiling luminance `lv` and fTI `ti`.
+    pub(crate) fn add(&mut self, i: usize, ti: Option<f64>, lv: f64) {
+        self.ti = match (self.ti, ti) {
+            (None, _) | (_, None) => None,
+            (Some(a), Some(b)) => {
+                if b > a || i == 0 {
+                    self.lv = lv;
+                    Some(b)
+                } else {
+                    Some(a)
+                }
+            }
+        };
     }
 }
 
@@ -346,7 +379,7 @@ fn ti_positions(
     let sigma = obs.direction.sign();
     let (sight, fti) = (Sight::new(sigma, rules), FTi::new(lav));
     let mut out = Vec::with_capacity(positions);
-    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
+    let mut best = TiMax::new();
     for i in 0..positions {
         if cancel.load(Ordering::Relaxed) {
             return None;
@@ -357,17 +390,7 @@ fn ti_positions(
         let (lv, counted) =
             veiling_luminance_in(calc, &eye, rules, rules.state, &sight, &mut screened);
         let ti = fti.of(lv);
-        best = match (best, ti) {
-            (None, _) | (_, None) => None,
-            (Some(a), Some(b)) => {
-                if b > a || i == 0 {
-                    best_lv = lv;
-                    Some(b)
-                } else {
-                    Some(a)
-                }
-            }
-        };
+        best.add(i, ti, lv);
         out.push(TiPosition {
             x,
             y: obs.y,
@@ -378,5 +401,5 @@ fn ti_positions(
             counted,
         });
     }
-    Some((out, best, best_lv))
+    Some((out, best.ti, best.lv))
 }

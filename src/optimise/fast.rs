@@ -38,7 +38,7 @@ use crate::calc::evaluate::{ul_column, worst_of};
 use crate::calc::frame::atan2_deg;
 use crate::calc::metrics::{IlluminanceMetrics, LuminanceMetrics, ratio};
 use crate::calc::quantities::{Calculator, RLookup, RowCalc};
-use crate::calc::ti::{Sight, f_ti, row_veiling_sum};
+use crate::calc::ti::{FTi, Sight, TiMax, row_veiling_sum};
 use crate::calc::{
     CarriagewayResult, EirEdge, EirResult, Evaluation, Observer, ObserverResult, RulesUsed,
     StripIlluminance, TiResult, Worst, luminance_points_across, observers_of,
@@ -714,7 +714,7 @@ fn ti_raw(
 /// Maximum fTI over the positions (`moving_observer_ti`), L_v = Σ_r raw_r·f_r.
 fn ti_finish(raw: &[f64], npos: usize, factors: &[(f64, f64)], lav: f64, state: State) -> TiResult {
     let nr = factors.len();
-    let (mut best, mut best_lv) = (Some(0.0f64), 0.0);
+    let (fti, mut best) = (FTi::new(lav), TiMax::new());
     for i in 0..npos {
         let mut lv = 0.0;
         for (r, f) in factors.iter().enumerate() {
@@ -724,22 +724,11 @@ fn ti_finish(raw: &[f64], npos: usize, factors: &[(f64, f64)], lav: f64, state: 
             };
             lv += raw[i * nr + r] * f;
         }
-        let ti = f_ti(lv, lav);
-        best = match (best, ti) {
-            (None, _) | (_, None) => None,
-            (Some(a), Some(b)) => {
-                if b > a || i == 0 {
-                    best_lv = lv;
-                    Some(b)
-                } else {
-                    Some(a)
-                }
-            }
-        };
+        best.add(i, fti.of(lv), lv);
     }
     TiResult {
-        ti: best,
-        lv: best_lv,
+        ti: best.ti,
+        lv: best.lv,
         lav,
         state,
         positions: Vec::new(),

@@ -55,15 +55,19 @@ fn long_rules() -> Rules {
     }
 }
 
-/// On-CPU time of the calling thread, ns (Linux /proc/thread-self/schedstat, first field):
-/// unaffected by other processes competing for the cores, unlike wall-clock time.
+/// On-CPU time of the calling thread, ns (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`):
+/// unaffected by other processes competing for the cores, unlike wall-clock time. Exact to
+/// the moment of the call; `/proc/thread-self/schedstat`, used before, lags a running thread
+/// by up to a few milliseconds, so the best of several short batches read too low
+/// (docs/PERFORMANCE.md, "Ninth session").
 fn cpu_ns() -> Option<u64> {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()?
-        .split_whitespace()
-        .next()?
-        .parse()
-        .ok()
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid, writable timespec; the call writes nothing else.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    (rc == 0).then(|| t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64)
 }
 
 /// Mean on-CPU time per evaluation on a 1-thread pool, µs, with the kernels built for `isa`.

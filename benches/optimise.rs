@@ -229,16 +229,18 @@ fn ab_rounds(what: &str, req: &Request) {
     }
 }
 
-/// On-CPU time of every thread of this process, ns (Linux /proc/self/task/*/schedstat, first
-/// field): unaffected by other tenants taking the vCPUs away, unlike the wall clock. Rayon's
-/// workers live as long as the process, so a difference of two readings is the run's CPU time.
+/// On-CPU time of every thread of this process, ns (`clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`):
+/// unaffected by other tenants taking the vCPUs away, unlike the wall clock, and exact to
+/// the moment of the call (`/proc/self/task/*/schedstat`, used before, lags each running
+/// thread by up to a few milliseconds: docs/PERFORMANCE.md, "Ninth session").
 fn process_cpu_ns() -> Option<u64> {
-    let mut sum = 0;
-    for e in std::fs::read_dir("/proc/self/task").ok()? {
-        let text = std::fs::read_to_string(e.ok()?.path().join("schedstat")).ok()?;
-        sum += text.split_whitespace().next()?.parse::<u64>().ok()?;
-    }
-    Some(sum)
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `t` is a valid, writable timespec; the call writes nothing else.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
+    (rc == 0).then(|| t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64)
 }
 
 criterion_group!(benches, bench);

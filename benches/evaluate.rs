@@ -16,6 +16,12 @@ use roadlux::calc::{Control, Isa, contribution_count, evaluate, evaluate_on};
 use roadlux::photometry::{ParseOptions, Photometry, parse};
 use roadlux::scheme::{RowSpec, Rules, Scheme, SchemeSpec, StripKind, StripSpec};
 
+/// The binary's allocator (src/main.rs), as the other benchmarks (an evaluation allocates its
+/// grids and results; alternated with glibc's malloc on the ninth session's host, the same
+/// time within the noise).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn luminaire() -> Arc<Photometry> {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),

@@ -171,6 +171,77 @@ impl<'a> ITable<'a> {
     }
 }
 
+impl ITable<'_> {
+    /// [`ITable::at`]`(`[`ITable::c_cell`]`(c[l]), gamma[l])` for four lanes, the same IEEE
+    /// operations per lane, so the same numbers bit for bit
+    /// (`intensity_lanes_equal_one_by_one_look_ups`): the cells located, the fractions
+    /// formed and the corners interpolated lane by lane in loops the compiler turns into
+    /// vector arithmetic (the corner reads stay scalar loads), with the out-of-range test as
+    /// a select instead of an early return. Tables with an irregular axis or a single γ take
+    /// the one-by-one look-up.
+    #[inline(always)]
+    pub fn at_lanes(&self, c: [f64; 4], gamma: [f64; 4]) -> [f64; 4] {
+        let (Some(cs), Some(gs)) = (self.c_inv_step, self.g_inv_step) else {
+            return std::array::from_fn(|l| self.at(self.c_cell(c[l]), gamma[l]));
+        };
+        if self.ng == 1 {
+            return std::array::from_fn(|l| self.at(self.c_cell(c[l]), gamma[l]));
+        }
+        let (ng, g0, gl, c0) = (self.ng, self.g0, self.gl, self.c[0]);
+        let (mut inside, mut gm) = ([false; 4], [0.0; 4]);
+        for l in 0..4 {
+            inside[l] = gamma[l] >= g0 - 1e-9 && gamma[l] <= gl + 1e-9;
+            // `clamp` without its min ≤ max check, as in `at`
+            let g = if gamma[l] < g0 { g0 } else { gamma[l] };
+            gm[l] = if g > gl { gl } else { g };
+        }
+        let (mut ic, mut ig) = ([0usize; 4], [0usize; 4]);
+        for l in 0..4 {
+            ic[l] = floor_index((c[l] - c0) * cs, self.c_top).min(self.c_last);
+            // g0 = g[0] = 0 (a uniform γ axis is only used from 0°)
+            ig[l] = floor_index((gm[l] - g0) * gs, self.g_top);
+        }
+        let (mut tc, mut tg) = ([0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            debug_assert!(ic[l] < self.c_inv_gap.len() && ig[l] < self.g_inv_gap.len());
+            // SAFETY: ic ≤ c_last = nc − 2 and ig ≤ g_top = ng − 2 (floor_index clamps to
+            // top); the axes have nc, ng nodes and nc − 1, ng − 1 gaps (checked in `new`).
+            let (a, ga, b, gb) = unsafe {
+                (
+                    *self.c.get_unchecked(ic[l]),
+                    *self.c_inv_gap.get_unchecked(ic[l]),
+                    *self.g.get_unchecked(ig[l]),
+                    *self.g_inv_gap.get_unchecked(ig[l]),
+                )
+            };
+            tc[l] = ((c[l] - a) * ga).clamp(0.0, 1.0);
+            tg[l] = ((gm[l] - b) * gb).clamp(0.0, 1.0);
+        }
+        let mut corner = [[0.0; 4]; 4];
+        let cd = self.cd;
+        for l in 0..4 {
+            let b0 = ic[l] * ng + ig[l];
+            debug_assert!(b0 + ng + 1 < cd.len());
+            // SAFETY: as in `at`: b0 + ng + 1 ≤ nc·ng − 1 < cd.len() = nc·ng.
+            corner[l] = unsafe {
+                [
+                    *cd.get_unchecked(b0),
+                    *cd.get_unchecked(b0 + 1),
+                    *cd.get_unchecked(b0 + ng),
+                    *cd.get_unchecked(b0 + ng + 1),
+                ]
+            };
+        }
+        let mut out = [0.0; 4];
+        for l in 0..4 {
+            let [c00, c01, c10, c11] = corner[l];
+            let v = lerp(lerp(c00, c01, tg[l]), lerp(c10, c11, tg[l]), tc[l]);
+            out[l] = if inside[l] { v } else { 0.0 };
+        }
+        out
+    }
+}
+
 /// A C cell of an [`ITable`] and the fraction in it, made only by [`ITable::c_cell`] (so
 /// `ic` ≤ number of C angles − 2; [`ITable::at`] clamps it to its own table's last cell,
 /// one `min`, so that a cell of another table cannot make it read out of bounds).
@@ -262,7 +333,7 @@ impl<'a> RowCalc<'a> {
             // first the luminaires (tan ε cell, intensity, E_h), then each observer's Σ I·r
             // over its own luminaires: every sum still runs with k ascending
             let mut tcs = [TanCell::Zero; Block::MAX];
-            let mut ii = [0.0f64; Block::MAX];
+            let ii = self.intensities(&blk, frame.as_ref());
             for j in 0..blk.n {
                 let (dx, hd) = (blk.dx[j], blk.hd[j]);
                 let kj = k + j as i64;
@@ -274,8 +345,7 @@ impl<'a> RowCalc<'a> {
                 if beyond && !in_reach {
                     continue;
                 }
-                let i = self.intensity_towards(&blk, frame.as_ref(), j);
-                ii[j] = i;
+                let i = ii[j];
                 if !beyond {
                     tcs[j] = look.tan_cell(tan_eps);
                 }
@@ -402,13 +472,12 @@ impl<'a> RowCalc<'a> {
         while k <= k1 {
             let blk = Block::new(self, x, dy, k, k1, h);
             let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
-            for j in 0..blk.n {
-                let dx = blk.dx[j];
+            let ii = self.intensities(&blk, frame.as_ref());
+            for (&dx, &i) in blk.dx[..blk.n].iter().zip(&ii) {
                 let hd2 = dx * dx + dy * dy;
                 if hd2 > reach2 {
                     continue;
                 }
-                let i = self.intensity_towards(&blk, frame.as_ref(), j);
                 let d2 = hd2 + h * h;
                 eh += i * h * (1.0 / (d2 * d2.sqrt()));
             }
@@ -462,34 +531,38 @@ impl<'a> RowCalc<'a> {
         while k <= k1 {
             let blk = Block::new(self, x, dy, k, k1, h);
             let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
-            // γ towards the point at the vertical-plane height, two luminaires per call
+            // γ towards the point at the vertical-plane height, four luminaires per call (the
+            // lanes past n see (0, hv), a regular pair: hv > 0 here)
             let mut gvs = [0.0; Block::MAX];
             if vertical {
-                let mut j = 0;
-                while j + 2 <= blk.n {
-                    [gvs[j], gvs[j + 1]] = atan2_deg_lanes([blk.hd[j], blk.hd[j + 1]], [hv, hv]);
-                    j += 2;
-                }
-                if j < blk.n {
-                    gvs[j] = atan2_deg_lanes([blk.hd[j]], [hv])[0];
+                for q in 0..Block::MAX / 4 {
+                    let j = 4 * q;
+                    if j >= blk.n {
+                        break;
+                    }
+                    let hd4 = [blk.hd[j], blk.hd[j + 1], blk.hd[j + 2], blk.hd[j + 3]];
+                    [gvs[j], gvs[j + 1], gvs[j + 2], gvs[j + 3]] = atan2_deg_lanes(hd4, [hv; 4]);
                 }
             }
+            // the intensities towards the road point, and for an untilted row towards the
+            // point at the vertical-plane height (same C); a tilted row's go one by one
+            let ii = self.intensities(&blk, frame.as_ref());
+            let iv_plan = if vertical && frame.is_none() {
+                self.plan_intensities(&blk, &gvs)
+            } else {
+                [0.0; Block::MAX]
+            };
             #[allow(clippy::needless_range_loop)] // j indexes several block arrays
             for j in 0..blk.n {
-                let (dx, hd, phi) = (blk.dx[j], blk.hd[j], blk.phi[j]);
+                let (dx, hd) = (blk.dx[j], blk.hd[j]);
                 let hd2 = dx * dx + dy * dy;
                 if hd2 > reach2 {
                     continue;
                 }
                 let (i, iv) = match (vertical, &frame) {
-                    (true, None) => {
-                        self.intensity_pair_angles(dx, dy, phi, (-h, blk.gamma[j]), (-hv, gvs[j]))
-                    }
-                    (true, Some(f)) => (
-                        self.intensity_towards(&blk, Some(f), j),
-                        self.intensity([dx, dy, -hv]),
-                    ),
-                    (false, f) => (self.intensity_towards(&blk, f.as_ref(), j), 0.0),
+                    (true, None) => (ii[j], iv_plan[j]),
+                    (true, Some(_)) => (ii[j], self.intensity([dx, dy, -hv])),
+                    (false, _) => (ii[j], 0.0),
                 };
                 // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
                 if i > 0.0 {
@@ -548,54 +621,80 @@ impl<'a> RowCalc<'a> {
         }
     }
 
-    /// [`RowCalc::intensity_plan`] with γ = atan2(hd, −v_z) already computed (`gamma_deg`,
-    /// used by untilted rows only): the kernels compute their arc tangents in lanes.
+    /// Rated intensities (cd) towards the road point from every luminaire of `blk`: by the
+    /// plan angles for an untilted row (`frame` None), by the frame's (C, γ) for a tilted or
+    /// rolled one; the same number as [`RowCalc::intensity`] of (dx, dy, −H) for each (the
+    /// same operations per lane, [`ITable::at_lanes`]), four luminaires per call. Entries
+    /// past `blk.n` are not meaningful.
     #[inline(always)]
-    pub fn intensity_angles(&self, v: [f64; 3], phi_deg: f64, gamma_deg: f64) -> f64 {
-        if self.untilted {
-            self.itab.at(self.c_cell(phi_deg), gamma_deg)
-        } else {
-            self.intensity(v)
-        }
-    }
-
-    /// Rated intensity (cd) towards the road point from luminaire `j` of `blk`: by the plan
-    /// angles for an untilted row (`frame` None, [`RowCalc::intensity_angles`]), by the
-    /// frame's (C, γ) for a tilted or rolled one; the same number as [`RowCalc::intensity`]
-    /// of (dx, dy, −H) either way.
-    #[inline(always)]
-    fn intensity_towards(&self, blk: &Block, frame: Option<&FrameAngles>, j: usize) -> f64 {
+    fn intensities(&self, blk: &Block, frame: Option<&FrameAngles>) -> [f64; Block::MAX] {
         match frame {
-            None => self.itab.at(self.c_cell(blk.phi[j]), blk.gamma[j]),
-            Some(f) => self.itab.at(self.itab.c_cell(f.c[j]), f.gamma[j]),
+            None => self.plan_intensities(blk, &blk.gamma),
+            Some(f) => self.lanes_of(blk.n, &f.c, &f.gamma),
         }
     }
 
-    /// Rated intensities (cd) towards two points on the same vertical line (same plan
-    /// azimuth `phi_deg`), each given as (point z − luminaire z, γ towards it).
+    /// An untilted row's rated intensities (cd) from the luminaires of `blk` towards the
+    /// points below them at γ `gamma[j]` on the same vertical line (C from the block's plan
+    /// azimuths): the numbers of `itab.at(c_cell(φ), γ)` for each.
     #[inline(always)]
-    pub fn intensity_pair_angles(
+    fn plan_intensities(&self, blk: &Block, gamma: &[f64; Block::MAX]) -> [f64; Block::MAX] {
+        self.plan_intensities_of(blk.n, &blk.phi, gamma)
+    }
+
+    /// An untilted row's rated intensities (cd) in the directions of plan azimuth `phi[j]`
+    /// and γ `gamma[j]` for j < n (four per call): `itab.at(c_cell(φ), γ)` of each, the
+    /// intensity of [`RowCalc::intensity_plan`] with γ computed already.
+    #[inline(always)]
+    pub(crate) fn plan_intensities_of(
         &self,
-        dx: f64,
-        dy: f64,
-        phi_deg: f64,
-        p1: (f64, f64),
-        p2: (f64, f64),
-    ) -> (f64, f64) {
-        if self.untilted {
-            let cc = self.c_cell(phi_deg);
-            (self.itab.at(cc, p1.1), self.itab.at(cc, p2.1))
-        } else {
-            (
-                self.intensity([dx, dy, p1.0]),
-                self.intensity([dx, dy, p2.0]),
-            )
+        n: usize,
+        phi: &[f64; BLOCK_MAX],
+        gamma: &[f64; BLOCK_MAX],
+    ) -> [f64; BLOCK_MAX] {
+        let mut c = [0.0; Block::MAX];
+        for q in 0..Block::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            for l in j..j + 4 {
+                c[l] = self.c_of_azimuth(phi[l]);
+            }
         }
+        self.lanes_of(n, &c, gamma)
+    }
+
+    /// [`ITable::at_lanes`] over the first `n` entries of (C, γ), four per call.
+    #[inline(always)]
+    fn lanes_of(
+        &self,
+        n: usize,
+        c: &[f64; Block::MAX],
+        gamma: &[f64; Block::MAX],
+    ) -> [f64; Block::MAX] {
+        let mut ii = [0.0; Block::MAX];
+        for q in 0..Block::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            let l4 = |v: &[f64; Block::MAX]| [v[j], v[j + 1], v[j + 2], v[j + 3]];
+            [ii[j], ii[j + 1], ii[j + 2], ii[j + 3]] = self.itab.at_lanes(l4(c), l4(gamma));
+        }
+        ii
     }
 
     /// C cell of an untilted row for plan azimuth `phi_deg` (C = azimuth − ψ, in [0°, 360°)).
     #[inline(always)]
     fn c_cell(&self, phi_deg: f64) -> CCell {
+        self.itab.c_cell(self.c_of_azimuth(phi_deg))
+    }
+
+    /// C of an untilted row for plan azimuth `phi_deg` in (−180°, 180°]: φ − ψ brought into
+    /// [0°, 360°) by one turn at most (ψ is in (−180°, 180°]).
+    #[inline(always)]
+    fn c_of_azimuth(&self, phi_deg: f64) -> f64 {
         let mut c = phi_deg - self.psi;
         if c < 0.0 {
             c += 360.0;
@@ -603,7 +702,7 @@ impl<'a> RowCalc<'a> {
         if c >= 360.0 {
             c -= 360.0;
         }
-        self.itab.c_cell(c)
+        c
     }
     #[inline]
     pub fn factor(&self, s: State) -> f64 {
@@ -623,9 +722,10 @@ fn half_turn_range(deg: f64) -> f64 {
 
 /// Up to [`Block::MAX`] consecutive luminaires of a row seen from one point: dx, horizontal
 /// distance and the two arc tangents every kernel needs (plan azimuth φ = atan2(dy, dx) and
-/// γ = atan2(hd, H) towards the road point), the arc tangents computed two luminaires at a
-/// time in four lanes ([`atan2_deg_lanes`]; a lane's value does not depend on its
-/// neighbours, so the values are those of one-by-one calls). A tilted or rolled row reads
+/// γ = atan2(hd, H) towards the road point), the arc tangents computed four luminaires per
+/// call, one kind of angle per call ([`atan2_deg_lanes`]; a lane's value does not depend on
+/// its neighbours, so the values are those of one-by-one calls). `dx` past `n` holds 1.0, so
+/// that the unused lanes of the last call are regular pairs. A tilted or rolled row reads
 /// only φ (for β): its intensities go by the angles of its own frame, [`FrameAngles`].
 struct Block {
     n: usize,
@@ -634,6 +734,10 @@ struct Block {
     phi: [f64; Block::MAX],
     gamma: [f64; Block::MAX],
 }
+
+/// The most luminaires a kernel handles per block ([`Block::MAX`]), for the kernels outside
+/// this module that use the four-lane look-ups ([`RowCalc::plan_intensities_of`]).
+pub(crate) const BLOCK_MAX: usize = Block::MAX;
 
 impl Block {
     /// Typical windows hold 3–9 luminaires; longer ones take several blocks.
@@ -646,7 +750,7 @@ impl Block {
         let n = ((k_end - k + 1).max(0) as usize).min(Self::MAX);
         let mut b = Block {
             n,
-            dx: [0.0; Self::MAX],
+            dx: [1.0; Self::MAX],
             hd: [0.0; Self::MAX],
             phi: [0.0; Self::MAX],
             gamma: [0.0; Self::MAX],
@@ -656,16 +760,20 @@ impl Block {
             b.dx[j] = dx;
             b.hd[j] = (dx * dx + dy * dy).sqrt();
         }
-        let mut j = 0;
-        while j + 2 <= n {
-            let [p0, g0, p1, g1] =
-                atan2_deg_lanes([dy, b.hd[j], dy, b.hd[j + 1]], [b.dx[j], h, b.dx[j + 1], h]);
-            (b.phi[j], b.gamma[j], b.phi[j + 1], b.gamma[j + 1]) = (p0, g0, p1, g1);
-            j += 2;
-        }
-        if j < n {
-            let [p, g] = atan2_deg_lanes([dy, b.hd[j]], [b.dx[j], h]);
-            (b.phi[j], b.gamma[j]) = (p, g);
+        // four luminaires' φ in one call and their γ in another: a call's lanes hold one
+        // kind of angle, so the arithmetic runs at the full vector width (calls of mixed
+        // [φ, γ, φ, γ] lanes ran as 128-bit halves). Lanes past n see (dy, 1) and (0, h),
+        // regular pairs whose angles are not read.
+        for q in 0..Self::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            let dx4 = [b.dx[j], b.dx[j + 1], b.dx[j + 2], b.dx[j + 3]];
+            let hd4 = [b.hd[j], b.hd[j + 1], b.hd[j + 2], b.hd[j + 3]];
+            [b.phi[j], b.phi[j + 1], b.phi[j + 2], b.phi[j + 3]] = atan2_deg_lanes([dy; 4], dx4);
+            [b.gamma[j], b.gamma[j + 1], b.gamma[j + 2], b.gamma[j + 3]] =
+                atan2_deg_lanes(hd4, [h; 4]);
         }
         b
     }
@@ -673,7 +781,7 @@ impl Block {
 
 /// The photometric (C, γ) of a tilted or rolled row's own frame towards the road point, for
 /// the luminaires of a [`Block`]: the operations of [`Attitude::c_gamma`] for
-/// v = (dx, dy, −H), the arc tangents two luminaires (four lanes) per call, so the numbers
+/// v = (dx, dy, −H), the arc tangents four luminaires per call, one kind per call, so the numbers
 /// are `c_gamma`'s (a lane's value does not depend on its neighbours). Untilted rows need
 /// none (C = φ − ψ, γ the plan γ of the block).
 struct FrameAngles {
@@ -685,10 +793,11 @@ impl FrameAngles {
     #[inline(always)]
     fn new(blk: &Block, att: &Attitude, dy: f64, h: f64) -> Self {
         let n = blk.n;
+        // lanes past n hold the pairs (0, 1) and (0, 1): regular, their angles not read
         let (mut a, mut b, mut down, mut horiz) = (
+            [1.0; Block::MAX],
             [0.0; Block::MAX],
-            [0.0; Block::MAX],
-            [0.0; Block::MAX],
+            [1.0; Block::MAX],
             [0.0; Block::MAX],
         );
         for j in 0..n {
@@ -699,18 +808,16 @@ impl FrameAngles {
             c: [0.0; Block::MAX],
             gamma: [0.0; Block::MAX],
         };
-        let mut j = 0;
-        while j + 2 <= n {
-            let [c0, g0, c1, g1] = atan2_deg_lanes(
-                [b[j], horiz[j], b[j + 1], horiz[j + 1]],
-                [a[j], down[j], a[j + 1], down[j + 1]],
-            );
-            (f.c[j], f.gamma[j], f.c[j + 1], f.gamma[j + 1]) = (c0, g0, c1, g1);
-            j += 2;
-        }
-        if j < n {
-            let [c, g] = atan2_deg_lanes([b[j], horiz[j]], [a[j], down[j]]);
-            (f.c[j], f.gamma[j]) = (c, g);
+        // four luminaires per call, one kind of angle per call (as in `Block::new`)
+        for q in 0..Block::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            let l4 = |v: &[f64; Block::MAX]| [v[j], v[j + 1], v[j + 2], v[j + 3]];
+            [f.c[j], f.c[j + 1], f.c[j + 2], f.c[j + 3]] = atan2_deg_lanes(l4(&b), l4(&a));
+            [f.gamma[j], f.gamma[j + 1], f.gamma[j + 2], f.gamma[j + 3]] =
+                atan2_deg_lanes(l4(&horiz), l4(&down));
         }
         for c in &mut f.c[..n] {
             if *c < 0.0 {
@@ -1445,6 +1552,123 @@ mod tests {
                     "{} C {c} γ {g}: {got} vs {want}",
                     p.meta.luminaire
                 );
+            }
+        }
+    }
+
+    /// The four-lane intensity look-up gives the one-by-one look-up's numbers bit for bit,
+    /// over every fixture photometry (uniform axes take the lanes, irregular ones and single-γ
+    /// tables the one-by-one path): on and between nodes, at C just below 360°, at γ beyond
+    /// either end of the table (0 cd) and within the 1e-9° tolerance, NaN and infinite angles,
+    /// and lanes of different cells side by side.
+    #[test]
+    fn intensity_lanes_equal_one_by_one_look_ups() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
+        let mut tables = vec![Photometry::analytic("cos", |_, g| {
+            1000.0 * g.to_radians().cos().max(0.0)
+        })];
+        for e in std::fs::read_dir(dir).unwrap() {
+            let Ok(text) = std::fs::read_to_string(e.unwrap().path()) else {
+                continue;
+            };
+            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
+                tables.push(parsed.photometry);
+            }
+        }
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut lanes_taken, mut compared) = (0, 0);
+        for p in &tables {
+            let it = ITable::new(&p.table);
+            lanes_taken += usize::from(it.c_inv_step.is_some() && it.g_inv_step.is_some());
+            let (gl, cs) = (it.gl, p.table.c_angles());
+            let mut probes: Vec<(f64, f64)> = vec![
+                (0.0, -1e-10),
+                (0.0, -1e-8),
+                (359.999_999, gl + 1e-10),
+                (10.0, gl + 1e-8),
+                (f64::NAN, 10.0),
+                (10.0, f64::NAN),
+                (f64::INFINITY, 10.0),
+                (10.0, f64::NEG_INFINITY),
+            ];
+            for &c in cs.iter().filter(|&&c| c < 360.0) {
+                for &g in p.table.gamma_angles() {
+                    probes.extend([(c, g), ((c + 0.37).min(359.9), g + 0.21)]);
+                }
+            }
+            for _ in 0..2000 {
+                probes.push((360.0 * next(), 200.0 * next() - 10.0));
+            }
+            for q in probes.chunks(4) {
+                let mut c = [0.0; 4];
+                let mut g = [0.0; 4];
+                for (l, &(cl, gl)) in q.iter().enumerate() {
+                    (c[l], g[l]) = (cl, gl);
+                }
+                let got = it.at_lanes(c, g);
+                for l in 0..4 {
+                    let want = it.at(it.c_cell(c[l]), g[l]);
+                    assert_eq!(
+                        got[l].to_bits(),
+                        want.to_bits(),
+                        "{} C {} γ {}: {} vs {want}",
+                        p.meta.luminaire,
+                        c[l],
+                        g[l],
+                        got[l]
+                    );
+                    compared += 1;
+                }
+            }
+        }
+        assert!(
+            lanes_taken >= 5 && compared > 50_000,
+            "{lanes_taken} tables, {compared}"
+        );
+    }
+
+    /// A block's plan angles are those of one arc tangent per luminaire, bit for bit: φ =
+    /// atan2(dy, dx) and γ = atan2(hd, H), for blocks of every length (whole calls of four
+    /// lanes and the padded last one), points on either side of the row and on its line
+    /// (dy = 0, where the luminaire straight ahead or behind gives φ = 0° or 180°), and a
+    /// point right under a luminaire (the zero pair, exact fallback).
+    #[test]
+    fn plan_angles_of_a_block_equal_one_by_one_arc_tangents() {
+        use crate::scheme::{RowSpec, SchemeSpec, StripSpec};
+        let p = std::sync::Arc::new(Photometry::analytic("cos", |_, g| {
+            1000.0 * g.to_radians().cos().max(0.0)
+        }));
+        let scheme = Scheme::new(SchemeSpec {
+            profile: vec![StripSpec::carriageway("c", 7.0, 2, "R3")],
+            rows: vec![RowSpec::new(p, 0.0, 6.3, 10.0)],
+            arrangements: vec![],
+            rules: Default::default(),
+        })
+        .unwrap();
+        let calc = Calculator::new(&scheme);
+        let row = &calc.rows[0];
+        for n in 1..=Block::MAX as i64 {
+            for (x, dy) in [(1.7, 3.5), (-2.2, -7.25), (0.9, 0.0), (2.0 * 6.3, 0.0)] {
+                let blk = Block::new(row, x, dy, -3, -3 + n - 1, row.h);
+                assert_eq!(blk.n as i64, n);
+                for j in 0..blk.n {
+                    let dx = x - row.x(-3 + j as i64);
+                    let hd = (dx * dx + dy * dy).sqrt();
+                    let (phi, gamma) = (atan2_deg(dy, dx), atan2_deg(hd, row.h));
+                    assert_eq!(
+                        (blk.phi[j].to_bits(), blk.gamma[j].to_bits()),
+                        (phi.to_bits(), gamma.to_bits()),
+                        "n {n}, j {j}, x {x}, dy {dy}: ({}, {}) vs ({phi}, {gamma})",
+                        blk.phi[j],
+                        blk.gamma[j]
+                    );
+                }
             }
         }
     }

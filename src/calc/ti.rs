@@ -218,13 +218,15 @@ pub(crate) fn row_veiling_sum(
     let mut sum = 0.0;
     let mut counted = 0;
     // In blocks: first the luminaires ahead and not screened with their geometry, then the
-    // three arc tangents of two luminaires per call (six lanes), then the sums in k order.
-    const B: usize = 16;
+    // three arc tangents of four luminaires (one kind per call), then the sums in k order.
+    const B: usize = crate::calc::quantities::BLOCK_MAX;
     let mut k = k0;
     while k <= k1 {
         let kn = ((k1 - k + 1) as usize).min(B);
+        // lanes past m hold the pairs (0, 1), (−dy, 1) and (0, dz) (regular unless dz = 0, when
+        // the exact fallback takes them); their angles are not read
         let (mut m, mut dxs, mut dots, mut d2s, mut crs, mut hds) =
-            (0, [0.0; B], [0.0; B], [0.0; B], [0.0; B], [0.0; B]);
+            (0, [-1.0; B], [1.0; B], [0.0; B], [0.0; B], [0.0; B]);
         for kj in k..k + kn as i64 {
             let lx = row.x(kj);
             let ahead = sigma * (lx - eye.x);
@@ -251,27 +253,37 @@ pub(crate) fn row_veiling_sum(
             hds[m] = (dx * dx + dy * dy).sqrt();
             m += 1;
         }
-        // θ to the line of sight, and the luminaire's plan azimuth and γ towards the eye
+        // θ to the line of sight, and the luminaire's plan azimuth and γ towards the eye, four
+        // luminaires per call and one kind of angle per call (full-width vector arithmetic)
         let (mut th, mut ph, mut ga) = ([0.0; B], [0.0; B], [0.0; B]);
-        let mut j = 0;
-        while j + 2 <= m {
-            let [t0, p0, g0, t1, p1, g1] = atan2_deg_lanes(
-                [crs[j], -dy, hds[j], crs[j + 1], -dy, hds[j + 1]],
-                [dots[j], -dxs[j], dz, dots[j + 1], -dxs[j + 1], dz],
-            );
-            (th[j], ph[j], ga[j], th[j + 1], ph[j + 1], ga[j + 1]) = (t0, p0, g0, t1, p1, g1);
-            j += 2;
+        for q in 0..B / 4 {
+            let j = 4 * q;
+            if j >= m {
+                break;
+            }
+            let l4 = |a: &[f64; B]| [a[j], a[j + 1], a[j + 2], a[j + 3]];
+            let neg = |v: [f64; 4]| v.map(|x| -x);
+            [th[j], th[j + 1], th[j + 2], th[j + 3]] = atan2_deg_lanes(l4(&crs), l4(&dots));
+            [ph[j], ph[j + 1], ph[j + 2], ph[j + 3]] = atan2_deg_lanes([-dy; 4], neg(l4(&dxs)));
+            [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = atan2_deg_lanes(l4(&hds), [dz; 4]);
         }
-        if j < m {
-            [th[j], ph[j], ga[j]] = atan2_deg_lanes([crs[j], -dy, hds[j]], [dots[j], -dxs[j], dz]);
-        }
+        // an untilted row's intensities four per call (a tilted one's below, one by one)
+        let ii = if row.untilted {
+            row.plan_intensities_of(m, &ph, &ga)
+        } else {
+            [0.0; B]
+        };
         for j in 0..m {
             let theta = th[j];
             if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
                 continue;
             }
             let dx = dxs[j];
-            let i = row.intensity_angles([-dx, -dy, -dz], ph[j], ga[j]);
+            let i = if row.untilted {
+                ii[j]
+            } else {
+                row.intensity([-dx, -dy, -dz])
+            };
             let d2 = d2s[j];
             // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division
             sum += i * dots[j] / (d2 * d2.sqrt() * (theta * theta));

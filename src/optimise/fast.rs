@@ -371,9 +371,12 @@ impl<'a> Raw<'a> {
             let eir_ys = &cw.eir_ys;
             let n = eir_ys.len() / 4;
             // strip s (0 low out, 1 low in, 2 high in, 3 high out), as `calc::evaluate` forms
-            // it: points x-major, E_h from the luminance pass where the point is a lane point
-            let eir_at = |s: usize| -> Vec<f64> {
-                let mut v = Vec::with_capacity(self.xs.len() * n * nr);
+            // it: points x-major, E_h from the luminance pass where the point is a lane point.
+            // Loops, not closures: a closure is compiled apart from the AVX2 twin this body
+            // is inlined into, so its kernels would run the baseline build.
+            let mut eir: [Vec<f64>; 4] = Default::default();
+            for (s, v) in eir.iter_mut().enumerate() {
+                v.reserve_exact(self.xs.len() * n * nr);
                 for (i, &x) in self.xs.iter().enumerate() {
                     let across = cw.eir_from_lum[s * n..(s + 1) * n].iter();
                     for (&y, lane) in eir_ys[s * n..(s + 1) * n].iter().zip(across) {
@@ -385,29 +388,28 @@ impl<'a> Raw<'a> {
                         }
                     }
                 }
-                v
-            };
-            cws.push(CwRest {
-                eir: [eir_at(0), eir_at(1), eir_at(2), eir_at(3)],
-                eir_w: w,
-            });
+            }
+            cws.push(CwRest { eir, eir_w: w });
         }
-        let strips = scheme
-            .strips
-            .iter()
-            .enumerate()
-            .map(|(si, strip)| {
-                if self.needs.skips_strip(si) {
-                    return Vec::new();
-                }
-                let ys = centred_points(
-                    strip.y0,
-                    strip.width(),
-                    illuminance_n_across(strip.width(), rules),
-                );
-                strip_raw(scheme, &self.calc.rows, &self.xs, &ys, self.needs.vertical)
-            })
-            .collect();
+        let mut strips = Vec::with_capacity(scheme.strips.len());
+        for (si, strip) in scheme.strips.iter().enumerate() {
+            if self.needs.skips_strip(si) {
+                strips.push(Vec::new());
+                continue;
+            }
+            let ys = centred_points(
+                strip.y0,
+                strip.width(),
+                illuminance_n_across(strip.width(), rules),
+            );
+            strips.push(strip_raw(
+                scheme,
+                &self.calc.rows,
+                &self.xs,
+                &ys,
+                self.needs.vertical,
+            ));
+        }
         self.rest = Some(Rest { cws, strips });
     }
 

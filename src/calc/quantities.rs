@@ -1350,6 +1350,33 @@ mod tests {
     use crate::photometry::Photometry;
     use crate::surface::{RInterpolation, UndefinedCells, builtin_names};
 
+    /// Every photometry of the fixtures that parses, and an analytic cosine table.
+    fn fixture_photometries() -> Vec<Photometry> {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
+        let mut tables = vec![Photometry::analytic("cos", |_, g| {
+            1000.0 * g.to_radians().cos().max(0.0)
+        })];
+        for e in std::fs::read_dir(dir).unwrap() {
+            let Ok(text) = std::fs::read_to_string(e.unwrap().path()) else {
+                continue;
+            };
+            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
+                tables.push(parsed.photometry);
+            }
+        }
+        tables
+    }
+
+    /// Uniform numbers in [0, 1) from a 64-bit LCG (Knuth's MMIX constants), reproducible.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// The bucketed look-up must give the values of `crate::surface` (same cell, same formula,
     /// to a few ulp: reciprocals instead of divisions) on nodes, between nodes, at the edges
     /// and beyond the table.
@@ -1373,16 +1400,9 @@ mod tests {
                     probes.push((b - 1e-13, te - 1e-13));
                 }
             }
-            let mut seed = 12345u64;
+            let mut next = uniform(12345);
             for _ in 0..5000 {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let v = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                let (u, v) = (next(), next());
                 probes.push((180.0 * u, 12.5 * v));
             }
             probes.extend([
@@ -1440,18 +1460,7 @@ mod tests {
             v.extend(axis.iter().flat_map(|&a| [a.next_down(), a, a.next_up()]));
             v
         };
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
-        let mut tables = vec![Photometry::analytic("cos", |_, g| {
-            1000.0 * g.to_radians().cos().max(0.0)
-        })];
-        for e in std::fs::read_dir(dir).unwrap() {
-            let Ok(text) = std::fs::read_to_string(e.unwrap().path()) else {
-                continue;
-            };
-            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
-                tables.push(parsed.photometry);
-            }
-        }
+        let tables = fixture_photometries();
         assert!(tables.len() > 10);
         for p in &tables {
             let it = ITable::new(&p.table);
@@ -1506,27 +1515,9 @@ mod tests {
     /// updated).
     #[test]
     fn restated_intensity_lookup_equals_the_photometry_model() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
-        let mut tables = vec![Photometry::analytic("cos", |_, g| {
-            1000.0 * g.to_radians().cos().max(0.0)
-        })];
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            let Ok(text) = std::fs::read_to_string(&p) else {
-                continue;
-            };
-            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
-                tables.push(parsed.photometry);
-            }
-        }
+        let tables = fixture_photometries();
         assert!(tables.len() > 10);
-        let mut seed = 42u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(42);
         for p in &tables {
             let it = ITable::new(&p.table);
             let mut probes: Vec<(f64, f64)> = Vec::new();
@@ -1563,25 +1554,8 @@ mod tests {
     /// and lanes of different cells side by side.
     #[test]
     fn intensity_lanes_equal_one_by_one_look_ups() {
-        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/photometry");
-        let mut tables = vec![Photometry::analytic("cos", |_, g| {
-            1000.0 * g.to_radians().cos().max(0.0)
-        })];
-        for e in std::fs::read_dir(dir).unwrap() {
-            let Ok(text) = std::fs::read_to_string(e.unwrap().path()) else {
-                continue;
-            };
-            if let Ok(parsed) = crate::photometry::parse(&text, &Default::default()) {
-                tables.push(parsed.photometry);
-            }
-        }
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let tables = fixture_photometries();
+        let mut next = uniform(7);
         let (mut lanes_taken, mut compared) = (0, 0);
         for p in &tables {
             let it = ITable::new(&p.table);

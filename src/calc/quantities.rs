@@ -739,6 +739,9 @@ struct Block {
 /// this module that use the four-lane look-ups ([`RowCalc::plan_intensities_of`]).
 pub(crate) const BLOCK_MAX: usize = Block::MAX;
 
+// the four-lane calls over a block read lanes j..j + 4 for j < n in steps of four
+const _: () = assert!(Block::MAX.is_multiple_of(4));
+
 impl Block {
     /// Typical windows hold 3–9 luminaires; longer ones take several blocks.
     const MAX: usize = 16;
@@ -1548,8 +1551,9 @@ mod tests {
     }
 
     /// The four-lane intensity look-up gives the one-by-one look-up's numbers bit for bit,
-    /// over every fixture photometry (uniform axes take the lanes, irregular ones and single-γ
-    /// tables the one-by-one path): on and between nodes, at C just below 360°, at γ beyond
+    /// over every fixture photometry (uniform axes take the lanes; irregular ones, uniform γ
+    /// axes that do not start at 0° and single-γ tables the one-by-one path): on and between
+    /// nodes, at C just below 360°, at γ beyond
     /// either end of the table (0 cd) and within the 1e-9° tolerance, NaN and infinite angles,
     /// and lanes of different cells side by side.
     #[test]
@@ -1588,14 +1592,16 @@ mod tests {
                 let got = it.at_lanes(c, g);
                 for l in 0..4 {
                     let want = it.at(it.c_cell(c[l]), g[l]);
-                    assert_eq!(
-                        got[l].to_bits(),
-                        want.to_bits(),
+                    // NaN for NaN (the payload is not the point), else the same bits
+                    let same = if want.is_nan() {
+                        got[l].is_nan()
+                    } else {
+                        got[l].to_bits() == want.to_bits()
+                    };
+                    assert!(
+                        same,
                         "{} C {} γ {}: {} vs {want}",
-                        p.meta.luminaire,
-                        c[l],
-                        g[l],
-                        got[l]
+                        p.meta.luminaire, c[l], g[l], got[l]
                     );
                     compared += 1;
                 }
@@ -1648,7 +1654,8 @@ mod tests {
     }
 
     /// The frame angles of a block are `Attitude::c_gamma`'s, bit for bit, for blocks of
-    /// every length (pairs of lanes and the odd one), tilted, rolled and rotated frames, and
+    /// every length (whole calls of four lanes and the padded last one), tilted, rolled and
+    /// rotated frames, and
     /// points on either side of the row.
     #[test]
     fn frame_angles_of_a_block_equal_c_gamma() {

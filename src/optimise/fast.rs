@@ -372,8 +372,9 @@ impl<'a> Raw<'a> {
             let n = eir_ys.len() / 4;
             // strip s (0 low out, 1 low in, 2 high in, 3 high out), as `calc::evaluate` forms
             // it: points x-major, E_h from the luminance pass where the point is a lane point.
-            // Loops, not closures: a closure is compiled apart from the AVX2 twin this body
-            // is inlined into, so its kernels would run the baseline build.
+            // Loops, not closures: these were two large closures, which the compiler did not
+            // inline into the AVX2 twin this body is inlined into, so their kernels ran the
+            // baseline build (ARCHITECTURE.md, the AVX2 dispatch).
             let mut eir: [Vec<f64>; 4] = Default::default();
             for (s, v) in eir.iter_mut().enumerate() {
                 v.reserve_exact(self.xs.len() * n * nr);

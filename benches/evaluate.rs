@@ -16,6 +16,9 @@ use roadlux::calc::{Control, Isa, contribution_count, evaluate, evaluate_on};
 use roadlux::photometry::{ParseOptions, Photometry, parse};
 use roadlux::scheme::{RowSpec, Rules, Scheme, SchemeSpec, StripKind, StripSpec};
 
+#[path = "support/cpu_clock.rs"]
+mod cpu_clock;
+
 /// The binary's allocator (src/main.rs), as the other benchmarks (an evaluation allocates its
 /// grids and results; alternated with glibc's malloc on the ninth session's host, the same
 /// time within the noise).
@@ -61,34 +64,14 @@ fn long_rules() -> Rules {
     }
 }
 
-/// On-CPU time of the calling thread, ns (`clock_gettime(CLOCK_THREAD_CPUTIME_ID)`):
-/// unaffected by other processes competing for the cores, unlike wall-clock time. Exact to
-/// the moment of the call; `/proc/thread-self/schedstat`, used before, lags a running thread
-/// by up to a few milliseconds, so the best of several short batches read too low
-/// (docs/PERFORMANCE.md, "Ninth session").
-fn cpu_ns() -> Option<u64> {
-    #[cfg(unix)]
-    {
-        let mut t = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `t` is a valid, writable timespec; the call writes nothing else.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-        (rc == 0).then(|| t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64)
-    }
-    #[cfg(not(unix))]
-    None
-}
-
 /// Mean on-CPU time per evaluation on a 1-thread pool, µs, with the kernels built for `isa`.
 fn cpu_time_per_eval(pool: &rayon::ThreadPool, isa: Isa, s: &Scheme, n: usize) -> Option<f64> {
     pool.install(|| {
-        let t0 = cpu_ns()?;
+        let t0 = cpu_clock::thread_ns()?;
         for _ in 0..n {
             black_box(evaluate_on(isa, black_box(s), &Control::none()).unwrap());
         }
-        Some((cpu_ns()? - t0) as f64 / n as f64 / 1000.0)
+        Some((cpu_clock::thread_ns()? - t0) as f64 / n as f64 / 1000.0)
     })
 }
 

@@ -21,6 +21,8 @@ use roadlux::optimise::{
 use roadlux::scheme::Scheme;
 use roadlux::surface::Surface;
 
+#[path = "support/cpu_clock.rs"]
+mod cpu_clock;
 #[path = "../tests/optimise/support.rs"]
 mod support;
 
@@ -166,11 +168,11 @@ fn bench(c: &mut Criterion) {
     // clock and by the on-CPU time of all threads of the process
     let run = |label: &str, req: &Request| {
         let p = plan(req).unwrap();
-        let cpu0 = process_cpu_ns();
+        let cpu0 = cpu_clock::process_ns();
         let t = Instant::now();
         let out = roadlux::optimise::run(&p, &Control::none()).unwrap();
         let dt = t.elapsed();
-        let cpu = process_cpu_ns()
+        let cpu = cpu_clock::process_ns()
             .zip(cpu0)
             .map(|(b, a)| (b - a) as f64 * 1e-9);
         let threads = rayon::current_num_threads();
@@ -209,11 +211,11 @@ fn bench(c: &mut Criterion) {
 fn ab_rounds(what: &str, req: &Request) {
     for round in 1..=3 {
         for gate in ["on", "lum", "off"] {
-            let cpu0 = process_cpu_ns();
+            let cpu0 = cpu_clock::process_ns();
             let t = Instant::now();
             let out = run_sweep(req, gate);
             let dt = t.elapsed().as_secs_f64();
-            let cpu = process_cpu_ns()
+            let cpu = cpu_clock::process_ns()
                 .zip(cpu0)
                 .map(|(b, a)| (b - a) as f64 * 1e-9);
             let n = out.layouts_evaluated as f64;
@@ -227,25 +229,6 @@ fn ab_rounds(what: &str, req: &Request) {
             );
         }
     }
-}
-
-/// On-CPU time of every thread of this process, ns (`clock_gettime(CLOCK_PROCESS_CPUTIME_ID)`):
-/// unaffected by other tenants taking the vCPUs away, unlike the wall clock, and exact to
-/// the moment of the call (`/proc/self/task/*/schedstat`, used before, lags each running
-/// thread by up to a few milliseconds: docs/PERFORMANCE.md, "Ninth session").
-fn process_cpu_ns() -> Option<u64> {
-    #[cfg(unix)]
-    {
-        let mut t = libc::timespec {
-            tv_sec: 0,
-            tv_nsec: 0,
-        };
-        // SAFETY: `t` is a valid, writable timespec; the call writes nothing else.
-        let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut t) };
-        (rc == 0).then(|| t.tv_sec as u64 * 1_000_000_000 + t.tv_nsec as u64)
-    }
-    #[cfg(not(unix))]
-    None
 }
 
 criterion_group!(benches, bench);

@@ -334,25 +334,15 @@ impl<'a> RowCalc<'a> {
             // over its own luminaires: every sum still runs with k ascending
             let mut tcs = [TanCell::Zero; Block::MAX];
             let ii = self.intensities(&blk, frame.as_ref());
-            for j in 0..blk.n {
-                let (dx, hd) = (blk.dx[j], blk.hd[j]);
-                let kj = k + j as i64;
+            for (tc, &hd) in tcs.iter_mut().zip(&blk.hd[..blk.n]) {
                 let tan_eps = hd * inv_h;
-                let hd2 = dx * dx + dy * dy;
-                // exactly the luminaires `eh_sum` sums: its span, then the radial reach
-                let in_reach = EH && kj >= e_lo && kj <= e_hi && hd2 <= reach2;
-                let beyond = look.beyond(tan_eps);
-                if beyond && !in_reach {
-                    continue;
+                if !look.beyond(tan_eps) {
+                    *tc = look.tan_cell(tan_eps);
                 }
-                let i = ii[j];
-                if !beyond {
-                    tcs[j] = look.tan_cell(tan_eps);
-                }
-                if in_reach {
-                    let d2 = hd2 + h * h;
-                    *eh += i * h * (1.0 / (d2 * d2.sqrt()));
-                }
+            }
+            // exactly the luminaires `eh_sum` sums: its span, then the radial reach
+            if EH {
+                add_eh_terms(&blk, &ii, (k, e_lo, e_hi), (dy, h, reach2), eh);
             }
             for (o, (&(s_lo, s_hi), sum)) in span.iter().zip(sum.iter_mut()).enumerate() {
                 let j0 = (s_lo - k).max(0) as usize;
@@ -473,14 +463,7 @@ impl<'a> RowCalc<'a> {
             let blk = Block::new(self, x, dy, k, k1, h);
             let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
             let ii = self.intensities(&blk, frame.as_ref());
-            for (&dx, &i) in blk.dx[..blk.n].iter().zip(&ii) {
-                let hd2 = dx * dx + dy * dy;
-                if hd2 > reach2 {
-                    continue;
-                }
-                let d2 = hd2 + h * h;
-                eh += i * h * (1.0 / (d2 * d2.sqrt()));
-            }
+            add_eh_terms(&blk, &ii, (k, k0, k1), (dy, h, reach2), &mut eh);
             k += blk.n as i64;
         }
         Some(eh)
@@ -526,7 +509,7 @@ impl<'a> RowCalc<'a> {
         let (k0, k1) = self.span(x - reach, x + reach);
         let hv = h - rules.vertical_plane_height_m;
         let vertical = vertical && hv > 0.0;
-        let (mut eh, mut ehs, mut scp, mut scn, mut evp, mut evn) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut sums = [0.0; 6];
         let mut k = k0;
         while k <= k1 {
             let blk = Block::new(self, x, dy, k, k1, h);
@@ -547,48 +530,24 @@ impl<'a> RowCalc<'a> {
             // the intensities towards the road point, and for an untilted row towards the
             // point at the vertical-plane height (same C); a tilted row's go one by one
             let ii = self.intensities(&blk, frame.as_ref());
-            let iv_plan = if vertical && frame.is_none() {
-                self.plan_intensities(&blk, &gvs)
-            } else {
-                [0.0; Block::MAX]
-            };
-            #[allow(clippy::needless_range_loop)] // j indexes several block arrays
-            for j in 0..blk.n {
-                let (dx, hd) = (blk.dx[j], blk.hd[j]);
-                let hd2 = dx * dx + dy * dy;
-                if hd2 > reach2 {
-                    continue;
-                }
-                let (i, iv) = match (vertical, &frame) {
-                    (true, None) => (ii[j], iv_plan[j]),
-                    (true, Some(_)) => (ii[j], self.intensity([dx, dy, -hv])),
-                    (false, _) => (ii[j], 0.0),
-                };
-                // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
-                if i > 0.0 {
-                    let d2 = hd2 + h * h;
-                    let d = d2.sqrt();
-                    let inv_d3 = 1.0 / (d2 * d);
-                    eh += i * h * inv_d3;
-                    ehs += i * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
-                }
-                if vertical && iv > 0.0 {
-                    let d2 = hd2 + hv * hv;
-                    let inv_d3 = 1.0 / (d2 * d2.sqrt());
-                    let bx = -dx; // plan vector point → foot, x component
-                    let bl = hd;
-                    scp += iv * (bl + bx) * inv_d3;
-                    scn += iv * (bl - bx) * inv_d3;
-                    if bx > 0.0 {
-                        evp += iv * bx * inv_d3;
-                    } else {
-                        evn += iv * (-bx) * inv_d3;
+            let iv = match (vertical, &frame) {
+                (true, None) => self.plan_intensities(&blk, &gvs),
+                (true, Some(_)) => {
+                    let mut iv = [0.0; Block::MAX];
+                    for (j, v) in iv[..blk.n].iter_mut().enumerate() {
+                        let dx = blk.dx[j];
+                        if dx * dx + dy * dy <= reach2 {
+                            *v = self.intensity([dx, dy, -hv]);
+                        }
                     }
+                    iv
                 }
-            }
+                (false, _) => [0.0; Block::MAX],
+            };
+            add_illuminance_terms(&blk, (&ii, &iv), (dy, h, hv, reach2), vertical, &mut sums);
             k += blk.n as i64;
         }
-        Some([eh, ehs, scp, scn, evp, evn])
+        Some(sums)
     }
 
     #[inline]
@@ -779,6 +738,133 @@ impl Block {
                 atan2_deg_lanes(hd4, [h; 4]);
         }
         b
+    }
+}
+
+/// Four lanes j..j + 4 of a block array.
+#[inline(always)]
+fn lanes4(v: &[f64; Block::MAX], j: usize) -> [f64; 4] {
+    [v[j], v[j + 1], v[j + 2], v[j + 3]]
+}
+
+/// Adds the E_h terms I·H/d³ of one [`Block`] (its first luminaire `k`) to `eh`
+/// (STANDARDS.md §2), in k order, for the luminaires in `e_lo..=e_hi` within horizontal
+/// distance √`reach2` of the point: [`RowCalc::eh_sum`]'s terms, four lanes per step, the
+/// arithmetic first (vector operations), the conditions as a select. A term left out is +0,
+/// and s + 0 = s for any sum s that started at +0 (round to nearest gives −0 only for
+/// −0 + −0): the same number as adding only the luminaires within reach.
+#[inline(always)]
+fn add_eh_terms(
+    blk: &Block,
+    ii: &[f64; Block::MAX],
+    (k, e_lo, e_hi): (i64, i64, i64),
+    (dy, h, reach2): (f64, f64, f64),
+    eh: &mut f64,
+) {
+    for q in 0..Block::MAX / 4 {
+        let j = 4 * q;
+        if j >= blk.n {
+            break;
+        }
+        let m = (blk.n - j).min(4);
+        let (dx, i) = (lanes4(&blk.dx, j), lanes4(ii, j));
+        let (mut hd2, mut te) = ([0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            hd2[l] = dx[l] * dx[l] + dy * dy;
+            let d2 = hd2[l] + h * h;
+            te[l] = i[l] * h * (1.0 / (d2 * d2.sqrt()));
+        }
+        for l in 0..4 {
+            let kj = k + (j + l) as i64;
+            let in_reach = kj >= e_lo && kj <= e_hi && hd2[l] <= reach2;
+            te[l] = if in_reach { te[l] } else { 0.0 };
+        }
+        for &t in &te[..m] {
+            *eh += t;
+        }
+    }
+}
+
+/// Adds the per-luminaire terms of [`RowCalc::illuminance_sums`] for one [`Block`] to `sums`
+/// (STANDARDS.md §2), in k order: I·H/d³, I·(1 + cos ε)/(4d²), and at the vertical-plane
+/// height I·(|b| ± b_x)/d'³ and I·max(±b_x, 0)/d'³. Four lanes per step with the conditions
+/// as selects, so that the square roots and divisions run as vector operations; each lane's
+/// operations are those of the one-by-one form. A term left out is +0, and s + 0 = s for
+/// every sum here (each starts at +0 and adds terms ≥ +0, so none is −0): the same numbers.
+/// `ii`, `iv`: the intensities towards the road point and the point at the vertical-plane
+/// height (cd); `dy` across from the row, `h` the mounting height, `hv` its height above the
+/// vertical plane, `reach2` the squared horizontal reach (m, m²).
+#[inline(always)]
+fn add_illuminance_terms(
+    blk: &Block,
+    (ii, iv): (&[f64; Block::MAX], &[f64; Block::MAX]),
+    (dy, h, hv, reach2): (f64, f64, f64, f64),
+    vertical: bool,
+    sums: &mut [f64; 6],
+) {
+    for q in 0..Block::MAX / 4 {
+        let j = 4 * q;
+        if j >= blk.n {
+            break;
+        }
+        let m = (blk.n - j).min(4);
+        let (dx, hd, i, v) = (
+            lanes4(&blk.dx, j),
+            lanes4(&blk.hd, j),
+            lanes4(ii, j),
+            lanes4(iv, j),
+        );
+        // the arithmetic of every lane first (vector operations), then the selects
+        let mut hd2 = [0.0; 4];
+        for l in 0..4 {
+            hd2[l] = dx[l] * dx[l] + dy * dy;
+        }
+        // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
+        let (mut te, mut ts) = ([0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            let d2 = hd2[l] + h * h;
+            let d = d2.sqrt();
+            let inv_d3 = 1.0 / (d2 * d);
+            te[l] = i[l] * h * inv_d3;
+            ts[l] = i[l] * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
+        }
+        for l in 0..4 {
+            let lit = !(hd2[l] > reach2) && i[l] > 0.0;
+            te[l] = if lit { te[l] } else { 0.0 };
+            ts[l] = if lit { ts[l] } else { 0.0 };
+        }
+        for l in 0..m {
+            sums[0] += te[l];
+            sums[1] += ts[l];
+        }
+        if !vertical {
+            continue;
+        }
+        let (mut sp, mut sn, mut ep, mut en) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            let d2 = hd2[l] + hv * hv;
+            let inv_d3 = 1.0 / (d2 * d2.sqrt());
+            let bx = -dx[l]; // plan vector point → foot, x component
+            let bl = hd[l];
+            sp[l] = v[l] * (bl + bx) * inv_d3;
+            sn[l] = v[l] * (bl - bx) * inv_d3;
+            ep[l] = v[l] * bx * inv_d3;
+            en[l] = v[l] * (-bx) * inv_d3;
+        }
+        for l in 0..4 {
+            let lit = !(hd2[l] > reach2) && v[l] > 0.0;
+            let pos = -dx[l] > 0.0;
+            sp[l] = if lit { sp[l] } else { 0.0 };
+            sn[l] = if lit { sn[l] } else { 0.0 };
+            ep[l] = if lit && pos { ep[l] } else { 0.0 };
+            en[l] = if lit && !pos { en[l] } else { 0.0 };
+        }
+        for l in 0..m {
+            sums[2] += sp[l];
+            sums[3] += sn[l];
+            sums[4] += ep[l];
+            sums[5] += en[l];
+        }
     }
 }
 

@@ -267,27 +267,37 @@ pub(crate) fn row_veiling_sum(
             [ph[j], ph[j + 1], ph[j + 2], ph[j + 3]] = atan2_deg_lanes([-dy; 4], neg(l4(&dxs)));
             [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = atan2_deg_lanes(l4(&hds), [dz; 4]);
         }
-        // an untilted row's intensities four per call (a tilted one's below, one by one)
+        let seen = |theta: f64| !(theta < rules.theta_min_deg || theta > rules.theta_max_deg);
+        // an untilted row's intensities four per call, a tilted one's one by one
         let ii = if row.untilted {
             row.plan_intensities_of(m, &ph, &ga)
         } else {
-            [0.0; B]
-        };
-        for j in 0..m {
-            let theta = th[j];
-            if theta < rules.theta_min_deg || theta > rules.theta_max_deg {
-                continue;
+            let mut ii = [0.0; B];
+            for j in (0..m).filter(|&j| seen(th[j])) {
+                ii[j] = row.intensity([-dxs[j], -dy, -dz]);
             }
-            let dx = dxs[j];
-            let i = if row.untilted {
-                ii[j]
-            } else {
-                row.intensity([-dx, -dy, -dz])
-            };
-            let d2 = d2s[j];
-            // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division
-            sum += i * dots[j] / (d2 * d2.sqrt() * (theta * theta));
-            counted += 1;
+            ii
+        };
+        // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division; four lanes per step,
+        // the arithmetic first (vector operations), θ outside [θ_min, θ_max] as a select. A
+        // term left out is +0, and sum + 0 = sum (a sum that started at +0 is never −0 in
+        // round to nearest): the same number as adding only the luminaires seen.
+        for q in 0..B / 4 {
+            let j = 4 * q;
+            if j >= m {
+                break;
+            }
+            let l4 = |a: &[f64; B]| [a[j], a[j + 1], a[j + 2], a[j + 3]];
+            let (t, i, dot, d2) = (l4(&th), l4(&ii), l4(&dots), l4(&d2s));
+            let mut term = [0.0; 4];
+            for l in 0..4 {
+                term[l] = i[l] * dot[l] / (d2[l] * d2[l].sqrt() * (t[l] * t[l]));
+            }
+            for l in 0..(m - j).min(4) {
+                let seen = seen(t[l]);
+                sum += if seen { term[l] } else { 0.0 };
+                counted += seen as usize;
+            }
         }
         k += kn as i64;
     }

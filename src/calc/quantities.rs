@@ -1223,19 +1223,14 @@ impl<'a> Calculator<'a> {
     }
 }
 
-/// β in degrees, [0°, 180°] (STANDARDS.md §1.3), from plan azimuths: `phi` of luminaire foot →
-/// point and `phi_a` of observer → point. β is the angle between observer → point and
-/// point → foot, whose azimuth is phi + 180°; folded since r(β) = r(360° − β).
+/// β in degrees, [0°, 180°] (STANDARDS.md §1.3), from plan azimuths in (−180°, 180°]: `phi`
+/// of luminaire foot → point and `phi_a` of observer → point. β is the angle between
+/// observer → point and point → foot, whose azimuth is phi + 180°, folded since
+/// r(β) = r(360° − β): with e = phi − phi_a in [−360°, 360°], β = 180° − |e| for |e| ≤ 180°
+/// and |e| − 180° beyond, that is |180° − |e||: four operations and no branch.
 #[inline]
 pub fn beta_from_azimuths(phi: f64, phi_a: f64) -> f64 {
-    let mut d = phi + 180.0 - phi_a;
-    if d >= 360.0 {
-        d -= 360.0;
-    }
-    if d < 0.0 {
-        d += 360.0;
-    }
-    if d > 180.0 { 360.0 - d } else { d }
+    (180.0 - (phi - phi_a).abs()).abs()
 }
 
 /// Luminance window along the road (STANDARDS.md §4.4): from `towards`·H towards the observer
@@ -1801,6 +1796,43 @@ mod tests {
             let look = RLookup::new(&s, opts);
             assert!(look.fast.is_none());
             assert_eq!(look.r(33.3, 4.4), s.r_with(33.3, 4.4, &opts));
+        }
+    }
+
+    /// The branch-free β equals the wrap-then-fold form (azimuth of point → foot minus the
+    /// observer's, into [0°, 360°), then folded at 180°) to rounding, and stays in [0°, 180°],
+    /// over the whole domain of the azimuths and at its edges.
+    #[test]
+    fn beta_from_azimuths_is_the_folded_difference() {
+        fn wrap_then_fold(phi: f64, phi_a: f64) -> f64 {
+            let d = (phi + 180.0 - phi_a).rem_euclid(360.0);
+            if d > 180.0 { 360.0 - d } else { d }
+        }
+        let mut next = uniform(7);
+        let edges = [
+            180.0,
+            -180.0f64.next_up(),
+            0.0,
+            -0.0,
+            90.0,
+            -90.0,
+            179.999_999,
+        ];
+        let mut pairs: Vec<(f64, f64)> = (0..20_000)
+            .map(|_| (360.0 * next() - 180.0, 360.0 * next() - 180.0))
+            .collect();
+        pairs.extend(
+            edges
+                .iter()
+                .flat_map(|&a| edges.iter().map(move |&b| (a, b))),
+        );
+        for (phi, phi_a) in pairs {
+            let (b, w) = (beta_from_azimuths(phi, phi_a), wrap_then_fold(phi, phi_a));
+            assert!((0.0..=180.0).contains(&b), "β({phi}, {phi_a}) = {b}");
+            assert!(
+                (b - w).abs() <= 1e-12,
+                "β({phi}, {phi_a}) = {b}, folded {w}"
+            );
         }
     }
 

@@ -703,7 +703,7 @@ const _: () = assert!(Block::MAX.is_multiple_of(4));
 
 impl Block {
     /// Typical windows hold 3–9 luminaires; longer ones take several blocks.
-    const MAX: usize = 16;
+    const MAX: usize = 12;
 
     /// Luminaires k, k + 1, … (at most up to `k_end`) of `row` from point (x, row y + dy);
     /// h = mounting height (γ towards the road point).

@@ -1262,12 +1262,13 @@ pub(crate) enum TanCell {
 }
 
 /// A tan ε cell of the fast table and the fraction in it, made only by
-/// [`RLookup::tan_cell`] (so `it` ≤ number of tan ε rows − 2; [`RLookup::r_in`] clamps it to
-/// its own table's last row, one `min`, so that a cell of another table cannot make it read
-/// out of bounds).
+/// [`RLookup::tan_cell`]: `row0` = it·nb, the offset of the cell's first row (it ≤ number of
+/// tan ε rows − 2), found once and shared by every β at this tan ε; [`RLookup::r_in`] clamps
+/// it to its own table's last cell row, one `min`, so that a cell of another table cannot
+/// make it read out of bounds.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct TanIdx {
-    it: usize,
+    row0: usize,
     ft: f64,
 }
 
@@ -1288,10 +1289,10 @@ struct FastTable<'s> {
     r: &'s [f64],
     tan_idx: &'s Bucket,
     beta_idx: &'s Bucket,
-    /// First tan ε and the last tan ε cell's index (nt − 2); number of β angles, first and
-    /// last β.
+    /// First tan ε and the offset of the last tan ε cell's first row ((nt − 2)·nb); number
+    /// of β angles, first and last β.
     t0: f64,
-    t_last: usize,
+    row_last: usize,
     nb: usize,
     b0: f64,
     bl: f64,
@@ -1320,7 +1321,7 @@ impl<'s> RLookup<'s> {
                     tan_idx,
                     beta_idx,
                     t0: tan[0],
-                    t_last: tan.len() - 2,
+                    row_last: (tan.len() - 2) * beta.len(),
                     nb: beta.len(),
                     b0: beta[0],
                     bl: beta[beta.len() - 1],
@@ -1360,13 +1361,16 @@ impl<'s> RLookup<'s> {
         }
         let t = tan_eps.max(f.t0);
         let (it, ft) = f.tan_idx.locate(t);
-        TanCell::Cell(TanIdx { it, ft })
+        TanCell::Cell(TanIdx {
+            row0: it * f.nb,
+            ft,
+        })
     }
 
     /// r(β, tan ε) with the tan ε cell from [`RLookup::tan_cell`].
     #[inline(always)]
     pub fn r_in(&self, tc: &TanCell, beta: f64) -> f64 {
-        let TanIdx { it, ft } = match *tc {
+        let TanIdx { row0, ft } = match *tc {
             TanCell::Slow(tan_eps) => return self.surface.r_with(beta, tan_eps, &self.opts),
             TanCell::Zero => return 0.0,
             TanCell::Cell(c) => c,
@@ -1382,12 +1386,12 @@ impl<'s> RLookup<'s> {
         let b = if beta < f.b0 { f.b0 } else { beta };
         let b = if b > f.bl { f.bl } else { b };
         let (ib, fb) = f.beta_idx.locate(b);
-        // The cell's corners in tan ε rows it and it + 1, β columns ib and ib + 1.
-        // a cell of this table already is ≤ t_last; this keeps one of another table inside
-        let it = it.min(f.t_last);
-        let (row0, r) = (it * nb, f.r);
+        // The cell's corners in tan ε rows it and it + 1 (offsets row0 = it·nb and
+        // row0 + nb), β columns ib and ib + 1. A cell of this table already has
+        // row0 ≤ row_last; this keeps one of another table inside.
+        let (row0, r) = (row0.min(f.row_last), f.r);
         debug_assert!(row0 + nb + ib + 1 < r.len());
-        // SAFETY: it ≤ t_last = nt − 2 (clamped above) and ib ≤ nb − 2 (a
+        // SAFETY: row0 ≤ row_last = (nt − 2)·nb (clamped above) and ib ≤ nb − 2 (a
         // `Bucket` cell), so the largest index, row0 + nb + ib + 1, is at most
         // (nt − 2)·nb + nb + nb − 1 = nt·nb − 1 < r.len() = nt·nb (checked in `new`).
         let [r00, r01, r10, r11] = unsafe {
@@ -1583,7 +1587,11 @@ mod tests {
             for te in hostile(t.tan_eps()) {
                 let tc = look.tan_cell(te);
                 if let TanCell::Cell(c) = tc {
-                    assert!(c.it + 2 <= t.tan_eps().len(), "{name}: tan ε {te}");
+                    let nb = t.beta().len();
+                    assert!(
+                        c.row0 % nb == 0 && c.row0 / nb + 2 <= t.tan_eps().len(),
+                        "{name}: tan ε {te}"
+                    );
                 }
                 for b in hostile(t.beta()) {
                     let r = look.r_in(&tc, b);

@@ -56,6 +56,15 @@ pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
     axis.windows(2).map(|w| 1.0 / (w[1] - w[0])).collect()
 }
 
+/// A fraction within its cell, t clamped to [0, 1] by a max and a min (two instructions; the
+/// `clamp` they replace tests each bound and keeps a NaN): the same number for every t that
+/// is not NaN (t = −0 aside, which gives ±0, weights the interpolations identically), and 0
+/// for NaN, so that a look-up never returns NaN from its fraction.
+#[inline(always)]
+pub(crate) fn unit_fraction(t: f64) -> f64 {
+    t.max(0.0).min(1.0)
+}
+
 /// Interval index of an ascending axis by buckets of half the smallest node gap: bucket m
 /// holds the cell of its start, and a point of the bucket is at most one node away from it
 /// (a bucket, rounding included, is shorter than any gap), so one compare each way finds
@@ -197,7 +206,7 @@ impl Bucket {
         // SAFETY: i ≤ n − 2 (s ≤ n − 2, one down only from s > 0, one up only when
         // i + 2 < n), inv_gap.len() = n − 1.
         let (a, g) = unsafe { (*axis.get_unchecked(i), *self.inv_gap.get_unchecked(i)) };
-        (i, ((x - a) * g).clamp(0.0, 1.0))
+        (i, unit_fraction((x - a) * g))
     }
 }
 
@@ -205,6 +214,22 @@ impl Bucket {
 mod tests {
     use super::*;
     use crate::surface::{Surface, builtin_names};
+
+    /// `unit_fraction` is `clamp(0, 1)` for every number (the sign of a zero aside), and 0 for
+    /// NaN.
+    #[test]
+    fn unit_fraction_is_the_clamp() {
+        let mut vs = vec![f64::INFINITY, f64::NEG_INFINITY, 1e-300, -1e-300, 1.0, 0.0];
+        for k in -40..=40 {
+            let v = k as f64 / 32.0;
+            vs.extend([v, v.next_up(), v.next_down()]);
+        }
+        for v in vs {
+            assert_eq!(unit_fraction(v), v.clamp(0.0, 1.0), "{v:e}");
+        }
+        assert_eq!(unit_fraction(f64::NAN), 0.0);
+        assert_eq!(unit_fraction(-0.0), 0.0);
+    }
 
     /// `floor_index` is the saturating cast it replaces, clamped to `top`: NaN, infinities,
     /// negatives, values just below and above integers and beyond `top`.

@@ -1,7 +1,7 @@
 //! Photometric quantities at a point (STANDARDS.md §2) on the hot path: no allocation, the
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
-use crate::axis::{Bucket, CellTop, floor_index, uniform_step};
+use crate::axis::{Bucket, CellTop, floor_index, uniform_step, unit_fraction};
 use crate::calc::frame::{Aim, Attitude, atan2_deg, atan2_deg_lanes};
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
@@ -78,7 +78,7 @@ unsafe fn locate_axis(
     };
     // SAFETY: i ≤ n − 2 on both branches, and inv_gap.len() = n − 1.
     let (a, g) = unsafe { (*axis.get_unchecked(i), *inv_gap.get_unchecked(i)) };
-    (i, ((x - a) * g).clamp(0.0, 1.0))
+    (i, unit_fraction((x - a) * g))
 }
 
 #[inline(always)]
@@ -214,8 +214,8 @@ impl ITable<'_> {
                     *self.g_inv_gap.get_unchecked(ig[l]),
                 )
             };
-            tc[l] = ((c[l] - a) * ga).clamp(0.0, 1.0);
-            tg[l] = ((gm[l] - b) * gb).clamp(0.0, 1.0);
+            tc[l] = unit_fraction((c[l] - a) * ga);
+            tg[l] = unit_fraction((gm[l] - b) * gb);
         }
         let mut corner = [[0.0; 4]; 4];
         let cd = self.cd;

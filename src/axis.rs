@@ -61,6 +61,7 @@ pub(crate) fn inverse_gaps(axis: &[f64]) -> Vec<f64> {
 /// is not NaN (t = −0 aside, which gives ±0, weights the interpolations identically), and 0
 /// for NaN, so that a look-up never returns NaN from its fraction.
 #[inline(always)]
+#[allow(clippy::manual_clamp)] // `clamp` is what this replaces: it keeps a NaN and costs two tests
 pub(crate) fn unit_fraction(t: f64) -> f64 {
     t.max(0.0).min(1.0)
 }

@@ -829,7 +829,7 @@ fn add_illuminance_terms(
             ts[l] = i[l] * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
         }
         for l in 0..4 {
-            let lit = !(hd2[l] > reach2) && i[l] > 0.0;
+            let lit = hd2[l] <= reach2 && i[l] > 0.0;
             te[l] = if lit { te[l] } else { 0.0 };
             ts[l] = if lit { ts[l] } else { 0.0 };
         }
@@ -852,7 +852,7 @@ fn add_illuminance_terms(
             en[l] = v[l] * (-bx) * inv_d3;
         }
         for l in 0..4 {
-            let lit = !(hd2[l] > reach2) && v[l] > 0.0;
+            let lit = hd2[l] <= reach2 && v[l] > 0.0;
             let pos = -dx[l] > 0.0;
             sp[l] = if lit { sp[l] } else { 0.0 };
             sn[l] = if lit { sn[l] } else { 0.0 };

@@ -216,8 +216,9 @@ mod tests {
     use super::*;
     use crate::surface::{Surface, builtin_names};
 
-    /// `unit_fraction` is `clamp(0, 1)` for every number (the sign of a zero aside), and 0 for
-    /// NaN.
+    /// `unit_fraction` is `clamp(0, 1)` (the sign of a zero aside) on sampled numbers: the
+    /// infinities, tiny ones, a grid across [−1.25, 1.25] and each grid value's neighbours one
+    /// ulp away; and 0 for NaN.
     #[test]
     fn unit_fraction_is_the_clamp() {
         let mut vs = vec![f64::INFINITY, f64::NEG_INFINITY, 1e-300, -1e-300, 1.0, 0.0];

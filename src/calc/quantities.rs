@@ -743,7 +743,7 @@ impl Block {
 
 /// Four lanes j..j + 4 of a block array.
 #[inline(always)]
-fn lanes4(v: &[f64; Block::MAX], j: usize) -> [f64; 4] {
+pub(crate) fn lanes4(v: &[f64; Block::MAX], j: usize) -> [f64; 4] {
     [v[j], v[j + 1], v[j + 2], v[j + 3]]
 }
 
@@ -820,50 +820,51 @@ fn add_illuminance_terms(
             hd2[l] = dx[l] * dx[l] + dy * dy;
         }
         // one division per point: 1/d³, then 1/d² = d/d³ and cos ε = H/d = H·d²/d³
-        let (mut te, mut ts) = ([0.0; 4], [0.0; 4]);
+        let (mut e_h, mut e_hs) = ([0.0; 4], [0.0; 4]);
         for l in 0..4 {
             let d2 = hd2[l] + h * h;
             let d = d2.sqrt();
             let inv_d3 = 1.0 / (d2 * d);
-            te[l] = i[l] * h * inv_d3;
-            ts[l] = i[l] * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
+            e_h[l] = i[l] * h * inv_d3;
+            e_hs[l] = i[l] * (1.0 + h * d2 * inv_d3) * (d * inv_d3) * 0.25;
         }
         for l in 0..4 {
             let lit = hd2[l] <= reach2 && i[l] > 0.0;
-            te[l] = if lit { te[l] } else { 0.0 };
-            ts[l] = if lit { ts[l] } else { 0.0 };
+            e_h[l] = if lit { e_h[l] } else { 0.0 };
+            e_hs[l] = if lit { e_hs[l] } else { 0.0 };
         }
         for l in 0..m {
-            sums[0] += te[l];
-            sums[1] += ts[l];
+            sums[0] += e_h[l];
+            sums[1] += e_hs[l];
         }
         if !vertical {
             continue;
         }
-        let (mut sp, mut sn, mut ep, mut en) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        let (mut sc_pos, mut sc_neg, mut ev_pos, mut ev_neg) =
+            ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         for l in 0..4 {
             let d2 = hd2[l] + hv * hv;
             let inv_d3 = 1.0 / (d2 * d2.sqrt());
             let bx = -dx[l]; // plan vector point → foot, x component
             let bl = hd[l];
-            sp[l] = v[l] * (bl + bx) * inv_d3;
-            sn[l] = v[l] * (bl - bx) * inv_d3;
-            ep[l] = v[l] * bx * inv_d3;
-            en[l] = v[l] * (-bx) * inv_d3;
+            sc_pos[l] = v[l] * (bl + bx) * inv_d3;
+            sc_neg[l] = v[l] * (bl - bx) * inv_d3;
+            ev_pos[l] = v[l] * bx * inv_d3;
+            ev_neg[l] = v[l] * (-bx) * inv_d3;
         }
         for l in 0..4 {
             let lit = hd2[l] <= reach2 && v[l] > 0.0;
             let pos = -dx[l] > 0.0;
-            sp[l] = if lit { sp[l] } else { 0.0 };
-            sn[l] = if lit { sn[l] } else { 0.0 };
-            ep[l] = if lit && pos { ep[l] } else { 0.0 };
-            en[l] = if lit && !pos { en[l] } else { 0.0 };
+            sc_pos[l] = if lit { sc_pos[l] } else { 0.0 };
+            sc_neg[l] = if lit { sc_neg[l] } else { 0.0 };
+            ev_pos[l] = if lit && pos { ev_pos[l] } else { 0.0 };
+            ev_neg[l] = if lit && !pos { ev_neg[l] } else { 0.0 };
         }
         for l in 0..m {
-            sums[2] += sp[l];
-            sums[3] += sn[l];
-            sums[4] += ep[l];
-            sums[5] += en[l];
+            sums[2] += sc_pos[l];
+            sums[3] += sc_neg[l];
+            sums[4] += ev_pos[l];
+            sums[5] += ev_neg[l];
         }
     }
 }
@@ -1819,7 +1820,7 @@ mod tests {
         let mut next = uniform(7);
         let edges = [
             180.0,
-            -180.0f64.next_up(),
+            (-180.0f64).next_up(),
             0.0,
             -0.0,
             90.0,

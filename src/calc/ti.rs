@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::calc::Isa;
 use crate::calc::frame::atan2_deg_lanes;
 use crate::calc::isa::on_isa;
-use crate::calc::quantities::{Calculator, Observer, RowCalc};
+use crate::calc::quantities::{Calculator, Observer, RowCalc, lanes4};
 use crate::scheme::{Screening, State, TiRules};
 
 /// Age factor of the veiling-luminance formula: 9.86·(1 + (A/66.4)⁴) (STANDARDS.md §5, [H]);
@@ -261,11 +261,12 @@ pub(crate) fn row_veiling_sum(
             if j >= m {
                 break;
             }
-            let l4 = |a: &[f64; B]| [a[j], a[j + 1], a[j + 2], a[j + 3]];
             let neg = |v: [f64; 4]| v.map(|x| -x);
-            [th[j], th[j + 1], th[j + 2], th[j + 3]] = atan2_deg_lanes(l4(&crs), l4(&dots));
-            [ph[j], ph[j + 1], ph[j + 2], ph[j + 3]] = atan2_deg_lanes([-dy; 4], neg(l4(&dxs)));
-            [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = atan2_deg_lanes(l4(&hds), [dz; 4]);
+            [th[j], th[j + 1], th[j + 2], th[j + 3]] =
+                atan2_deg_lanes(lanes4(&crs, j), lanes4(&dots, j));
+            [ph[j], ph[j + 1], ph[j + 2], ph[j + 3]] =
+                atan2_deg_lanes([-dy; 4], neg(lanes4(&dxs, j)));
+            [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = atan2_deg_lanes(lanes4(&hds, j), [dz; 4]);
         }
         let seen = |theta: f64| !(theta < rules.theta_min_deg || theta > rules.theta_max_deg);
         // an untilted row's intensities four per call, a tilted one's one by one
@@ -287,16 +288,20 @@ pub(crate) fn row_veiling_sum(
             if j >= m {
                 break;
             }
-            let l4 = |a: &[f64; B]| [a[j], a[j + 1], a[j + 2], a[j + 3]];
-            let (t, i, dot, d2) = (l4(&th), l4(&ii), l4(&dots), l4(&d2s));
+            let (t, i, dot, d2) = (
+                lanes4(&th, j),
+                lanes4(&ii, j),
+                lanes4(&dots, j),
+                lanes4(&d2s, j),
+            );
             let mut term = [0.0; 4];
             for l in 0..4 {
                 term[l] = i[l] * dot[l] / (d2[l] * d2[l].sqrt() * (t[l] * t[l]));
             }
             for l in 0..(m - j).min(4) {
-                let seen = seen(t[l]);
-                sum += if seen { term[l] } else { 0.0 };
-                counted += seen as usize;
+                let is_seen = seen(t[l]);
+                sum += if is_seen { term[l] } else { 0.0 };
+                counted += is_seen as usize;
             }
         }
         k += kn as i64;

@@ -108,9 +108,11 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     let (mut a, mut b) = ([0.0; N], [0.0; N]);
     for l in 0..N {
         let (ax, ay) = (x[l].abs(), y[l].abs());
-        // min and max by one compare and two selects; a NaN lane takes the other operand
-        // on one side and shows up in the probe below
-        (a[l], b[l]) = if ax < ay { (ax, ay) } else { (ay, ax) };
+        // min and max by a select each, the compare-and-select of x86's minpd and maxpd:
+        // a = ax < ay ? ax : ay and b = ay > ax ? ay : ax (which is ax < ay ? ay : ax). A
+        // NaN lane takes the other operand on one side and shows up in the probe below
+        a[l] = if ax < ay { ax } else { ay };
+        b[l] = if ay > ax { ay } else { ax };
     }
     let mut k = [0i32; N];
     for l in 0..N {
@@ -148,7 +150,10 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     }
     for l in 0..N {
         let mut v = r[l];
-        v = if y[l].abs() > x[l].abs() {
+        // |y| > |x| written as b ≠ |x| (b = |y| exactly then, |x| otherwise; a NaN lane is
+        // NaN either way): a compare of its own, so that the min and max above stay one
+        // instruction each (sharing their compare made the compiler shuffle half-vectors)
+        v = if b[l] != x[l].abs() {
             std::f64::consts::FRAC_PI_2 - v
         } else {
             v

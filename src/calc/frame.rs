@@ -127,7 +127,10 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     let (mut c, mut base) = ([0.0; N], [0.0; N]);
     for l in 0..N {
         c[l] = k[l] as f64 * 0.125;
-        base[l] = ATAN_EIGHTHS[(k[l] & 15) as usize];
+        debug_assert!((0..=8).contains(&k[l]));
+        // SAFETY: k is in 0..=8 (the clamp above) and the table has 16 entries; the read
+        // goes without the mask that a checked index needed (one instruction per lane)
+        base[l] = unsafe { *ATAN_EIGHTHS.get_unchecked(k[l] as u32 as usize) };
     }
     let mut r = [0.0; N];
     for l in 0..N {

@@ -105,6 +105,28 @@ pub fn atan2_deg(y: f64, x: f64) -> f64 {
 /// path and lose relative precision in u (1.7e-14 for (1e-310, 3e-310)).
 #[inline(always)]
 pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
+    atan2_deg_lanes_in::<N, true>(y, x)
+}
+
+/// [`atan2_deg_lanes`] for lanes with y ≥ +0 and x > 0 (a γ = atan2(horizontal distance,
+/// height above the point)), without the steps of the other quadrants: there they change
+/// nothing (x < 0 is false; the angle and y are ≥ +0, so copying y's sign keeps it), so the
+/// same numbers bit for bit. Lanes outside that quadrant get meaningless angles, except
+/// irregular ones (NaN, zero, infinite pairs), which take `f64::atan2` as in
+/// [`atan2_deg_lanes`].
+#[inline(always)]
+pub fn atan2_deg_lanes_first_quadrant<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
+    debug_assert!((0..N).all(|l| !(y[l] < 0.0 || y[l].is_sign_negative() || x[l] <= 0.0)));
+    atan2_deg_lanes_in::<N, false>(y, x)
+}
+
+/// The arc tangents of [`atan2_deg_lanes`]; `ANY_QUADRANT` false leaves out the steps of
+/// the quadrants other than the first ([`atan2_deg_lanes_first_quadrant`]).
+#[inline(always)]
+fn atan2_deg_lanes_in<const N: usize, const ANY_QUADRANT: bool>(
+    y: [f64; N],
+    x: [f64; N],
+) -> [f64; N] {
     let (mut a, mut b) = ([0.0; N], [0.0; N]);
     for l in 0..N {
         let (ax, ay) = (x[l].abs(), y[l].abs());
@@ -146,11 +168,24 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     // The probe: NaN when r is (0/0 for a zero pair, ∞/∞ for two infinities, a NaN
     // argument) or when b·1e10 overflows (b ≥ 1.8e298, where b + (k/8)·a could overflow,
     // and b = ∞): 0·∞ = NaN. Zero (or −0) otherwise.
-    let mut irregular = false;
+    let mut probe = [0.0; N];
     for l in 0..N {
-        let probe = r[l] + (b[l] * 1e10) * 0.0;
-        irregular |= probe.is_nan();
+        probe[l] = r[l] + (b[l] * 1e10) * 0.0;
     }
+    // the probes summed pairwise, halves first (whole-vector additions): ±0s give ±0, a NaN
+    // gives NaN (no probe is infinite), so one test covers every lane
+    let mut w = N;
+    while w > 1 {
+        let half = w / 2;
+        for l in 0..half {
+            probe[l] += probe[l + half];
+        }
+        if w % 2 == 1 {
+            probe[0] += probe[w - 1];
+        }
+        w = half;
+    }
+    let irregular = probe[0].is_nan();
     for l in 0..N {
         let mut v = r[l];
         // |y| > |x| written as b ≠ |x| (b = |y| exactly then, |x| otherwise; a NaN lane is
@@ -161,12 +196,15 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
         } else {
             v
         };
-        v = if x[l] < 0.0 {
-            std::f64::consts::PI - v
-        } else {
-            v
-        };
-        r[l] = v.copysign(y[l]).to_degrees();
+        if ANY_QUADRANT {
+            v = if x[l] < 0.0 {
+                std::f64::consts::PI - v
+            } else {
+                v
+            };
+            v = v.copysign(y[l]);
+        }
+        r[l] = v.to_degrees();
     }
     if irregular {
         for l in 0..N {
@@ -617,6 +655,38 @@ mod tests {
                     assert_eq!(two[1].to_bits(), one.to_bits(), "atan2({y}, {x})");
                     assert_eq!(four[0].to_bits(), one.to_bits(), "atan2({y}, {x})");
                 }
+            }
+        }
+    }
+
+    /// The first-quadrant arc tangents are those of the general ones bit for bit where
+    /// y ≥ +0 and x > 0: whole and fractional values, both ends of the reduction (y = 0,
+    /// y = x, y ≫ x, y ≪ x), tiny, subnormal and huge ones, a pair beyond the probe's
+    /// threshold and an infinite y, mixed in one call and one by one.
+    #[test]
+    fn first_quadrant_lanes_equal_general_lanes() {
+        let ys = [
+            0.0,
+            1e-310,
+            3e-12,
+            0.4,
+            1.0,
+            2.5,
+            9.0,
+            10.0,
+            120.0,
+            1e300,
+            f64::INFINITY,
+        ];
+        let xs = [1e-310, 3e-12, 0.4, 1.0, 8.5, 10.0, 120.0, 1e300];
+        for &y in &ys {
+            for &x in &xs {
+                let want = atan2_deg(y, x);
+                let one = atan2_deg_lanes_first_quadrant([y], [x])[0];
+                let four = atan2_deg_lanes_first_quadrant([0.5, y, 0.0, 7.0], [1.0, x, 2.0, 0.25]);
+                assert_eq!(one.to_bits(), want.to_bits(), "atan2({y}, {x})");
+                assert_eq!(four[1].to_bits(), want.to_bits(), "atan2({y}, {x})");
+                assert_eq!(four[3].to_bits(), atan2_deg(7.0, 0.25).to_bits());
             }
         }
     }

@@ -2,7 +2,9 @@
 //! luminaire window of each row found by index arithmetic (`k_span`), not by scanning.
 
 use crate::axis::{Bucket, CellTop, floor_index, uniform_step, unit_fraction};
-use crate::calc::frame::{Aim, Attitude, atan2_deg, atan2_deg_lanes};
+use crate::calc::frame::{
+    Aim, Attitude, atan2_deg, atan2_deg_lanes, atan2_deg_lanes_first_quadrant,
+};
 use crate::scheme::{Direction, Scheme, State, k_span};
 use crate::surface::{LookupOptions, Surface};
 
@@ -524,7 +526,8 @@ impl<'a> RowCalc<'a> {
                         break;
                     }
                     let hd4 = [blk.hd[j], blk.hd[j + 1], blk.hd[j + 2], blk.hd[j + 3]];
-                    [gvs[j], gvs[j + 1], gvs[j + 2], gvs[j + 3]] = atan2_deg_lanes(hd4, [hv; 4]);
+                    [gvs[j], gvs[j + 1], gvs[j + 2], gvs[j + 3]] =
+                        atan2_deg_lanes_first_quadrant(hd4, [hv; 4]);
                 }
             }
             // the intensities towards the road point, and for an untilted row towards the
@@ -735,7 +738,7 @@ impl Block {
             let hd4 = [b.hd[j], b.hd[j + 1], b.hd[j + 2], b.hd[j + 3]];
             [b.phi[j], b.phi[j + 1], b.phi[j + 2], b.phi[j + 3]] = atan2_deg_lanes([dy; 4], dx4);
             [b.gamma[j], b.gamma[j + 1], b.gamma[j + 2], b.gamma[j + 3]] =
-                atan2_deg_lanes(hd4, [h; 4]);
+                atan2_deg_lanes_first_quadrant(hd4, [h; 4]);
         }
         b
     }

@@ -3,7 +3,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::calc::Isa;
-use crate::calc::frame::atan2_deg_lanes;
+use crate::calc::frame::{atan2_deg_lanes, atan2_deg_lanes_first_quadrant};
 use crate::calc::isa::on_isa;
 use crate::calc::quantities::{Calculator, Observer, RowCalc, lanes4};
 use crate::scheme::{Screening, State, TiRules};
@@ -266,7 +266,12 @@ pub(crate) fn row_veiling_sum(
                 atan2_deg_lanes(lanes4(&crs, j), lanes4(&dots, j));
             [ph[j], ph[j + 1], ph[j + 2], ph[j + 3]] =
                 atan2_deg_lanes([-dy; 4], neg(lanes4(&dxs, j)));
-            [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = atan2_deg_lanes(lanes4(&hds, j), [dz; 4]);
+            // a luminaire above the eye (the usual case) has its γ in the first quadrant
+            [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = if dz > 0.0 {
+                atan2_deg_lanes_first_quadrant(lanes4(&hds, j), [dz; 4])
+            } else {
+                atan2_deg_lanes(lanes4(&hds, j), [dz; 4])
+            };
         }
         let seen = |theta: f64| !(theta < rules.theta_min_deg || theta > rules.theta_max_deg);
         // an untilted row's intensities four per call, a tilted one's one by one

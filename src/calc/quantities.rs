@@ -1123,7 +1123,11 @@ impl<'a> Calculator<'a> {
         out: &mut [f64],
         mut eh_out: Option<&mut f64>,
     ) {
-        const CHUNK: usize = 16;
+        // observers per pass over the luminaires (one per lane of the carriageway: eight
+        // cover any road; more take a second pass). The per-point arrays are this long, and
+        // zeroing them is work on every point: 8 measured 1.4 k instructions per standard
+        // evaluation fewer than 16 (docs/PERFORMANCE.md)
+        const CHUNK: usize = 8;
         let rules = &self.scheme.rules;
         for (ci, obs) in observers.chunks(CHUNK).enumerate() {
             let no = obs.len();

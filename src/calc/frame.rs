@@ -57,9 +57,8 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
     }
 }
 
-/// atan(k/8), k = 0…8 (correctly rounded), padded to 16 entries so that an index masked
-/// with `& 15` needs no bounds check (k never exceeds 8).
-const ATAN_EIGHTHS: [f64; 16] = [
+/// atan(k/8), k = 0…8 (correctly rounded).
+const ATAN_EIGHTHS: [f64; 9] = [
     0.0,
     0.124_354_994_546_761_44,
     0.244_978_663_126_864_14,
@@ -69,13 +68,6 @@ const ATAN_EIGHTHS: [f64; 16] = [
     0.643_501_108_793_284_4,
     0.718_829_999_621_624_5,
     std::f64::consts::FRAC_PI_4,
-    0.0,
-    0.0,
-    0.0,
-    0.0,
-    0.0,
-    0.0,
-    0.0,
 ];
 
 /// atan2(y, x) in degrees, (−180°, 180°], for the hot path: [`atan2_deg_lanes`] with one lane.
@@ -111,12 +103,14 @@ pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
 /// [`atan2_deg_lanes`] for lanes with y ≥ +0 and x > 0 (a γ = atan2(horizontal distance,
 /// height above the point)), without the steps of the other quadrants: there they change
 /// nothing (x < 0 is false; the angle and y are ≥ +0, so copying y's sign keeps it), so the
-/// same numbers bit for bit. Lanes outside that quadrant get meaningless angles, except
-/// irregular ones (NaN, zero, infinite pairs), which take `f64::atan2` as in
-/// [`atan2_deg_lanes`].
+/// same numbers bit for bit. The caller guarantees the quadrant (debug builds assert it);
+/// a lane outside it would get a wrong angle, except irregular ones (NaN, zero, infinite
+/// pairs), which take `f64::atan2` as in [`atan2_deg_lanes`].
 #[inline(always)]
 pub fn atan2_deg_lanes_first_quadrant<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
-    debug_assert!((0..N).all(|l| !(y[l] < 0.0 || y[l].is_sign_negative() || x[l] <= 0.0)));
+    debug_assert!((0..N).all(|l| {
+        y[l].is_nan() || x[l].is_nan() || (y[l] >= 0.0 && y[l].is_sign_positive() && x[l] > 0.0)
+    }));
     atan2_deg_lanes_in::<N, false>(y, x)
 }
 
@@ -150,8 +144,8 @@ fn atan2_deg_lanes_in<const N: usize, const ANY_QUADRANT: bool>(
     for l in 0..N {
         c[l] = k[l] as f64 * 0.125;
         debug_assert!((0..=8).contains(&k[l]));
-        // SAFETY: k is in 0..=8 (the clamp above) and the table has 16 entries; the read
-        // goes without the mask that a checked index needed (one instruction per lane)
+        // SAFETY: k is in 0..=8 (the clamp above) and the table has 9 entries; the read
+        // goes without the bounds check (or mask) of an index (one instruction per lane)
         base[l] = unsafe { *ATAN_EIGHTHS.get_unchecked(k[l] as u32 as usize) };
     }
     let mut r = [0.0; N];

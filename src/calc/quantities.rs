@@ -1124,9 +1124,10 @@ impl<'a> Calculator<'a> {
         mut eh_out: Option<&mut f64>,
     ) {
         // observers per pass over the luminaires (one per lane of the carriageway: eight
-        // cover any road; more take a second pass). The per-point arrays are this long, and
-        // zeroing them is work on every point: 8 measured 1.4 k instructions per standard
-        // evaluation fewer than 16 (docs/PERFORMANCE.md)
+        // cover carriageways of up to eight lanes, wider ones take a second pass). The
+        // per-point arrays are this long, and zeroing them is work on every point: 8
+        // measured 1.4 k instructions per standard evaluation fewer than 16
+        // (docs/PERFORMANCE.md, "Eleventh session")
         const CHUNK: usize = 8;
         let rules = &self.scheme.rules;
         for (ci, obs) in observers.chunks(CHUNK).enumerate() {

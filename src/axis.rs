@@ -209,6 +209,37 @@ impl Bucket {
         let (a, g) = unsafe { (*axis.get_unchecked(i), *self.inv_gap.get_unchecked(i)) };
         (i, unit_fraction((x - a) * g))
     }
+
+    /// [`Bucket::locate`] of four values: on aligned buckets the same operations lane by
+    /// lane, in loops the compiler turns into vector arithmetic (the reads stay scalar
+    /// loads), so the same cells and fractions bit for bit; other buckets locate lane by lane.
+    #[inline(always)]
+    pub(crate) fn locate_lanes(&self, x: [f64; 4]) -> ([usize; 4], [f64; 4]) {
+        if !self.aligned {
+            let [a, b, c, d] = x.map(|v| self.locate(v));
+            return ([a.0, b.0, c.0, d.0], [a.1, b.1, c.1, d.1]);
+        }
+        let mut i = [0usize; 4];
+        for l in 0..4 {
+            let b = floor_index((x[l] - self.first) * self.inv_w, self.top);
+            debug_assert!(b < self.start.len());
+            // SAFETY: b ≤ top = start.len() − 1 (floor_index clamps to top).
+            i[l] = unsafe { *self.start.get_unchecked(b) } as usize;
+        }
+        let mut f = [0.0; 4];
+        for l in 0..4 {
+            debug_assert!(i[l] + 2 <= self.axis.len());
+            // SAFETY: every start is a cell ≤ n − 2, and inv_gap.len() = n − 1 (`new`).
+            let (a, g) = unsafe {
+                (
+                    *self.axis.get_unchecked(i[l]),
+                    *self.inv_gap.get_unchecked(i[l]),
+                )
+            };
+            f[l] = unit_fraction((x[l] - a) * g);
+        }
+        (i, f)
+    }
 }
 
 #[cfg(test)]
@@ -351,8 +382,33 @@ mod tests {
             } else {
                 xs.retain(|x| (lo..=hi).contains(x));
             }
-            for x in xs {
-                assert_eq!(bk.locate(x).0, Bucket::cell(&axis, x), "x {x} on {axis:?}");
+            for x in &xs {
+                assert_eq!(
+                    bk.locate(*x).0,
+                    Bucket::cell(&axis, *x),
+                    "x {x} on {axis:?}"
+                );
+            }
+            // four at a time: the same cell and fraction bits as one by one, lanes mixed
+            // (NaN and values beyond the axis in with regular ones)
+            xs.extend([
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                lo - 1.0,
+                hi + 1.0,
+            ]);
+            for w in xs.windows(4).step_by(3) {
+                let x4 = [w[0], w[1], w[2], w[3]];
+                let (i4, f4) = bk.locate_lanes(x4);
+                for l in 0..4 {
+                    let (i, f) = bk.locate(x4[l]);
+                    assert_eq!(
+                        (i4[l], f4[l].to_bits()),
+                        (i, f.to_bits()),
+                        "{x4:?} on {axis:?}"
+                    );
+                }
             }
         }
     }

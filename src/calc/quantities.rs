@@ -334,8 +334,17 @@ impl<'a> RowCalc<'a> {
             let frame = TILTED.then(|| FrameAngles::new(&blk, &self.att, dy, h));
             // first the luminaires (tan ε cell, intensity, E_h), then each observer's Σ I·r
             // over its own luminaires: every sum still runs with k ascending
-            let mut tcs = [TanCell::Zero; Block::MAX];
             let ii = self.intensities(&blk, frame.as_ref());
+            if let (false, Some(f)) = (REAL_ALPHA, &look.fast) {
+                let cells = look.tan_cells_lanes(f, &blk.hd, inv_h, blk.n);
+                if EH {
+                    add_eh_terms(&blk, &ii, (k, e_lo, e_hi), (dy, h, reach2), eh);
+                }
+                add_r_terms(f, &blk, (&cells, &ii), (k, span, phi_a), sum);
+                k += blk.n as i64;
+                continue;
+            }
+            let mut tcs = [TanCell::Zero; Block::MAX];
             for (tc, &hd) in tcs.iter_mut().zip(&blk.hd[..blk.n]) {
                 let tan_eps = hd * inv_h;
                 if !look.beyond(tan_eps) {
@@ -748,6 +757,40 @@ impl Block {
 #[inline(always)]
 pub(crate) fn lanes4(v: &[f64; Block::MAX], j: usize) -> [f64; 4] {
     [v[j], v[j + 1], v[j + 2], v[j + 3]]
+}
+
+/// Adds each observer's luminance terms I·r of one [`Block`] (its first luminaire `k`) to
+/// `sum[o][0]` (STANDARDS.md §2), in k order, over the observer's span `span[o]`: the loop
+/// of [`RowCalc::luminance_sums`] for a fast r-table at α = 1°, with the block's tan ε
+/// cells as lanes ([`RLookup::tan_cells_lanes`]) and the look-up's table known
+/// ([`FastTable::r_at`] is `r_in` of a cell). The same operations in the same order, so
+/// the same numbers.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // j indexes five arrays of the block, as in the one-by-one loop
+fn add_r_terms(
+    f: &FastTable<'_>,
+    blk: &Block,
+    (cells, ii): (&TanCells, &[f64; Block::MAX]),
+    (k, span, phi_a): (i64, &[(i64, i64)], &[f64]),
+    sum: &mut [[f64; 2]],
+) {
+    for ((&(s_lo, s_hi), sum), &pa) in span.iter().zip(sum.iter_mut()).zip(phi_a) {
+        let j0 = (s_lo - k).max(0) as usize;
+        let j1 = ((s_hi - k + 1).max(0) as usize).min(blk.n);
+        for j in j0..j1 {
+            if !cells.cell[j] {
+                continue;
+            }
+            let tc = TanIdx {
+                row0: cells.row0[j],
+                ft: cells.ft[j],
+            };
+            let r = f.r_at(tc, beta_from_azimuths(blk.phi[j], pa));
+            if r != 0.0 {
+                sum[0] += ii[j] * r;
+            }
+        }
+    }
 }
 
 /// Adds the E_h terms I·H/d³ of one [`Block`] (its first luminaire `k`) to `eh`
@@ -1281,6 +1324,15 @@ pub(crate) struct TanIdx {
     ft: f64,
 }
 
+/// The tan ε cells of a block's luminaires as lanes ([`RLookup::tan_cells_lanes`]):
+/// luminaire j has [`TanIdx`] { row0[j], ft[j] } where `cell[j]`, r = 0 for every β
+/// otherwise.
+struct TanCells {
+    row0: [usize; Block::MAX],
+    ft: [f64; Block::MAX],
+    cell: [bool; Block::MAX],
+}
+
 /// r look-up prepared for the hot path. For a tabulated surface with the default options
 /// (bilinear, undefined cells = 0) the cells are found through bucket indices instead of a
 /// binary search; the interpolation formula is the one of `crate::surface` (bilinear in
@@ -1376,6 +1428,46 @@ impl<'s> RLookup<'s> {
         })
     }
 
+    /// The tan ε cells of a block's luminaires at horizontal distances `hd[j]` (tan ε =
+    /// hd·`inv_h`), four per step, for a fast table `f` of this look-up: `cell[j]` false
+    /// where [`RLookup::tan_cell`] gives [`TanCell::Zero`] (NaN, negative or beyond the
+    /// table), else the cell it gives, the same operations lane by lane, so the same
+    /// numbers (`tan_cells_lanes_equal_tan_cell`). Lanes from `n` up to the next multiple
+    /// of four are computed too and not meaningful.
+    #[inline(always)]
+    fn tan_cells_lanes(
+        &self,
+        f: &FastTable<'_>,
+        hd: &[f64; Block::MAX],
+        inv_h: f64,
+        n: usize,
+    ) -> TanCells {
+        let mut c = TanCells {
+            row0: [0; Block::MAX],
+            ft: [0.0; Block::MAX],
+            cell: [false; Block::MAX],
+        };
+        for q in 0..Block::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            let mut t = [0.0; 4];
+            for l in 0..4 {
+                let te = hd[j + l] * inv_h;
+                // not NaN, not negative, not beyond (`beyond` and `tan_cell`'s tests)
+                c.cell[j + l] = (te >= 0.0) & (te <= self.tan_max);
+                t[l] = te.max(f.t0);
+            }
+            let (it, ft) = f.tan_idx.locate_lanes(t);
+            for l in 0..4 {
+                c.row0[j + l] = it[l] * f.nb;
+                c.ft[j + l] = ft[l];
+            }
+        }
+        c
+    }
+
     /// r(β, tan ε) with the tan ε cell from [`RLookup::tan_cell`].
     #[inline(always)]
     pub fn r_in(&self, tc: &TanCell, beta: f64) -> f64 {
@@ -1387,18 +1479,27 @@ impl<'s> RLookup<'s> {
         let Some(f) = &self.fast else {
             unreachable!("a tan ε cell comes from the fast table")
         };
+        f.r_at(TanIdx { row0, ft }, beta)
+    }
+}
+
+impl FastTable<'_> {
+    /// [`RLookup::r_in`] of a tan ε cell of this table, for kernels that checked once that
+    /// their look-up is fast.
+    #[inline(always)]
+    fn r_at(&self, TanIdx { row0, ft }: TanIdx, beta: f64) -> f64 {
         if !beta.is_finite() {
             return 0.0;
         }
-        let nb = f.nb;
+        let nb = self.nb;
         // `clamp` without its min ≤ max check (the β axis ascends)
-        let b = if beta < f.b0 { f.b0 } else { beta };
-        let b = if b > f.bl { f.bl } else { b };
-        let (ib, fb) = f.beta_idx.locate(b);
+        let b = if beta < self.b0 { self.b0 } else { beta };
+        let b = if b > self.bl { self.bl } else { b };
+        let (ib, fb) = self.beta_idx.locate(b);
         // The cell's corners in tan ε rows it and it + 1 (offsets row0 = it·nb and
         // row0 + nb), β columns ib and ib + 1. A cell of this table already has
         // row0 ≤ row_last; this keeps one of another table inside.
-        let (row0, r) = (row0.min(f.row_last), f.r);
+        let (row0, r) = (row0.min(self.row_last), self.r);
         debug_assert!(row0 + nb + ib + 1 < r.len());
         // SAFETY: row0 ≤ row_last = (nt − 2)·nb (clamped above) and ib ≤ nb − 2 (a
         // `Bucket` cell), so the largest index, row0 + nb + ib + 1, is at most
@@ -1526,6 +1627,52 @@ mod tests {
                     (got - want).abs() <= tol && (got == 0.0) == (want == 0.0),
                     "{name} β {b} tan ε {te}: {got} vs {want}"
                 );
+            }
+        }
+    }
+
+    /// The tan ε cells in lanes are `tan_cell`'s, bit for bit: at every node, one ulp either
+    /// side, between nodes, at random, beyond the table, negative, −0, NaN and infinite,
+    /// mixed in one block (blocks of every length up to `Block::MAX`).
+    #[test]
+    fn tan_cells_lanes_equal_tan_cell() {
+        for name in builtin_names() {
+            let s = Surface::builtin(name).unwrap();
+            let look = RLookup::new(&s, LookupOptions::default());
+            let (Some(f), Surface::Table(t)) = (&look.fast, &s) else {
+                panic!("{name}: the standard grid takes the fast path")
+            };
+            let h = 8.0;
+            let mut tans: Vec<f64> = vec![f64::NAN, f64::INFINITY, -1.0, -0.0, 0.0, 13.0, 1e300];
+            for &a in t.tan_eps() {
+                tans.extend([a, a.next_down(), a.next_up(), a + 0.1]);
+            }
+            let mut next = uniform(5);
+            tans.extend((0..200).map(|_| 12.5 * next()));
+            for w in (1..=Block::MAX).flat_map(|n| tans.chunks(n)) {
+                let n = w.len();
+                let mut hd = [0.0; Block::MAX];
+                for (j, &te) in w.iter().enumerate() {
+                    hd[j] = te * h;
+                }
+                let cells = look.tan_cells_lanes(f, &hd, 1.0 / h, n);
+                for (j, &hdj) in hd.iter().enumerate().take(n) {
+                    let te = hdj * (1.0 / h);
+                    let want = if look.beyond(te) {
+                        TanCell::Zero
+                    } else {
+                        look.tan_cell(te)
+                    };
+                    match want {
+                        TanCell::Cell(c) => assert!(
+                            cells.cell[j]
+                                && cells.row0[j] == c.row0
+                                && cells.ft[j].to_bits() == c.ft.to_bits(),
+                            "{name}: tan ε {te}"
+                        ),
+                        _ => assert!(!cells.cell[j], "{name}: tan ε {te}"),
+                    }
+                }
             }
         }
     }

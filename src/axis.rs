@@ -189,11 +189,7 @@ impl Bucket {
     #[inline(always)]
     pub(crate) fn locate(&self, x: f64) -> (usize, f64) {
         let (axis, n) = (&self.axis, self.axis.len());
-        let b = floor_index((x - self.first) * self.inv_w, self.top);
-        debug_assert!(b < self.start.len());
-        // SAFETY: b ≤ top = start.len() − 1 (floor_index clamps to top).
-        let s = unsafe { *self.start.get_unchecked(b) } as usize;
-        debug_assert!(s + 2 <= n && self.inv_gap.len() == n - 1);
+        let s = self.start_cell(x);
         let i = if self.aligned {
             s
         } else {
@@ -204,10 +200,8 @@ impl Bucket {
                 i + (i + 2 < n && *axis.get_unchecked(i + 1) <= x) as usize
             }
         };
-        // SAFETY: i ≤ n − 2 (s ≤ n − 2, one down only from s > 0, one up only when
-        // i + 2 < n), inv_gap.len() = n − 1.
-        let (a, g) = unsafe { (*axis.get_unchecked(i), *self.inv_gap.get_unchecked(i)) };
-        (i, unit_fraction((x - a) * g))
+        // i ≤ n − 2: s ≤ n − 2, one down only from s > 0, one up only when i + 2 < n
+        (i, self.fraction(i, x))
     }
 
     /// [`Bucket::locate`] of four values: on aligned buckets the same operations lane by
@@ -219,26 +213,32 @@ impl Bucket {
             let [a, b, c, d] = x.map(|v| self.locate(v));
             return ([a.0, b.0, c.0, d.0], [a.1, b.1, c.1, d.1]);
         }
-        let mut i = [0usize; 4];
-        for l in 0..4 {
-            let b = floor_index((x[l] - self.first) * self.inv_w, self.top);
-            debug_assert!(b < self.start.len());
-            // SAFETY: b ≤ top = start.len() − 1 (floor_index clamps to top).
-            i[l] = unsafe { *self.start.get_unchecked(b) } as usize;
-        }
+        let i = x.map(|v| self.start_cell(v));
         let mut f = [0.0; 4];
         for l in 0..4 {
-            debug_assert!(i[l] + 2 <= self.axis.len());
-            // SAFETY: every start is a cell ≤ n − 2, and inv_gap.len() = n − 1 (`new`).
-            let (a, g) = unsafe {
-                (
-                    *self.axis.get_unchecked(i[l]),
-                    *self.inv_gap.get_unchecked(i[l]),
-                )
-            };
-            f[l] = unit_fraction((x[l] - a) * g);
+            f[l] = self.fraction(i[l], x[l]);
         }
         (i, f)
+    }
+
+    /// The cell at the start of x's bucket, ≤ n − 2 (x's cell when the buckets are aligned).
+    #[inline(always)]
+    fn start_cell(&self, x: f64) -> usize {
+        let b = floor_index((x - self.first) * self.inv_w, self.top);
+        debug_assert!(b < self.start.len());
+        // SAFETY: b ≤ top = start.len() − 1 (floor_index clamps to top).
+        let s = unsafe { *self.start.get_unchecked(b) } as usize;
+        debug_assert!(s + 2 <= self.axis.len() && self.inv_gap.len() == self.axis.len() - 1);
+        s
+    }
+
+    /// x's fraction in cell i ≤ n − 2, in [0, 1].
+    #[inline(always)]
+    fn fraction(&self, i: usize, x: f64) -> f64 {
+        debug_assert!(i + 2 <= self.axis.len());
+        // SAFETY: i ≤ n − 2 (the callers' cells), axis.len() = n, inv_gap.len() = n − 1 (`new`).
+        let (a, g) = unsafe { (*self.axis.get_unchecked(i), *self.inv_gap.get_unchecked(i)) };
+        unit_fraction((x - a) * g)
     }
 }
 

@@ -183,13 +183,73 @@ impl ITable<'_> {
     /// the one-by-one look-up.
     #[inline(always)]
     pub fn at_lanes(&self, c: [f64; 4], gamma: [f64; 4]) -> [f64; 4] {
-        let (Some(cs), Some(gs)) = (self.c_inv_step, self.g_inv_step) else {
-            return std::array::from_fn(|l| self.at(self.c_cell(c[l]), gamma[l]));
-        };
-        if self.ng == 1 {
-            return std::array::from_fn(|l| self.at(self.c_cell(c[l]), gamma[l]));
+        match self.uniform_steps() {
+            Some((cs, gs)) => self.at_lanes_in(self.c_cells_lanes(c, cs), gamma, gs),
+            None => std::array::from_fn(|l| self.at(self.c_cell(c[l]), gamma[l])),
         }
-        let (ng, g0, gl, c0) = (self.ng, self.g0, self.gl, self.c[0]);
+    }
+
+    /// [`ITable::at_lanes`] at two γ per lane with the same C (`gamma_a`, `gamma_b`): the C
+    /// cells located once, so the numbers of two `at_lanes` calls.
+    #[inline(always)]
+    pub fn at_lanes_pair(
+        &self,
+        c: [f64; 4],
+        gamma_a: [f64; 4],
+        gamma_b: [f64; 4],
+    ) -> ([f64; 4], [f64; 4]) {
+        match self.uniform_steps() {
+            Some((cs, gs)) => {
+                let cc = self.c_cells_lanes(c, cs);
+                (
+                    self.at_lanes_in(cc, gamma_a, gs),
+                    self.at_lanes_in(cc, gamma_b, gs),
+                )
+            }
+            None => (self.at_lanes(c, gamma_a), self.at_lanes(c, gamma_b)),
+        }
+    }
+
+    /// 1/step of both axes when the lane look-ups apply: both axes equidistant and more
+    /// than one γ (other tables take the one-by-one look-up).
+    #[inline(always)]
+    fn uniform_steps(&self) -> Option<(f64, f64)> {
+        match (self.c_inv_step, self.g_inv_step) {
+            (Some(cs), Some(gs)) if self.ng != 1 => Some((cs, gs)),
+            _ => None,
+        }
+    }
+
+    /// The C cells (index, fraction) of four lanes on an equidistant C axis of 1/step `cs`:
+    /// the C part of [`ITable::at_lanes`].
+    #[inline(always)]
+    fn c_cells_lanes(&self, c: [f64; 4], cs: f64) -> ([usize; 4], [f64; 4]) {
+        let c0 = self.c[0];
+        let mut ic = [0usize; 4];
+        for l in 0..4 {
+            ic[l] = floor_index((c[l] - c0) * cs, self.c_top).min(self.c_last);
+        }
+        let mut tc = [0.0; 4];
+        for l in 0..4 {
+            debug_assert!(ic[l] < self.c_inv_gap.len());
+            // SAFETY: ic ≤ c_last = nc − 2 (floor_index clamps to top); the axis has nc
+            // nodes and nc − 1 gaps (checked in `new`).
+            let (a, ga) = unsafe {
+                (
+                    *self.c.get_unchecked(ic[l]),
+                    *self.c_inv_gap.get_unchecked(ic[l]),
+                )
+            };
+            tc[l] = unit_fraction((c[l] - a) * ga);
+        }
+        (ic, tc)
+    }
+
+    /// The γ part of [`ITable::at_lanes`] in the C cells `(ic, tc)` of
+    /// [`ITable::c_cells_lanes`], on an equidistant γ axis from 0° of 1/step `gs`.
+    #[inline(always)]
+    fn at_lanes_in(&self, (ic, tc): ([usize; 4], [f64; 4]), gamma: [f64; 4], gs: f64) -> [f64; 4] {
+        let (ng, g0, gl) = (self.ng, self.g0, self.gl);
         let (mut inside, mut gm) = ([false; 4], [0.0; 4]);
         for l in 0..4 {
             inside[l] = gamma[l] >= g0 - 1e-9 && gamma[l] <= gl + 1e-9;
@@ -197,26 +257,22 @@ impl ITable<'_> {
             let g = if gamma[l] < g0 { g0 } else { gamma[l] };
             gm[l] = if g > gl { gl } else { g };
         }
-        let (mut ic, mut ig) = ([0usize; 4], [0usize; 4]);
+        let mut ig = [0usize; 4];
         for l in 0..4 {
-            ic[l] = floor_index((c[l] - c0) * cs, self.c_top).min(self.c_last);
             // g0 = g[0] = 0 (a uniform γ axis is only used from 0°)
             ig[l] = floor_index((gm[l] - g0) * gs, self.g_top);
         }
-        let (mut tc, mut tg) = ([0.0; 4], [0.0; 4]);
+        let mut tg = [0.0; 4];
         for l in 0..4 {
-            debug_assert!(ic[l] < self.c_inv_gap.len() && ig[l] < self.g_inv_gap.len());
-            // SAFETY: ic ≤ c_last = nc − 2 and ig ≤ g_top = ng − 2 (floor_index clamps to
-            // top); the axes have nc, ng nodes and nc − 1, ng − 1 gaps (checked in `new`).
-            let (a, ga, b, gb) = unsafe {
+            debug_assert!(ig[l] < self.g_inv_gap.len());
+            // SAFETY: ig ≤ g_top = ng − 2 (floor_index clamps to top); the axis has ng
+            // nodes and ng − 1 gaps (checked in `new`).
+            let (b, gb) = unsafe {
                 (
-                    *self.c.get_unchecked(ic[l]),
-                    *self.c_inv_gap.get_unchecked(ic[l]),
                     *self.g.get_unchecked(ig[l]),
                     *self.g_inv_gap.get_unchecked(ig[l]),
                 )
             };
-            tc[l] = unit_fraction((c[l] - a) * ga);
             tg[l] = unit_fraction((gm[l] - b) * gb);
         }
         let mut corner = [[0.0; 4]; 4];
@@ -540,10 +596,10 @@ impl<'a> RowCalc<'a> {
                 }
             }
             // the intensities towards the road point, and for an untilted row towards the
-            // point at the vertical-plane height (same C); a tilted row's go one by one
-            let ii = self.intensities(&blk, frame.as_ref());
-            let iv = match (vertical, &frame) {
-                (true, None) => self.plan_intensities(&blk, &gvs),
+            // point at the vertical-plane height (same C, located once); a tilted row's
+            // second ones go one by one
+            let (ii, iv) = match (vertical, &frame) {
+                (true, None) => self.plan_intensities_pair(&blk, &gvs),
                 (true, Some(_)) => {
                     let mut iv = [0.0; Block::MAX];
                     for (j, v) in iv[..blk.n].iter_mut().enumerate() {
@@ -552,9 +608,9 @@ impl<'a> RowCalc<'a> {
                             *v = self.intensity([dx, dy, -hv]);
                         }
                     }
-                    iv
+                    (self.intensities(&blk, frame.as_ref()), iv)
                 }
-                (false, _) => [0.0; Block::MAX],
+                (false, _) => (self.intensities(&blk, frame.as_ref()), [0.0; Block::MAX]),
             };
             add_illuminance_terms(&blk, (&ii, &iv), (dy, h, hv, reach2), vertical, &mut sums);
             k += blk.n as i64;
@@ -611,6 +667,32 @@ impl<'a> RowCalc<'a> {
     #[inline(always)]
     fn plan_intensities(&self, blk: &Block, gamma: &[f64; Block::MAX]) -> [f64; Block::MAX] {
         self.plan_intensities_of(blk.n, &blk.phi, gamma)
+    }
+
+    /// An untilted row's rated intensities (cd) from the luminaires of `blk` at γ
+    /// `blk.gamma[j]` and at γ `gamma_b[j]` on the same vertical line: the numbers of two
+    /// [`RowCalc::plan_intensities`] calls, the C of each luminaire and its cell found once
+    /// ([`ITable::at_lanes_pair`]).
+    #[inline(always)]
+    fn plan_intensities_pair(
+        &self,
+        blk: &Block,
+        gamma_b: &[f64; Block::MAX],
+    ) -> ([f64; Block::MAX], [f64; Block::MAX]) {
+        let (mut ia, mut ib) = ([0.0; Block::MAX], [0.0; Block::MAX]);
+        for q in 0..Block::MAX / 4 {
+            let j = 4 * q;
+            if j >= blk.n {
+                break;
+            }
+            let c = lanes4(&blk.phi, j).map(|phi| self.c_of_azimuth(phi));
+            let (a, b) = self
+                .itab
+                .at_lanes_pair(c, lanes4(&blk.gamma, j), lanes4(gamma_b, j));
+            ia[j..j + 4].copy_from_slice(&a);
+            ib[j..j + 4].copy_from_slice(&b);
+        }
+        (ia, ib)
     }
 
     /// An untilted row's rated intensities (cd) in the directions of plan azimuth `phi[j]`
@@ -1795,7 +1877,8 @@ mod tests {
         }
     }
 
-    /// The four-lane intensity look-up gives the one-by-one look-up's numbers bit for bit,
+    /// The four-lane intensity look-up and its two-γ form ([`ITable::at_lanes_pair`]) give the
+    /// one-by-one look-up's numbers bit for bit,
     /// over every fixture photometry (uniform axes take the lanes; irregular ones, uniform γ
     /// axes that do not start at 0° and single-γ tables the one-by-one path): on and between
     /// nodes, at C just below 360°, at γ beyond
@@ -1834,26 +1917,30 @@ mod tests {
                 for (l, &(cl, gl)) in q.iter().enumerate() {
                     (c[l], g[l]) = (cl, gl);
                 }
-                let got = it.at_lanes(c, g);
-                for l in 0..4 {
-                    let want = it.at(it.c_cell(c[l]), g[l]);
-                    // NaN for NaN (the payload is not the point), else the same bits
-                    let same = if want.is_nan() {
-                        got[l].is_nan()
-                    } else {
-                        got[l].to_bits() == want.to_bits()
-                    };
-                    assert!(
-                        same,
-                        "{} C {} γ {}: {} vs {want}",
-                        p.meta.luminaire, c[l], g[l], got[l]
-                    );
-                    compared += 1;
+                // the pair look-up's second γ: the lanes' γ in reverse order
+                let g2 = [g[3], g[2], g[1], g[0]];
+                let (pa, pb) = it.at_lanes_pair(c, g, g2);
+                for (got, g) in [(it.at_lanes(c, g), g), (pa, g), (pb, g2)] {
+                    for l in 0..4 {
+                        let want = it.at(it.c_cell(c[l]), g[l]);
+                        // NaN for NaN (the payload is not the point), else the same bits
+                        let same = if want.is_nan() {
+                            got[l].is_nan()
+                        } else {
+                            got[l].to_bits() == want.to_bits()
+                        };
+                        assert!(
+                            same,
+                            "{} C {} γ {}: {} vs {want}",
+                            p.meta.luminaire, c[l], g[l], got[l]
+                        );
+                        compared += 1;
+                    }
                 }
             }
         }
         assert!(
-            lanes_taken >= 5 && compared > 50_000,
+            lanes_taken >= 5 && compared > 150_000,
             "{lanes_taken} tables, {compared}"
         );
     }

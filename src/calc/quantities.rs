@@ -1570,7 +1570,9 @@ impl FastTable<'_> {
     /// their look-up is fast.
     #[inline(always)]
     fn r_at(&self, TanIdx { row0, ft }: TanIdx, beta: f64) -> f64 {
-        if !beta.is_finite() {
+        // finite (not NaN or ±∞) by one compare of |β| (`is_finite` compiles to integer steps)
+        let finite = beta.abs() <= f64::MAX;
+        if !finite {
             return 0.0;
         }
         let nb = self.nb;
@@ -1709,6 +1711,32 @@ mod tests {
                     (got - want).abs() <= tol && (got == 0.0) == (want == 0.0),
                     "{name} β {b} tan ε {te}: {got} vs {want}"
                 );
+            }
+        }
+    }
+
+    /// A β that is not finite (NaN, ±∞) gives r = 0 on the fast table, as the surface's
+    /// own look-up treats an undefined direction: with the test left out, ±∞ would take the
+    /// table's end columns and NaN an arbitrary cell.
+    #[test]
+    fn non_finite_beta_gives_zero_r() {
+        for name in builtin_names() {
+            let s = Surface::builtin(name).unwrap();
+            let look = RLookup::new(&s, LookupOptions::default());
+            assert!(look.fast.is_some(), "{name}");
+            for te in [0.0, 0.25, 1.0, 3.0] {
+                assert!(
+                    look.r(180.0, te) > 0.0,
+                    "{name}: r(180°, {te}) is not a probe"
+                );
+                for beta in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let r = look.r(beta, te);
+                    assert_eq!(
+                        r.to_bits(),
+                        0.0f64.to_bits(),
+                        "{name}: r({beta}, {te}) = {r}"
+                    );
+                }
             }
         }
     }

@@ -777,8 +777,9 @@ fn half_turn_range(deg: f64) -> f64 {
 /// distance and the two arc tangents every kernel needs (plan azimuth φ = atan2(dy, dx) and
 /// γ = atan2(hd, H) towards the road point), the arc tangents computed four luminaires per
 /// call, one kind of angle per call ([`atan2_deg_lanes`]; a lane's value does not depend on
-/// its neighbours, so the values are those of one-by-one calls). `dx` past `n` holds 1.0, so
-/// that the unused lanes of the last call are regular pairs. A tilted or rolled row reads
+/// its neighbours, so the values are those of one-by-one calls). The lanes from `n` up to the
+/// next multiple of four hold the luminaires that follow (finite numbers; no kernel reads
+/// them, each stops at `n`), the ones beyond dx = 1.0 and hd = 0. A tilted or rolled row reads
 /// only φ (for β): its intensities go by the angles of its own frame, [`FrameAngles`].
 struct Block {
     n: usize,
@@ -811,15 +812,24 @@ impl Block {
             phi: [0.0; Self::MAX],
             gamma: [0.0; Self::MAX],
         };
-        for j in 0..n {
-            let dx = x - row.x(k + j as i64);
-            b.dx[j] = dx;
-            b.hd[j] = (dx * dx + dy * dy).sqrt();
+        // whole steps of four lanes (vector arithmetic, no one-by-one rest): the lanes past
+        // n up to the next multiple of four get the luminaires that follow, k + j (finite
+        // numbers, whose values nothing reads)
+        for q in 0..Self::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            for j in j..j + 4 {
+                let dx = x - row.x(k + j as i64);
+                b.dx[j] = dx;
+                b.hd[j] = (dx * dx + dy * dy).sqrt();
+            }
         }
         // four luminaires' φ in one call and their γ in another: a call's lanes hold one
         // kind of angle, so the arithmetic runs at the full vector width (calls of mixed
-        // [φ, γ, φ, γ] lanes ran as 128-bit halves). Lanes past n see (dy, 1) and (0, h),
-        // regular pairs whose angles are not read.
+        // [φ, γ, φ, γ] lanes ran as 128-bit halves). The lanes past n are regular pairs or
+        // take the exact fallback (a zero pair); their angles are not read.
         for q in 0..Self::MAX / 4 {
             let j = 4 * q;
             if j >= n {
@@ -1011,16 +1021,24 @@ impl FrameAngles {
     #[inline(always)]
     fn new(blk: &Block, att: &Attitude, dy: f64, h: f64) -> Self {
         let n = blk.n;
-        // lanes past n hold the pairs (0, 1) and (0, 1): regular, their angles not read
+        // whole steps of four lanes, as in `Block::new`: the lanes from n to the next multiple
+        // of four take the block's luminaires that follow (regular pairs or the exact
+        // fallback), the ones beyond the pairs (0, 1) and (0, 1); their angles are not read
         let (mut a, mut b, mut down, mut horiz) = (
             [1.0; Block::MAX],
             [0.0; Block::MAX],
             [1.0; Block::MAX],
             [0.0; Block::MAX],
         );
-        for j in 0..n {
-            (a[j], b[j], down[j]) = att.components([blk.dx[j], dy, -h]);
-            horiz[j] = (a[j] * a[j] + b[j] * b[j]).sqrt();
+        for q in 0..Block::MAX / 4 {
+            let j = 4 * q;
+            if j >= n {
+                break;
+            }
+            for j in j..j + 4 {
+                (a[j], b[j], down[j]) = att.components([blk.dx[j], dy, -h]);
+                horiz[j] = (a[j] * a[j] + b[j] * b[j]).sqrt();
+            }
         }
         let mut f = FrameAngles {
             c: [0.0; Block::MAX],

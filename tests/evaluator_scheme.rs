@@ -6,7 +6,7 @@ mod support;
 use roadlux::calc::{Control, evaluate};
 use roadlux::scheme::{
     Arrangement, ArrangementKind, Direction, Limits, ObserverSpec, Orientation, RowSpec, Rules,
-    Scheme, SchemeSpec, Side, StripKind, StripSpec, Traffic, TwoWayObservers,
+    Scheme, SchemeSpec, Side, State, StripKind, StripSpec, Traffic, TwoWayObservers,
 };
 use roadlux::surface::Surface;
 use support::*;
@@ -228,6 +228,63 @@ fn two_way_observers_from_traffic_side_and_custom_observers() {
     assert_eq!(o.len(), 1);
     assert_eq!(o[0].observer.lane, Some(0));
     assert!(o[0].metrics.ul.is_some());
+}
+
+/// Observers looking both ways along one carriageway (two the same way, one the other way,
+/// then the first way again) each get the luminance of their own window (STANDARDS.md §4.4):
+/// every grid value of the evaluation, where the observers share one pass over the
+/// luminaires and a window is reused between observers looking the same way, equals the
+/// single-observer luminance at that point bit for bit.
+#[test]
+fn observers_looking_both_ways_get_their_own_windows() {
+    let mut c = StripSpec::carriageway_with("c", 7.0, 2, "R3", table("R3"));
+    c.traffic = Traffic::TwoWay;
+    let eye = |x: f64, y: f64, direction| ObserverSpec {
+        x,
+        y,
+        z: 1.5,
+        direction,
+    };
+    let rules = Rules {
+        observers: vec![(
+            "c".into(),
+            vec![
+                eye(-60.0, 1.75, Direction::PosX),
+                eye(-60.0, 5.25, Direction::PosX),
+                eye(90.0, 5.25, Direction::NegX),
+                eye(-40.0, 1.75, Direction::PosX),
+            ],
+        )],
+        ..Rules::default()
+    };
+    let s = Scheme::new(SchemeSpec {
+        profile: vec![c],
+        rows: vec![RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
+        rules,
+        ..Default::default()
+    })
+    .unwrap();
+    let ev = evaluate(&s, &Control::none()).unwrap();
+    let obs = &ev.carriageways[0].observers;
+    assert_eq!(obs.len(), 4);
+    let mut compared = 0;
+    for o in obs {
+        let g = &o.grid;
+        for (i, &x) in g.x.iter().enumerate() {
+            for (j, &y) in g.y.iter().enumerate() {
+                let want = roadlux::calc::luminance_at(&s, x, y, &o.observer, State::Maintained);
+                let got = g.values[i * g.y.len() + j];
+                assert_eq!(
+                    got.to_bits(),
+                    want.to_bits(),
+                    "{:?} at ({x}, {y})",
+                    o.observer
+                );
+                compared += 1;
+            }
+        }
+    }
+    assert_eq!(compared, 4 * 60);
 }
 
 #[test]

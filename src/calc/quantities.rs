@@ -347,8 +347,15 @@ impl<'a> RowCalc<'a> {
         }
         let (mut k_lo, mut k_hi) = (i64::MAX, i64::MIN);
         for (o, ob) in obs.iter().enumerate() {
-            let (lo, hi) = window(rules, ob.direction.sign(), x, self.h);
-            span[o] = self.span(lo, hi);
+            // the window depends on the viewing direction alone: an observer looking the way
+            // of the one before (the lanes of a one-way road) has its span
+            span[o] = match o.checked_sub(1) {
+                Some(p) if obs[p].direction == ob.direction => span[p],
+                _ => {
+                    let (lo, hi) = window(rules, ob.direction.sign(), x, self.h);
+                    self.span(lo, hi)
+                }
+            };
             k_lo = k_lo.min(span[o].0);
             k_hi = k_hi.max(span[o].1);
         }

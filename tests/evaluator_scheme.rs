@@ -176,6 +176,18 @@ fn arrangement_errors_are_named() {
     );
 }
 
+/// A scheme of the carriageway `c` alone under one row of the cosine luminaire (at y = 0,
+/// 30 m apart, 10 m high), with `rules`.
+fn under_one_row(c: StripSpec, rules: Rules) -> Scheme {
+    Scheme::new(SchemeSpec {
+        profile: vec![c],
+        rows: vec![RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
+        rules,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
 #[test]
 fn two_way_observers_from_traffic_side_and_custom_observers() {
     let mut c = StripSpec::carriageway_with("c", 7.0, 2, "R3", table("R3"));
@@ -184,13 +196,7 @@ fn two_way_observers_from_traffic_side_and_custom_observers() {
         two_way_observers: TwoWayObservers::FromTrafficSide,
         ..Rules::default()
     };
-    let s = Scheme::new(SchemeSpec {
-        profile: vec![c.clone()],
-        rows: vec![RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
-        rules,
-        ..Default::default()
-    })
-    .unwrap();
+    let s = under_one_row(c.clone(), rules);
     let ev = evaluate(&s, &Control::none()).unwrap();
     let o = &ev.carriageways[0].observers;
     assert_eq!(
@@ -216,13 +222,7 @@ fn two_way_observers_from_traffic_side_and_custom_observers() {
         )],
         ..Rules::default()
     };
-    let s = Scheme::new(SchemeSpec {
-        profile: vec![c],
-        rows: vec![RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
-        rules,
-        ..Default::default()
-    })
-    .unwrap();
+    let s = under_one_row(c, rules);
     let ev = evaluate(&s, &Control::none()).unwrap();
     let o = &ev.carriageways[0].observers;
     assert_eq!(o.len(), 1);
@@ -257,13 +257,7 @@ fn observers_looking_both_ways_get_their_own_windows() {
         )],
         ..Rules::default()
     };
-    let s = Scheme::new(SchemeSpec {
-        profile: vec![c],
-        rows: vec![RowSpec::new(cosine(), 0.0, 30.0, 10.0)],
-        rules,
-        ..Default::default()
-    })
-    .unwrap();
+    let s = under_one_row(c, rules);
     let ev = evaluate(&s, &Control::none()).unwrap();
     let obs = &ev.carriageways[0].observers;
     assert_eq!(obs.len(), 4);

@@ -785,8 +785,9 @@ fn half_turn_range(deg: f64) -> f64 {
 /// γ = atan2(hd, H) towards the road point), the arc tangents computed four luminaires per
 /// call, one kind of angle per call ([`atan2_deg_lanes`]; a lane's value does not depend on
 /// its neighbours, so the values are those of one-by-one calls). The lanes from `n` up to the
-/// next multiple of four hold the luminaires that follow (finite numbers; no kernel reads
-/// them, each stops at `n`), the ones beyond dx = 1.0 and hd = 0. A tilted or rolled row reads
+/// next multiple of four hold the luminaires that follow (finite numbers; the lane steps
+/// compute them, but no kernel uses their values: sums and results stop at `n`), the ones
+/// beyond dx = 1.0 and hd = 0. A tilted or rolled row reads
 /// only φ (for β): its intensities go by the angles of its own frame, [`FrameAngles`].
 struct Block {
     n: usize,
@@ -821,7 +822,7 @@ impl Block {
         };
         // whole steps of four lanes (vector arithmetic, no one-by-one rest): the lanes past
         // n up to the next multiple of four get the luminaires that follow, k + j (finite
-        // numbers, whose values nothing reads)
+        // numbers, whose values nothing uses)
         for q in 0..Self::MAX / 4 {
             let j = 4 * q;
             if j >= n {

@@ -165,7 +165,6 @@ impl Bucket {
     }
 
     /// True when the buckets are aligned with the nodes (see the type's doc).
-    #[cfg(test)]
     pub(crate) fn is_aligned(&self) -> bool {
         self.aligned
     }
@@ -213,6 +212,14 @@ impl Bucket {
             let [a, b, c, d] = x.map(|v| self.locate(v));
             return ([a.0, b.0, c.0, d.0], [a.1, b.1, c.1, d.1]);
         }
+        self.locate_lanes_aligned(x)
+    }
+
+    /// [`Bucket::locate_lanes`] for buckets known to be aligned ([`Bucket::is_aligned`];
+    /// debug builds assert it), without the test: the start cell is the cell.
+    #[inline(always)]
+    pub(crate) fn locate_lanes_aligned(&self, x: [f64; 4]) -> ([usize; 4], [f64; 4]) {
+        debug_assert!(self.aligned);
         let i = x.map(|v| self.start_cell(v));
         let mut f = [0.0; 4];
         for l in 0..4 {

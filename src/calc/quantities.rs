@@ -862,9 +862,19 @@ pub(crate) fn lanes4(v: &[f64; Block::MAX], j: usize) -> [f64; 4] {
 /// Adds each observer's luminance terms I·r of one [`Block`] (its first luminaire `k`) to
 /// `sum[o][0]` (STANDARDS.md §2), in k order, over the observer's span `span[o]`: the loop
 /// of [`RowCalc::luminance_sums`] for a fast r-table at α = 1°, with the block's tan ε
-/// cells as lanes ([`RLookup::tan_cells_lanes`]) and the look-up's table known
-/// ([`FastTable::r_at`] is `r_in` of a cell). The same operations in the same order, so
-/// the same numbers.
+/// cells as lanes ([`RLookup::tan_cells_lanes`]) and the look-up's table known. The same
+/// operations in the same order, so the same numbers.
+///
+/// An observer whose span covers the whole block (the usual case: the observers of a
+/// carriageway look one way, and the block runs over the union of their spans), on a table
+/// whose β buckets are aligned (those of the CIE tables, whose β are whole degrees), takes its r
+/// values four luminaires per step ([`FastTable::r_at_lanes`], the operations of
+/// [`FastTable::r_at`] lane by lane) and adds I·r for every lane, with I = +0 in the lanes
+/// left out (no tan ε cell, β not finite, past the block's end). A term left out is then
+/// I·r = +0 (r is finite), and so is a kept term whose r is 0 (I is finite and ≥ 0,
+/// `IntensityTable`); s + 0 = s for a sum that started at +0 (round to nearest gives −0
+/// only for −0 + −0), so these are the numbers of adding only the terms with r ≠ 0. Other
+/// observers go one luminaire at a time.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // j indexes five arrays of the block, as in the one-by-one loop
 fn add_r_terms(
@@ -874,9 +884,47 @@ fn add_r_terms(
     (k, span, phi_a): (i64, &[(i64, i64)], &[f64]),
     sum: &mut [[f64; 2]],
 ) {
+    let n = blk.n;
+    // the intensities of the lanes with a cell, +0 in the others and past n (whole steps of
+    // four lanes, as the block's)
+    let mut lit = [0.0; Block::MAX];
+    for q in 0..Block::MAX / 4 {
+        let j = 4 * q;
+        if j >= n {
+            break;
+        }
+        for jl in j..j + 4 {
+            lit[jl] = if (jl < n) & cells.cell[jl] {
+                ii[jl]
+            } else {
+                0.0
+            };
+        }
+    }
     for ((&(s_lo, s_hi), sum), &pa) in span.iter().zip(sum.iter_mut()).zip(phi_a) {
         let j0 = (s_lo - k).max(0) as usize;
-        let j1 = ((s_hi - k + 1).max(0) as usize).min(blk.n);
+        let j1 = ((s_hi - k + 1).max(0) as usize).min(n);
+        if j0 == 0 && j1 == n && f.beta_aligned {
+            for q in 0..Block::MAX / 4 {
+                let j = 4 * q;
+                if j >= n {
+                    break;
+                }
+                let beta = lanes4(&blk.phi, j).map(|phi| beta_from_azimuths(phi, pa));
+                let r = f.r_at_lanes(lanes4_of(&cells.row0, j), lanes4(&cells.ft, j), beta);
+                let i = lanes4(&lit, j);
+                let mut t = [0.0; 4];
+                for l in 0..4 {
+                    // `r_at` gives 0 for a β that is not finite: that lane is left out
+                    let finite = beta[l].abs() <= f64::MAX;
+                    t[l] = if finite { i[l] } else { 0.0 } * r[l];
+                }
+                for t in t {
+                    sum[0] += t;
+                }
+            }
+            continue;
+        }
         for j in j0..j1 {
             if !cells.cell[j] {
                 continue;
@@ -891,6 +939,12 @@ fn add_r_terms(
             }
         }
     }
+}
+
+/// Four lanes j..j + 4 of a block array of indices.
+#[inline(always)]
+fn lanes4_of(v: &[usize; Block::MAX], j: usize) -> [usize; 4] {
+    [v[j], v[j + 1], v[j + 2], v[j + 3]]
 }
 
 /// Adds the E_h terms I·H/d³ of one [`Block`] (its first luminaire `k`) to `eh`
@@ -1433,8 +1487,9 @@ pub(crate) struct TanIdx {
 }
 
 /// The tan ε cells of a block's luminaires as lanes ([`RLookup::tan_cells_lanes`]):
-/// luminaire j has [`TanIdx`] { row0[j], ft[j] } where `cell[j]`, r = 0 for every β
-/// otherwise.
+/// luminaire j has [`TanIdx`] { row0[j], ft[j] } where `cell[j]` is 1, r = 0 for every β
+/// where it is 0 (a number, not a bool, so that the kernel's selects compare numbers and
+/// stay vector operations).
 struct TanCells {
     row0: [usize; Block::MAX],
     ft: [f64; Block::MAX],
@@ -1465,6 +1520,9 @@ struct FastTable<'s> {
     nb: usize,
     b0: f64,
     bl: f64,
+    /// The β buckets are aligned with the nodes, so that β goes four lanes per step
+    /// ([`FastTable::r_at_lanes`]).
+    beta_aligned: bool,
 }
 
 impl<'s> RLookup<'s> {
@@ -1494,6 +1552,7 @@ impl<'s> RLookup<'s> {
                     nb: beta.len(),
                     b0: beta[0],
                     bl: beta[beta.len() - 1],
+                    beta_aligned: beta_idx.is_aligned(),
                 });
             }
         }
@@ -1626,6 +1685,43 @@ impl FastTable<'_> {
         let a = r00 * (1.0 - fb) + r01 * fb;
         let c = r10 * (1.0 - fb) + r11 * fb;
         a * (1.0 - ft) + c * ft
+    }
+
+    /// [`FastTable::r_at`] of four (tan ε cell, β) lanes, cell `row0[l]`, `ft[l]`, on a table
+    /// whose β buckets are aligned (`beta_aligned`): the same operations lane by lane (vector
+    /// arithmetic, scalar reads), so the same numbers for finite β. A lane whose β is not
+    /// finite (where `r_at` gives 0) gets the finite value of a clamped cell: the caller
+    /// leaves it out.
+    #[inline(always)]
+    fn r_at_lanes(&self, row0: [usize; 4], ft: [f64; 4], beta: [f64; 4]) -> [f64; 4] {
+        let (nb, r) = (self.nb, self.r);
+        let mut b = [0.0; 4];
+        for l in 0..4 {
+            let v = if beta[l] < self.b0 { self.b0 } else { beta[l] };
+            b[l] = if v > self.bl { self.bl } else { v };
+        }
+        // a NaN β stays NaN through the clamp and takes cell 0, fraction 0 (`locate`)
+        let (ib, fb) = self.beta_idx.locate_lanes_aligned(b);
+        let (mut r00, mut r01, mut r10, mut r11) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        for l in 0..4 {
+            let o = row0[l].min(self.row_last) + ib[l];
+            debug_assert!(o + nb + 1 < r.len());
+            // SAFETY: as in `r_at`: row0 ≤ row_last = (nt − 2)·nb and ib ≤ nb − 2, so
+            // o + nb + 1 ≤ nt·nb − 1 < r.len().
+            unsafe {
+                r00[l] = *r.get_unchecked(o);
+                r01[l] = *r.get_unchecked(o + 1);
+                r10[l] = *r.get_unchecked(o + nb);
+                r11[l] = *r.get_unchecked(o + nb + 1);
+            }
+        }
+        let mut out = [0.0; 4];
+        for l in 0..4 {
+            let a = r00[l] * (1.0 - fb[l]) + r01[l] * fb[l];
+            let c = r10[l] * (1.0 - fb[l]) + r11[l] * fb[l];
+            out[l] = a * (1.0 - ft[l]) + c * ft[l];
+        }
+        out
     }
 }
 
@@ -1762,6 +1858,59 @@ mod tests {
                         0.0f64.to_bits(),
                         "{name}: r({beta}, {te}) = {r}"
                     );
+                }
+            }
+        }
+    }
+
+    /// r in lanes is `r_at`'s, bit for bit, for finite β: four (tan ε cell, β) lanes at a
+    /// time, at the β nodes, one ulp either side, beyond both ends, at random, with cells
+    /// of every tan ε row (and of a row past the table, which `r_at` clamps); a lane whose
+    /// β is not finite gets a finite number. The CIE tables' β buckets are aligned (their β
+    /// are whole degrees), so their luminance takes the lanes.
+    #[test]
+    fn r_at_lanes_equal_r_at() {
+        for name in builtin_names() {
+            let s = Surface::builtin(name).unwrap();
+            let look = RLookup::new(&s, LookupOptions::default());
+            let (Some(f), Surface::Table(t)) = (&look.fast, &s) else {
+                panic!("{name}: a fast table")
+            };
+            assert!(f.beta_aligned, "{name}: aligned β buckets");
+            let mut betas = vec![-1.0, -0.0, 181.0, 1e300, f64::NAN, f64::INFINITY];
+            for &b in t.beta() {
+                betas.extend([b, b.next_up(), b.next_down(), b + 0.37]);
+            }
+            let mut next = uniform(777);
+            betas.extend((0..400).map(|_| 180.0 * next()));
+            let rows = t.tan_eps().len();
+            let mut cells: Vec<TanIdx> = (0..=rows)
+                .map(|it| TanIdx {
+                    row0: it * f.nb,
+                    ft: next(),
+                })
+                .collect();
+            cells.extend((0..100).map(|_| match look.tan_cell(12.0 * next()) {
+                TanCell::Cell(c) => c,
+                other => panic!("{name}: {other:?}"),
+            }));
+            for (q, b4) in betas.chunks_exact(4).enumerate() {
+                let c4: Vec<TanIdx> = (0..4)
+                    .map(|l| cells[(5 * q + 7 * l) % cells.len()])
+                    .collect();
+                let beta = [b4[0], b4[1], b4[2], b4[3]];
+                let got = f.r_at_lanes(
+                    std::array::from_fn(|l| c4[l].row0),
+                    std::array::from_fn(|l| c4[l].ft),
+                    beta,
+                );
+                for l in 0..4 {
+                    if beta[l].is_finite() {
+                        let want = f.r_at(c4[l], beta[l]);
+                        assert_eq!(got[l].to_bits(), want.to_bits(), "{name}: β {}", beta[l]);
+                    } else {
+                        assert!(got[l].is_finite(), "{name}: β {}", beta[l]);
+                    }
                 }
             }
         }

@@ -311,42 +311,45 @@ impl Scheme {
     }
 }
 
-/// Index range k0..=k1 of the luminaires of `r` with x in [lo, hi] (index arithmetic, no scan).
+/// Index range k0..=k1 of the luminaires of `r` with x in [lo, hi] (index arithmetic, no scan):
+/// k0 = ⌈(lo − x₀)/S⌉ and k1 = ⌊(hi − x₀)/S⌋, within the row's `k_range` and ±10¹⁵ (so that
+/// the integers are exact and cannot overflow); a NaN bound gives the range's end, or 0.
+/// The bounds are applied before the rounding, which commutes with a clamp to integers.
+#[inline]
 pub fn k_span(r: &RowSpec, lo: f64, hi: f64) -> (i64, i64) {
     let s = r.spacing_m;
-    let mut k0 = ceil_fast((lo - r.x_offset_m) / s);
-    let mut k1 = floor_fast((hi - r.x_offset_m) / s);
+    let mut k0 = (lo - r.x_offset_m) / s;
+    let mut k1 = (hi - r.x_offset_m) / s;
     if let Some((a, b)) = r.k_range {
         k0 = k0.max(a as f64);
         k1 = k1.min(b as f64);
     }
-    // clamp to a sane range so that casts cannot overflow
-    let k0 = k0.clamp(-1e15, 1e15) as i64;
-    let k1 = k1.clamp(-1e15, 1e15) as i64;
-    (k0, k1)
+    (ceil_clamped(k0), floor_clamped(k1))
 }
 
-/// `v.floor()` without the libm call (baseline x86-64 has no rounding instruction and this
-/// runs for every calculation point): exact for |v| < 2⁵², the library otherwise.
+/// ⌊v⌋ of v clamped to [−10¹⁵, 10¹⁵] as an integer, 0 for NaN: the truncation of the
+/// clamped v, one less where that is above it (no libm call, no saturating conversion).
 #[inline(always)]
-fn floor_fast(v: f64) -> f64 {
-    if v.is_nan() || v.abs() >= 4.0e15 {
-        return v.floor();
+fn floor_clamped(v: f64) -> i64 {
+    let c = v.clamp(-1e15, 1e15);
+    if c.is_nan() {
+        return 0;
     }
-    // SAFETY: |v| < 4e15 and v is not NaN, so the truncation is in range of i64.
-    let t = unsafe { v.to_int_unchecked::<i64>() } as f64;
-    if t > v { t - 1.0 } else { t }
+    // SAFETY: c is in [−1e15, 1e15], within i64.
+    let t = unsafe { c.to_int_unchecked::<i64>() };
+    t - ((t as f64) > c) as i64
 }
 
-/// `v.ceil()` without the libm call, as [`floor_fast`].
+/// ⌈v⌉ of v clamped to [−10¹⁵, 10¹⁵] as an integer, 0 for NaN (as [`floor_clamped`]).
 #[inline(always)]
-fn ceil_fast(v: f64) -> f64 {
-    if v.is_nan() || v.abs() >= 4.0e15 {
-        return v.ceil();
+fn ceil_clamped(v: f64) -> i64 {
+    let c = v.clamp(-1e15, 1e15);
+    if c.is_nan() {
+        return 0;
     }
-    // SAFETY: |v| < 4e15 and v is not NaN, so the truncation is in range of i64.
-    let t = unsafe { v.to_int_unchecked::<i64>() } as f64;
-    if t < v { t + 1.0 } else { t }
+    // SAFETY: c is in [−1e15, 1e15], within i64.
+    let t = unsafe { c.to_int_unchecked::<i64>() };
+    t + ((t as f64) < c) as i64
 }
 
 /// Profile stage: every strip's id, width, lanes, traffic and surface (with its Q0 scaling,
@@ -1078,10 +1081,11 @@ fn expand(
 
 #[cfg(test)]
 mod rounding_tests {
-    use super::{ceil_fast, floor_fast};
+    use super::{RowSpec, ceil_clamped, floor_clamped, k_span};
 
-    #[test]
-    fn fast_floor_and_ceil_equal_the_library() {
+    /// Values for the rounding tests: signed zeros, halves, integers and their neighbours,
+    /// the clamp's ends and beyond, infinities, NaN, a subnormal, and 100 000 at random.
+    fn values() -> Vec<f64> {
         let mut vals = vec![
             0.0,
             -0.0,
@@ -1093,6 +1097,8 @@ mod rounding_tests {
             -2.000000000000001,
             1e15,
             -1e15,
+            1e15 - 0.5,
+            -1e15 + 0.5,
             4.5e15,
             -7e18,
             1e300,
@@ -1101,6 +1107,10 @@ mod rounding_tests {
             f64::NAN,
             1e-320,
         ];
+        for k in -5..=5 {
+            let k = k as f64;
+            vals.extend([k.next_up(), k.next_down()]);
+        }
         let mut seed = 7u64;
         for _ in 0..100_000 {
             seed = seed
@@ -1108,13 +1118,62 @@ mod rounding_tests {
                 .wrapping_add(1442695040888963407);
             vals.push(((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2e3);
         }
-        for v in vals {
-            let (f, c) = (floor_fast(v), ceil_fast(v));
-            assert!(
-                f == v.floor() || (f.is_nan() && v.is_nan()),
-                "floor {v}: {f}"
+        vals
+    }
+
+    /// The clamped roundings are the library's `floor`/`ceil` clamped to ±10¹⁵ and cast
+    /// (NaN → 0, the saturating cast's).
+    #[test]
+    fn clamped_floor_and_ceil_equal_the_library() {
+        for v in values() {
+            assert_eq!(
+                floor_clamped(v),
+                v.floor().clamp(-1e15, 1e15) as i64,
+                "floor {v}"
             );
-            assert!(c == v.ceil() || (c.is_nan() && v.is_nan()), "ceil {v}: {c}");
+            assert_eq!(
+                ceil_clamped(v),
+                v.ceil().clamp(-1e15, 1e15) as i64,
+                "ceil {v}"
+            );
+        }
+    }
+
+    /// `k_span` is the rounding first, then the row's `k_range`, then the clamp: the order
+    /// it replaces, on random windows, with and without a range, and NaN and infinite ends.
+    #[test]
+    fn k_span_equals_rounding_then_range() {
+        let spec = |k_range| {
+            let path = concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/tests/fixtures/photometry/aec_italo1_5p5_s05_3.140-3m.ies"
+            );
+            let text = std::fs::read_to_string(path).unwrap();
+            let p = crate::photometry::parse(&text, &Default::default()).unwrap();
+            let mut r = RowSpec::new(std::sync::Arc::new(p.photometry), 0.0, 30.0, 10.0);
+            r.x_offset_m = 1.25;
+            r.k_range = k_range;
+            r
+        };
+        let vals = values();
+        for k_range in [
+            None,
+            Some((-3, 7)),
+            Some((2, 2)),
+            Some((-1_000_000, 1_000_000)),
+        ] {
+            let r = spec(k_range);
+            for w in vals.windows(2).step_by(7) {
+                let (lo, hi) = (w[0] * 31.0, w[1] * 29.0);
+                let mut k0 = ((lo - r.x_offset_m) / r.spacing_m).ceil();
+                let mut k1 = ((hi - r.x_offset_m) / r.spacing_m).floor();
+                if let Some((a, b)) = r.k_range {
+                    k0 = k0.max(a as f64);
+                    k1 = k1.min(b as f64);
+                }
+                let want = (k0.clamp(-1e15, 1e15) as i64, k1.clamp(-1e15, 1e15) as i64);
+                assert_eq!(k_span(&r, lo, hi), want, "[{lo}, {hi}] {k_range:?}");
+            }
         }
     }
 }

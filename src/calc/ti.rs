@@ -198,63 +198,207 @@ impl Sight {
 /// within `max_distance_m`, k ascending; screened ones are reported to `screened(k, x)` and
 /// skipped, θ outside [θ_min, θ_max] skipped. Returns the sum (before k_age and the row
 /// factor) and the number counted. The one kernel of the evaluator and the optimiser's scorer.
+///
+/// First each luminaire's visibility (ahead, not screened; the screened reported), then the
+/// geometry and terms of the visible ones in blocks. The visible ones are consecutive in k
+/// for every rule (ahead and the screen tests are monotone in k along a row: x_k, the
+/// distance ahead and the products and roots of it are monotone under rounding), and then a
+/// block's geometry goes in whole lanes; where they are not (no rule of today), they are
+/// gathered one by one. The same luminaires, operations and order either way.
 #[inline(always)]
 pub(crate) fn row_veiling_sum(
     row: &RowCalc<'_>,
     eye: &Observer,
     sight: &Sight,
     rules: &TiRules,
+    screened: impl FnMut(i64, f64),
+) -> (f64, usize) {
+    row_veiling_sum_in::<false>(row, eye, sight, rules, screened)
+}
+
+/// [`row_veiling_sum`]; `GATHER` takes the one-by-one path even for consecutive luminaires
+/// (for the test that the two agree).
+#[inline(always)]
+fn row_veiling_sum_in<const GATHER: bool>(
+    row: &RowCalc<'_>,
+    eye: &Observer,
+    sight: &Sight,
+    rules: &TiRules,
     mut screened: impl FnMut(i64, f64),
 ) -> (f64, usize) {
-    let (sigma, s, tan_screen) = (sight.sigma, sight.s, sight.tan_screen);
-    let (lo, hi) = if sigma > 0.0 {
+    let (lo, hi) = if sight.sigma > 0.0 {
         (eye.x, eye.x + rules.max_distance_m)
     } else {
         (eye.x - rules.max_distance_m, eye.x)
     };
     let (k0, k1) = row.span(lo, hi);
-    let dz = row.h - eye.z;
-    let dy = row.y - eye.y;
-    let mut sum = 0.0;
-    let mut counted = 0;
-    // In blocks: first the luminaires ahead and not screened with their geometry, then the
-    // three arc tangents of four luminaires (one kind per call), then the sums in k order.
-    const B: usize = crate::calc::quantities::BLOCK_MAX;
-    let mut k = k0;
-    while k <= k1 {
-        let kn = ((k1 - k + 1) as usize).min(B);
-        // lanes past m hold the pairs (0, 1), (−dy, 1) and (0, dz) (regular unless dz = 0, when
-        // the exact fallback takes them); their angles are not read
-        let (mut m, mut dxs, mut dots, mut d2s, mut crs, mut hds) =
-            (0, [-1.0; B], [1.0; B], [0.0; B], [0.0; B], [0.0; B]);
-        for kj in k..k + kn as i64 {
-            let lx = row.x(kj);
-            let ahead = sigma * (lx - eye.x);
-            if ahead <= 0.0 {
-                continue;
+    let view = View {
+        row,
+        eye,
+        sight,
+        dy: row.y - eye.y,
+        dz: row.h - eye.z,
+    };
+    let (mut first, mut last, mut n) = (0i64, -1i64, 0i64);
+    for kj in k0..=k1 {
+        match view.visibility(kj, rules.screening) {
+            Visibility::Behind => {}
+            Visibility::Screened(lx) => screened(kj, lx),
+            Visibility::Seen => {
+                if n == 0 {
+                    first = kj;
+                }
+                last = kj;
+                n += 1;
             }
-            let dx = lx - eye.x;
-            let hidden = match rules.screening {
-                Screening::TransversePlane => dz > tan_screen * ahead,
-                Screening::TrueElevation => dz > tan_screen * (dx * dx + dy * dy).sqrt(),
-            };
-            if hidden {
-                screened(kj, lx);
-                continue;
-            }
-            let w = [dx, dy, dz];
-            let cx = w[1] * s[2] - w[2] * s[1];
-            let cy = w[2] * s[0] - w[0] * s[2];
-            let cz = w[0] * s[1] - w[1] * s[0];
-            dxs[m] = dx;
-            d2s[m] = dx * dx + dy * dy + dz * dz;
-            dots[m] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
-            crs[m] = (cx * cx + cy * cy + cz * cz).sqrt();
-            hds[m] = (dx * dx + dy * dy).sqrt();
-            m += 1;
         }
-        // θ to the line of sight, and the luminaire's plan azimuth and γ towards the eye, four
-        // luminaires per call and one kind of angle per call (full-width vector arithmetic)
+    }
+    let mut acc = (0.0, 0);
+    const B: usize = crate::calc::quantities::BLOCK_MAX;
+    if !GATHER && last - first + 1 == n {
+        let mut k = first;
+        while k <= last {
+            let m = ((last - k + 1) as usize).min(B);
+            let g = view.consecutive(k, m);
+            view.add_terms(&g, rules, &mut acc);
+            k += m as i64;
+        }
+    } else {
+        let mut g = Geometry::empty();
+        for kj in first..=last {
+            if matches!(view.visibility(kj, rules.screening), Visibility::Seen) {
+                let j = g.m;
+                view.put(&mut g, j, kj);
+                g.m += 1;
+                if g.m == B {
+                    view.add_terms(&g, rules, &mut acc);
+                    g = Geometry::empty();
+                }
+            }
+        }
+        if g.m > 0 {
+            view.add_terms(&g, rules, &mut acc);
+        }
+    }
+    acc
+}
+
+/// A row seen from one eye: the eye's line of sight, and the row's offsets from the eye
+/// across (`dy`) and up (`dz`), m.
+struct View<'r, 'a> {
+    row: &'r RowCalc<'a>,
+    eye: &'r Observer,
+    sight: &'r Sight,
+    dy: f64,
+    dz: f64,
+}
+
+/// Where a luminaire is for the eye (STANDARDS.md §4.6): behind (or level with) it, ahead
+/// but hidden by the screen (with its x), or seen.
+enum Visibility {
+    Behind,
+    Screened(f64),
+    Seen,
+}
+
+/// The geometry of up to [`BLOCK_MAX`](crate::calc::quantities::BLOCK_MAX) seen luminaires
+/// (lanes 0..m): dx, squared distance d², w·s and |w × s| with the line of sight s (for θ),
+/// horizontal distance. Lanes past m hold regular pairs for the arc tangents; their values
+/// are not read.
+struct Geometry {
+    m: usize,
+    dxs: [f64; crate::calc::quantities::BLOCK_MAX],
+    dots: [f64; crate::calc::quantities::BLOCK_MAX],
+    d2s: [f64; crate::calc::quantities::BLOCK_MAX],
+    crs: [f64; crate::calc::quantities::BLOCK_MAX],
+    hds: [f64; crate::calc::quantities::BLOCK_MAX],
+}
+
+impl Geometry {
+    /// No luminaire; the lanes hold the pairs (0, 1), (−dy, 1) and (0, dz) of the arc
+    /// tangents (regular unless dz = 0, when the exact fallback takes them).
+    fn empty() -> Self {
+        const B: usize = crate::calc::quantities::BLOCK_MAX;
+        Geometry {
+            m: 0,
+            dxs: [-1.0; B],
+            dots: [1.0; B],
+            d2s: [0.0; B],
+            crs: [0.0; B],
+            hds: [0.0; B],
+        }
+    }
+}
+
+impl View<'_, '_> {
+    /// Luminaire k's visibility: ahead when σ·(x_k − x_eye) > 0, hidden when the screen of
+    /// `screening` covers it.
+    #[inline(always)]
+    fn visibility(&self, kj: i64, screening: Screening) -> Visibility {
+        let lx = self.row.x(kj);
+        let ahead = self.sight.sigma * (lx - self.eye.x);
+        if ahead <= 0.0 {
+            return Visibility::Behind;
+        }
+        let dx = lx - self.eye.x;
+        let tan_screen = self.sight.tan_screen;
+        let hidden = match screening {
+            Screening::TransversePlane => self.dz > tan_screen * ahead,
+            Screening::TrueElevation => self.dz > tan_screen * (dx * dx + self.dy * self.dy).sqrt(),
+        };
+        if hidden {
+            Visibility::Screened(lx)
+        } else {
+            Visibility::Seen
+        }
+    }
+
+    /// Luminaire k's geometry into lane `j` of `g`.
+    #[inline(always)]
+    fn put(&self, g: &mut Geometry, j: usize, kj: i64) {
+        let (s, dy, dz) = (self.sight.s, self.dy, self.dz);
+        let dx = self.row.x(kj) - self.eye.x;
+        let w = [dx, dy, dz];
+        let cx = w[1] * s[2] - w[2] * s[1];
+        let cy = w[2] * s[0] - w[0] * s[2];
+        let cz = w[0] * s[1] - w[1] * s[0];
+        g.dxs[j] = dx;
+        g.d2s[j] = dx * dx + dy * dy + dz * dz;
+        g.dots[j] = w[0] * s[0] + w[1] * s[1] + w[2] * s[2];
+        g.crs[j] = (cx * cx + cy * cy + cz * cz).sqrt();
+        g.hds[j] = (dx * dx + dy * dy).sqrt();
+    }
+
+    /// The geometry of the m consecutive luminaires from k, in whole steps of four lanes
+    /// (vector arithmetic, no one-by-one rest): the lanes past m up to the next multiple of
+    /// four get the luminaires that follow (regular pairs; their values are not read).
+    #[inline(always)]
+    fn consecutive(&self, k: i64, m: usize) -> Geometry {
+        let mut g = Geometry::empty();
+        g.m = m;
+        for q in 0..crate::calc::quantities::BLOCK_MAX / 4 {
+            let j = 4 * q;
+            if j >= m {
+                break;
+            }
+            for j in j..j + 4 {
+                self.put(&mut g, j, k + j as i64);
+            }
+        }
+        g
+    }
+
+    /// Adds the terms E_eye/θ² of the luminaires of `g` to `acc` (sum, number counted), in
+    /// lane order: θ to the line of sight and the luminaire's plan azimuth and γ towards the
+    /// eye four luminaires per call and one kind of angle per call (full-width vector
+    /// arithmetic), the intensities, then E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d, one
+    /// division, θ outside [θ_min, θ_max] as a select. A term left out is +0, and sum + 0 =
+    /// sum (a sum that started at +0 is never −0 in round to nearest): the same number as
+    /// adding only the luminaires seen.
+    #[inline(always)]
+    fn add_terms(&self, g: &Geometry, rules: &TiRules, acc: &mut (f64, usize)) {
+        const B: usize = crate::calc::quantities::BLOCK_MAX;
+        let (row, m, dy, dz) = (self.row, g.m, self.dy, self.dz);
         let (mut th, mut ph, mut ga) = ([0.0; B], [0.0; B], [0.0; B]);
         for q in 0..B / 4 {
             let j = 4 * q;
@@ -263,14 +407,14 @@ pub(crate) fn row_veiling_sum(
             }
             let neg = |v: [f64; 4]| v.map(|x| -x);
             [th[j], th[j + 1], th[j + 2], th[j + 3]] =
-                atan2_deg_lanes(lanes4(&crs, j), lanes4(&dots, j));
+                atan2_deg_lanes(lanes4(&g.crs, j), lanes4(&g.dots, j));
             [ph[j], ph[j + 1], ph[j + 2], ph[j + 3]] =
-                atan2_deg_lanes([-dy; 4], neg(lanes4(&dxs, j)));
+                atan2_deg_lanes([-dy; 4], neg(lanes4(&g.dxs, j)));
             // a luminaire above the eye (the usual case) has its γ in the first quadrant
             [ga[j], ga[j + 1], ga[j + 2], ga[j + 3]] = if dz > 0.0 {
-                atan2_deg_lanes_first_quadrant(lanes4(&hds, j), [dz; 4])
+                atan2_deg_lanes_first_quadrant(lanes4(&g.hds, j), [dz; 4])
             } else {
-                atan2_deg_lanes(lanes4(&hds, j), [dz; 4])
+                atan2_deg_lanes(lanes4(&g.hds, j), [dz; 4])
             };
         }
         let seen = |theta: f64| !(theta < rules.theta_min_deg || theta > rules.theta_max_deg);
@@ -280,14 +424,10 @@ pub(crate) fn row_veiling_sum(
         } else {
             let mut ii = [0.0; B];
             for j in (0..m).filter(|&j| seen(th[j])) {
-                ii[j] = row.intensity([-dxs[j], -dy, -dz]);
+                ii[j] = row.intensity([-g.dxs[j], -dy, -dz]);
             }
             ii
         };
-        // E_eye/θ² = I·cos θ/(d²·θ²) with cos θ = dot/d: one division; four lanes per step,
-        // the arithmetic first (vector operations), θ outside [θ_min, θ_max] as a select. A
-        // term left out is +0, and sum + 0 = sum (a sum that started at +0 is never −0 in
-        // round to nearest): the same number as adding only the luminaires seen.
         for q in 0..B / 4 {
             let j = 4 * q;
             if j >= m {
@@ -296,8 +436,8 @@ pub(crate) fn row_veiling_sum(
             let (t, i, dot, d2) = (
                 lanes4(&th, j),
                 lanes4(&ii, j),
-                lanes4(&dots, j),
-                lanes4(&d2s, j),
+                lanes4(&g.dots, j),
+                lanes4(&g.d2s, j),
             );
             let mut term = [0.0; 4];
             for l in 0..4 {
@@ -305,13 +445,11 @@ pub(crate) fn row_veiling_sum(
             }
             for l in 0..(m - j).min(4) {
                 let is_seen = seen(t[l]);
-                sum += if is_seen { term[l] } else { 0.0 };
-                counted += is_seen as usize;
+                acc.0 += if is_seen { term[l] } else { 0.0 };
+                acc.1 += is_seen as usize;
             }
         }
-        k += kn as i64;
     }
-    (sum, counted)
 }
 
 /// Where the moving TI observer goes.
@@ -434,4 +572,125 @@ fn ti_positions(
         });
     }
     Some((out, best.ti, best.lv))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::photometry::Photometry;
+    use crate::scheme::{Direction, RowSpec, Rules, Scheme, SchemeSpec, StripSpec};
+    use std::sync::Arc;
+
+    /// One row of cos-distribution luminaires (H 10 m, S 30 m, from x = 0 over a 7 m road),
+    /// tilted by `tilt` degrees, for the TI geometry.
+    fn scheme(tilt: f64) -> Scheme {
+        let p = Photometry::analytic("cos", |_, g| 1000.0 * g.to_radians().cos().max(0.0));
+        let mut row = RowSpec::new(Arc::new(p), 0.0, 30.0, 10.0);
+        row.tilt_deg = tilt;
+        Scheme::new(SchemeSpec {
+            profile: vec![StripSpec::carriageway("c", 7.0, 2, "R3")],
+            rows: vec![row],
+            rules: Rules::default(),
+            ..Default::default()
+        })
+        .unwrap()
+    }
+
+    /// Eyes along and across the road, below and above the luminaires (dz of both signs),
+    /// looking both ways, with both screening rules and screen angles of both signs.
+    fn cases() -> Vec<(Observer, TiRules)> {
+        let mut out = Vec::new();
+        let mut seed = 99u64;
+        for i in 0..300 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            let direction = if i % 2 == 0 {
+                Direction::PosX
+            } else {
+                Direction::NegX
+            };
+            let eye = Observer {
+                x: -200.0 + 600.0 * u,
+                y: 1.75 + 3.5 * (i % 3) as f64 / 2.0,
+                z: [1.5, 10.0, 12.0][i % 3],
+                direction,
+                lane: None,
+            };
+            let rules = TiRules {
+                screening: if i % 4 < 2 {
+                    Screening::TransversePlane
+                } else {
+                    Screening::TrueElevation
+                },
+                screen_angle_deg: [20.0, 0.0, -30.0, 89.0, 45.0][i % 5],
+                max_distance_m: [500.0, 95.0, 1000.0][i % 3],
+                ..TiRules::default()
+            };
+            out.push((eye, rules));
+        }
+        out
+    }
+
+    /// The luminaires seen (ahead, not screened) are consecutive in k for every case, so
+    /// that `row_veiling_sum` takes the whole-lane path.
+    #[test]
+    fn seen_luminaires_are_consecutive() {
+        let s = scheme(0.0);
+        let calc = Calculator::new(&s);
+        let row = &calc.rows[0];
+        let mut any_screened = false;
+        for (eye, rules) in cases() {
+            let sight = Sight::new(eye.direction.sign(), &rules);
+            let view = View {
+                row,
+                eye: &eye,
+                sight: &sight,
+                dy: row.y - eye.y,
+                dz: row.h - eye.z,
+            };
+            let (k0, k1) = row.span(eye.x - 2000.0, eye.x + 2000.0);
+            let seen: Vec<i64> = (k0..=k1)
+                .filter(|&k| {
+                    let v = view.visibility(k, rules.screening);
+                    any_screened |= matches!(v, Visibility::Screened(_));
+                    matches!(v, Visibility::Seen)
+                })
+                .collect();
+            assert!(
+                seen.windows(2).all(|w| w[1] == w[0] + 1),
+                "{eye:?} {rules:?}: {seen:?}"
+            );
+        }
+        assert!(any_screened, "the cases screen some luminaires");
+    }
+
+    /// The one-by-one path gives the sums, counts and screened luminaires of the whole-lane
+    /// path bit for bit, untilted and tilted rows alike.
+    #[test]
+    fn gathered_blocks_equal_consecutive_blocks() {
+        for tilt in [0.0, 15.0] {
+            let s = scheme(tilt);
+            let calc = Calculator::new(&s);
+            let row = &calc.rows[0];
+            let mut counted = 0;
+            for (eye, rules) in cases() {
+                let sight = Sight::new(eye.direction.sign(), &rules);
+                let (mut sa, mut sb) = (Vec::new(), Vec::new());
+                let a =
+                    row_veiling_sum_in::<false>(row, &eye, &sight, &rules, |k, x| sa.push((k, x)));
+                let b =
+                    row_veiling_sum_in::<true>(row, &eye, &sight, &rules, |k, x| sb.push((k, x)));
+                assert_eq!(
+                    (a.0.to_bits(), a.1),
+                    (b.0.to_bits(), b.1),
+                    "{eye:?} {rules:?}"
+                );
+                assert_eq!(sa, sb);
+                counted += a.1;
+            }
+            assert!(counted > 1000, "tilt {tilt}: {counted} luminaires counted");
+        }
+    }
 }

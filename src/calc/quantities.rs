@@ -1487,9 +1487,8 @@ pub(crate) struct TanIdx {
 }
 
 /// The tan ε cells of a block's luminaires as lanes ([`RLookup::tan_cells_lanes`]):
-/// luminaire j has [`TanIdx`] { row0[j], ft[j] } where `cell[j]` is 1, r = 0 for every β
-/// where it is 0 (a number, not a bool, so that the kernel's selects compare numbers and
-/// stay vector operations).
+/// luminaire j has [`TanIdx`] { row0[j], ft[j] } where `cell[j]`, r = 0 for every β
+/// otherwise.
 struct TanCells {
     row0: [usize; Block::MAX],
     ft: [f64; Block::MAX],

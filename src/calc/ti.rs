@@ -303,8 +303,9 @@ enum Visibility {
 
 /// The geometry of up to [`BLOCK_MAX`](crate::calc::quantities::BLOCK_MAX) seen luminaires
 /// (lanes 0..m): dx, squared distance d², w·s and |w × s| with the line of sight s (for θ),
-/// horizontal distance. Lanes past m hold regular pairs for the arc tangents; their values
-/// are not read.
+/// horizontal distance. Lanes past m hold pairs whose angles are not read (the empty
+/// geometry's, or the luminaires that follow; an irregular pair takes the arc tangent's exact
+/// fallback, lane by lane).
 struct Geometry {
     m: usize,
     dxs: [f64; crate::calc::quantities::BLOCK_MAX],

@@ -5,7 +5,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::calc::Isa;
 use crate::calc::frame::{atan2_deg_lanes, atan2_deg_lanes_first_quadrant};
 use crate::calc::isa::on_isa;
-use crate::calc::quantities::{Calculator, Observer, RowCalc, lanes4};
+use crate::calc::quantities::{BLOCK_MAX, Calculator, Observer, RowCalc, lanes4};
+
+/// Luminaires per block of the TI kernel: the lanes of the other kernels' blocks.
+const B: usize = BLOCK_MAX;
 use crate::scheme::{Screening, State, TiRules};
 
 /// Age factor of the veiling-luminance formula: 9.86·(1 + (A/66.4)⁴) (STANDARDS.md §5, [H]);
@@ -254,7 +257,6 @@ fn row_veiling_sum_in<const GATHER: bool>(
         }
     }
     let mut acc = (0.0, 0);
-    const B: usize = crate::calc::quantities::BLOCK_MAX;
     if !GATHER && last - first + 1 == n {
         let mut k = first;
         while k <= last {
@@ -301,25 +303,24 @@ enum Visibility {
     Seen,
 }
 
-/// The geometry of up to [`BLOCK_MAX`](crate::calc::quantities::BLOCK_MAX) seen luminaires
+/// The geometry of up to [`B`] seen luminaires
 /// (lanes 0..m): dx, squared distance d², w·s and |w × s| with the line of sight s (for θ),
 /// horizontal distance. Lanes past m hold pairs whose angles are not read (the empty
 /// geometry's, or the luminaires that follow; an irregular pair takes the arc tangent's exact
 /// fallback, lane by lane).
 struct Geometry {
     m: usize,
-    dxs: [f64; crate::calc::quantities::BLOCK_MAX],
-    dots: [f64; crate::calc::quantities::BLOCK_MAX],
-    d2s: [f64; crate::calc::quantities::BLOCK_MAX],
-    crs: [f64; crate::calc::quantities::BLOCK_MAX],
-    hds: [f64; crate::calc::quantities::BLOCK_MAX],
+    dxs: [f64; B],
+    dots: [f64; B],
+    d2s: [f64; B],
+    crs: [f64; B],
+    hds: [f64; B],
 }
 
 impl Geometry {
     /// No luminaire; the lanes hold the pairs (0, 1), (−dy, 1) and (0, dz) of the arc
     /// tangents (regular unless dz = 0, when the exact fallback takes them).
     fn empty() -> Self {
-        const B: usize = crate::calc::quantities::BLOCK_MAX;
         Geometry {
             m: 0,
             dxs: [-1.0; B],
@@ -372,12 +373,12 @@ impl View<'_, '_> {
 
     /// The geometry of the m consecutive luminaires from k, in whole steps of four lanes
     /// (vector arithmetic, no one-by-one rest): the lanes past m up to the next multiple of
-    /// four get the luminaires that follow (regular pairs; their values are not read).
+    /// four get the luminaires that follow (their values are not read).
     #[inline(always)]
     fn consecutive(&self, k: i64, m: usize) -> Geometry {
         let mut g = Geometry::empty();
         g.m = m;
-        for q in 0..crate::calc::quantities::BLOCK_MAX / 4 {
+        for q in 0..B / 4 {
             let j = 4 * q;
             if j >= m {
                 break;
@@ -398,7 +399,6 @@ impl View<'_, '_> {
     /// adding only the luminaires seen.
     #[inline(always)]
     fn add_terms(&self, g: &Geometry, rules: &TiRules, acc: &mut (f64, usize)) {
-        const B: usize = crate::calc::quantities::BLOCK_MAX;
         let (row, m, dy, dz) = (self.row, g.m, self.dy, self.dz);
         let (mut th, mut ph, mut ga) = ([0.0; B], [0.0; B], [0.0; B]);
         for q in 0..B / 4 {

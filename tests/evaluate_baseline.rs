@@ -54,9 +54,28 @@ fn compare(path: &str, got: &Value, want: &Value) -> Result<(), String> {
             }
             Ok(())
         }
+        (Value::String(g), Value::String(w)) => compare_text(path, g, w),
         _ if got == want => Ok(()),
         _ => Err(format!("{path}: {got} vs {want}")),
     }
+}
+
+/// Two texts (notes quote numbers at full precision) word by word: equal words, or two
+/// numbers within [`close`] (a word's trailing punctuation compared as text).
+fn compare_text(path: &str, got: &str, want: &str) -> Result<(), String> {
+    let differ = || Err(format!("{path}: {got:?} vs {want:?}"));
+    let (g, w): (Vec<&str>, Vec<&str>) = (got.split(' ').collect(), want.split(' ').collect());
+    if g.len() != w.len() {
+        return differ();
+    }
+    for (g, w) in g.into_iter().zip(w) {
+        match (number(g), number(w)) {
+            _ if g == w => {}
+            (Some((a, ra)), Some((b, rb))) if ra == rb && close(a, b) => {}
+            _ => return differ(),
+        }
+    }
+    Ok(())
 }
 
 fn evaluate(scheme: &Path) -> Value {
@@ -99,6 +118,28 @@ fn every_example_and_scene_gives_the_committed_numbers() {
             panic!("{name}: {e}");
         }
     }
+}
+
+/// A word as a number and its trailing punctuation.
+fn number(word: &str) -> Option<(f64, &str)> {
+    let body = word.trim_end_matches([',', ';', ':', ')', '.']);
+    body.parse::<f64>().ok().map(|v| (v, &word[body.len()..]))
+}
+
+/// Numbers quoted in a text are compared as numbers: 1e-13 apart pass, 1e-11 or another
+/// word do not.
+#[test]
+fn numbers_in_texts_are_compared_as_numbers() {
+    let want = Value::from("Eav = 7.880762051270407 lx <= 7.5 fails");
+    let near = Value::from("Eav = 7.880762051270408 lx <= 7.5 fails");
+    let far = Value::from(format!(
+        "Eav = {} lx <= 7.5 fails",
+        7.880762051270407 * (1.0 + 1e-11)
+    ));
+    let other = Value::from("Eav = 7.880762051270407 lx <= 7.5 passes");
+    assert!(compare("$", &near, &want).is_ok());
+    assert!(compare("$", &far, &want).is_err());
+    assert!(compare("$", &other, &want).is_err());
 }
 
 /// The comparison can fail: a number moved by 1e-11 relative is caught, 1e-13 is not.

@@ -57,18 +57,51 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
     }
 }
 
-/// atan(k/8), k = 0…8 (correctly rounded).
-const ATAN_EIGHTHS: [f64; 9] = [
-    0.0,
-    0.124_354_994_546_761_44,
-    0.244_978_663_126_864_14,
-    0.358_770_670_270_572_25,
-    0.463_647_609_000_806_1,
-    0.558_599_315_343_562_4,
-    0.643_501_108_793_284_4,
-    0.718_829_999_621_624_5,
-    std::f64::consts::FRAC_PI_4,
+/// The coefficients c₀ … c₁₈ of atan(s) = s + s·t·Σᵢ cᵢ·tⁱ, t = s², s in [0, 1]: SLEEF's
+/// `atan2k` (sleefdp.c, Boost Software License 1.0), a minimax fit of degree 39 in s whose
+/// error, with the rounding of the evaluation, is within 2 ulp of atan (checked against
+/// `f64::atan2`: `fast_atan2_agrees_with_std`, `the_polynomial_is_within_two_ulp_on_its_interval`).
+#[allow(clippy::excessive_precision)] // the digits as SLEEF publishes them (rounded to f64 here)
+const ATAN_POLY: [f64; 19] = [
+    -0.333_333_333_333_311_110_369_124,
+    0.199_999_999_996_591_265_594_148,
+    -0.142_857_142_667_713_293_837_65,
+    0.111_111_105_648_261_418_443_745,
+    -0.090_908_995_008_245_008_229_153,
+    0.076_921_953_831_176_961_835_502_9,
+    -0.066_657_357_936_108_052_598_456_2,
+    0.058_766_639_292_667_358_085_431_3,
+    -0.052_367_485_230_348_245_761_611_3,
+    0.046_666_715_007_784_062_563_267_5,
+    -0.040_762_919_127_683_650_000_193_4,
+    0.033_785_258_000_135_306_999_389_7,
+    -0.025_451_762_493_231_264_161_686_1,
+    0.016_599_329_773_529_201_970_117,
+    -0.008_898_961_958_876_554_917_408_09,
+    0.003_700_267_441_887_131_192_324_03,
+    -0.001_106_118_314_866_724_825_634_71,
+    0.000_209_850_076_645_816_976_906_797,
+    -1.887_960_084_630_734_965_637_46e-5,
 ];
+
+/// atan(s) in radians for s in [0, 1]: s + s·t·P(t), t = s², P the polynomial of degree 18
+/// of [`ATAN_POLY`] in Estrin's scheme (the powers t², t⁴, t⁸, t¹⁶ alongside the pairs, so
+/// the chain is short). Within 2 ulp of `f64::atan` there
+/// (`the_polynomial_is_within_two_ulp_on_its_interval`).
+#[inline(always)]
+fn atan_unit(s: f64) -> f64 {
+    let c = &ATAN_POLY;
+    let t = s * s;
+    let t2 = t * t;
+    let t4 = t2 * t2;
+    let t8 = t4 * t4;
+    let t16 = t8 * t8;
+    let e = |i: usize| c[i] + t * c[i + 1];
+    let p = ((e(0) + t2 * e(2)) + t4 * (e(4) + t2 * e(6)))
+        + t8 * ((e(8) + t2 * e(10)) + t4 * (e(12) + t2 * e(14)))
+        + t16 * (e(16) + t2 * c[18]);
+    p * (t * s) + s
+}
 
 /// atan2(y, x) in degrees, (−180°, 180°], for the hot path: [`atan2_deg_lanes`] with one lane.
 #[inline(always)]
@@ -77,24 +110,28 @@ pub fn atan2_deg(y: f64, x: f64) -> f64 {
 }
 
 /// atan2(yₗ, xₗ) in degrees, (−180°, 180°], for N independent lanes at once. With
-/// a = min(|x|, |y|), b = max(|x|, |y|), t = a/b and k = nearest integer to 8t:
-/// atan(t) = atan(k/8) + atan(u), u = (a − (k/8)·b)/(b + (k/8)·a), |u| ≤ 1/16, and atan(u)
-/// is its Taylor series to u¹³ (remainder < 1e-18·|u|) in Estrin's scheme; then the quadrant.
+/// a = min(|x|, |y|), b = max(|x|, |y|) and s = a/b in [0, 1]: atan(s) = s + s·t·P(t),
+/// t = s², P the polynomial of [`ATAN_POLY`] in Estrin's scheme; then the octant and the
+/// quadrant. Within 2 ulp of `f64::atan` on [0, 1] (10⁸ samples; tested on 10⁶).
 ///
-/// Why lanes: on this hot path the cost is the latency of that chain (two dependent
-/// divisions, the polynomial), not the number of operations; each step is written as a loop
-/// over the lanes, which the compiler turns into SSE2 vector operations (2 lanes per
-/// instruction, baseline x86-64), so 2 or 4 arc tangents cost little more than one.
-/// Every lane goes through the same IEEE operations whatever N, so a lane's value does not
-/// depend on N or on its neighbours (tested), on the machine or on the thread. Agrees with
-/// `f64::atan2` to a few ulp (tested).
+/// Why this form: on this hot path the cost is the latency of the chain, not the number
+/// of operations. One division and a polynomial of degree 18 in t (its powers t², t⁴, t⁸,
+/// t¹⁶ in parallel with the pairs) is a shorter chain than the table reduction used before
+/// (k = round(8s), atan(k/8) + atan(u), u = (a − (k/8)·b)/(b + (k/8)·a): two dependent
+/// divisions and a table read between them), though more instructions
+/// (docs/PERFORMANCE.md "Fourteenth session"). Each step is written as a loop over the
+/// lanes, which the compiler turns into vector operations (2 lanes per SSE2 instruction,
+/// 4 per AVX2 one). Every lane goes through the same IEEE operations whatever N, so a
+/// lane's value does not depend on N or on its neighbours (tested), on the machine or on
+/// the thread. Agrees with `f64::atan2` to a few ulp (tested).
 ///
-/// The lanes are computed without a test first; a lane whose argument pair is zero, infinite,
-/// NaN or beyond ≈ 1.8e298 comes out NaN in a probe built from its result and b·1e10, and
-/// only such lanes are then replaced by `f64::atan2` (so the test is one vector compare per
-/// call, and a lane's value still does not depend on its neighbours). Pairs whose larger
-/// magnitude is subnormal (below 2.2e-308 m; no validated geometry comes near) keep the fast
-/// path and lose relative precision in u (1.7e-14 for (1e-310, 3e-310)).
+/// The lanes are computed without a test first; a lane whose argument pair is zero,
+/// infinite or NaN comes out NaN in a probe built from its result and b·0, and only such
+/// lanes are then replaced by `f64::atan2` (so the test is one vector compare per call, and
+/// a lane's value still does not depend on its neighbours). Finite pairs of any size keep
+/// the fast path (s ≤ 1 and t ≤ 1: nothing overflows); pairs whose larger magnitude is
+/// subnormal (below 2.2e-308 m; no validated geometry comes near) lose relative precision
+/// in s, which has fewer bits.
 #[inline(always)]
 pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     atan2_deg_lanes_in::<N, true>(y, x)
@@ -130,41 +167,17 @@ fn atan2_deg_lanes_in<const N: usize, const ANY_QUADRANT: bool>(
         a[l] = if ax < ay { ax } else { ay };
         b[l] = if ay > ax { ay } else { ax };
     }
-    let mut k = [0i32; N];
-    for l in 0..N {
-        // 0 ≤ a ≤ b, so on a regular lane the rounded a/b is in [0, 1] and 8·a/b + 0.5 in
-        // [0.5, 8.5], which truncates to k = round(8·a/b) in 0..=8; the clamp (max takes the
-        // number when v is NaN) keeps every lane, regular or not, in that range.
-        #[allow(clippy::manual_clamp)] // `clamp` would keep a NaN, which must become 0.5
-        let v = (a[l] / b[l] * 8.0 + 0.5).max(0.5).min(8.5);
-        // SAFETY: v is in [0.5, 8.5], within i32.
-        k[l] = unsafe { v.to_int_unchecked::<i32>() };
-    }
-    let (mut c, mut base) = ([0.0; N], [0.0; N]);
-    for l in 0..N {
-        c[l] = k[l] as f64 * 0.125;
-        debug_assert!((0..=8).contains(&k[l]));
-        // SAFETY: k is in 0..=8 (the clamp above) and the table has 9 entries; the read
-        // goes without the bounds check (or mask) of an index (one instruction per lane)
-        base[l] = unsafe { *ATAN_EIGHTHS.get_unchecked(k[l] as u32 as usize) };
-    }
     let mut r = [0.0; N];
     for l in 0..N {
-        let u = (a[l] - c[l] * b[l]) / (b[l] + c[l] * a[l]);
-        let z = u * u;
-        let z2 = z * z;
-        let z4 = z2 * z2;
-        let q = (1.0 + z * (-1.0 / 3.0))
-            + z2 * (1.0 / 5.0 + z * (-1.0 / 7.0))
-            + z4 * ((1.0 / 9.0 + z * (-1.0 / 11.0)) + z2 * (1.0 / 13.0));
-        r[l] = base[l] + u * q;
+        // s = a/b is in [0, 1] on a regular lane
+        r[l] = atan_unit(a[l] / b[l]);
     }
     // The probe: NaN when r is (0/0 for a zero pair, ∞/∞ for two infinities, a NaN
-    // argument) or when b·1e10 overflows (b ≥ 1.8e298, where b + (k/8)·a could overflow,
-    // and b = ∞): 0·∞ = NaN. Zero (or −0) otherwise.
+    // argument) or when b = ∞ (0·∞ = NaN; s = 0 there, and `f64::atan2` gives the exact
+    // limits). Zero (or −0) otherwise.
     let mut probe = [0.0; N];
     for l in 0..N {
-        probe[l] = r[l] + (b[l] * 1e10) * 0.0;
+        probe[l] = r[l] + b[l] * 0.0;
     }
     // the probes summed pairwise, halves first (whole-vector additions): ±0s give ±0, a NaN
     // gives NaN (no probe is infinite), so one test covers every lane
@@ -202,7 +215,7 @@ fn atan2_deg_lanes_in<const N: usize, const ANY_QUADRANT: bool>(
     }
     if irregular {
         for l in 0..N {
-            if (r[l] + (b[l] * 1e10) * 0.0).is_nan() {
+            if (r[l] + b[l] * 0.0).is_nan() {
                 r[l] = y[l].atan2(x[l]).to_degrees();
             }
         }
@@ -568,9 +581,47 @@ mod tests {
         assert_eq!(atan2_deg(1.0, 0.0), 90.0);
     }
 
-    /// Zero, infinite, NaN and very large argument pairs: the probe sends them to
-    /// `f64::atan2` (same bits), whatever the other lanes hold; large finite pairs just below
-    /// the probe's threshold stay on the fast path and agree to a few ulp.
+    /// The polynomial of [`ATAN_POLY`] is within 2 ulp of `f64::atan` on [0, 1]: uniform
+    /// samples, samples crowded near 0 and near 1 (the ends of the fit), and the ends
+    /// themselves. Fails with any one coefficient moved by 1e-8 of itself.
+    #[test]
+    fn the_polynomial_is_within_two_ulp_on_its_interval() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let ulp = |v: f64| f64::from_bits(v.to_bits() + 1) - v;
+        for i in 0..1_000_000u32 {
+            let u = next();
+            let s = match i % 4 {
+                0 => u,
+                1 => 1.0 - u * 1e-3,
+                2 => u * 1e-3,
+                _ => u.powi(8),
+            };
+            let (got, want) = (atan_unit(s), s.atan());
+            assert!(
+                (got - want).abs() <= 2.0 * ulp(want),
+                "atan({s}): {got} vs {want}"
+            );
+        }
+        for s in [0.0, 1e-300, 1e-160, 1e-20, 0.5, 1.0] {
+            let (got, want) = (atan_unit(s), s.atan());
+            assert!(
+                (got - want).abs() <= 2.0 * ulp(want),
+                "atan({s}): {got} vs {want}"
+            );
+        }
+        assert_eq!(atan2_deg(0.0, 1.0), 0.0);
+        assert_eq!(atan2_deg(1.0, 1.0), 45.0);
+    }
+
+    /// Zero, infinite and NaN argument pairs: the probe sends them to `f64::atan2` (same
+    /// bits), whatever the other lanes hold; finite pairs of any size stay on the fast path
+    /// and agree to a few ulp.
     #[test]
     fn special_pairs_are_those_of_std() {
         let (inf, nan) = (f64::INFINITY, f64::NAN);
@@ -601,7 +652,7 @@ mod tests {
             ] {
                 if want.is_nan() {
                     assert!(got.is_nan(), "atan2({y}, {x}) = {got}");
-                } else if x.is_finite() && y.is_finite() && x.abs().max(y.abs()) < 1e298 {
+                } else if x.is_finite() && y.is_finite() {
                     assert!((got - want).abs() <= 4.0 * f64::EPSILON * want.abs());
                 } else {
                     assert_eq!(got.to_bits(), want.to_bits(), "atan2({y}, {x})");
@@ -618,7 +669,12 @@ mod tests {
             atan2_deg_lanes([nan, 0.5], [1.0, 1.0])[1].to_bits(),
             fast.to_bits()
         );
-        for (y, x) in [(1e297, 3e296), (-1e297, 1e297), (1e-300, 3e-300)] {
+        for (y, x) in [
+            (1e297, 3e296),
+            (-1e297, 1e297),
+            (1e-300, 3e-300),
+            (1.7e308, -1e308),
+        ] {
             let (got, want) = (atan2_deg(y, x), y.atan2(x).to_degrees());
             assert!(
                 (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),

@@ -59,8 +59,9 @@ pub fn sin_cos_deg(deg: f64) -> (f64, f64) {
 
 /// The coefficients c₀ … c₁₈ of atan(s) = s + s·t·Σᵢ cᵢ·tⁱ, t = s², s in [0, 1]: SLEEF's
 /// `atan2k` (sleefdp.c, Boost Software License 1.0), a minimax fit of degree 39 in s whose
-/// error, with the rounding of the evaluation, is within 2 ulp of atan (checked against
-/// `f64::atan2`: `fast_atan2_agrees_with_std`, `the_polynomial_is_within_two_ulp_on_its_interval`).
+/// error, with the rounding of the evaluation, is within 2 ulp of atan (checked here against
+/// `f64::atan` and `f64::atan2`, not taken on trust: `the_polynomial_is_within_two_ulp_on_its_interval`,
+/// `fast_atan2_agrees_with_std`).
 #[allow(clippy::excessive_precision)] // the digits as SLEEF publishes them (rounded to f64 here)
 const ATAN_POLY: [f64; 19] = [
     -0.333_333_333_333_311_110_369_124,
@@ -129,9 +130,9 @@ pub fn atan2_deg(y: f64, x: f64) -> f64 {
 /// infinite or NaN comes out NaN in a probe built from its result and b·0, and only such
 /// lanes are then replaced by `f64::atan2` (so the test is one vector compare per call, and
 /// a lane's value still does not depend on its neighbours). Finite pairs of any size keep
-/// the fast path (s ≤ 1 and t ≤ 1: nothing overflows); pairs whose larger magnitude is
-/// subnormal (below 2.2e-308 m; no validated geometry comes near) lose relative precision
-/// in s, which has fewer bits.
+/// the fast path (s ≤ 1 and t ≤ 1: nothing overflows), and so do pairs whose larger
+/// magnitude is subnormal (below 2.2e-308 m; no validated geometry comes near), whose
+/// arguments carry fewer bits (within 1e-13 for (1e-310, 3e-310), tested).
 #[inline(always)]
 pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     atan2_deg_lanes_in::<N, true>(y, x)
@@ -681,7 +682,7 @@ mod tests {
                 "atan2({y}, {x})"
             );
         }
-        // subnormal pairs lose relative precision in u (documented; 1.7e-14 here)
+        // subnormal pairs: their arguments carry fewer bits (documented; within 1e-13)
         let (got, want) = (
             atan2_deg(1e-310, 3e-310),
             1e-310f64.atan2(3e-310).to_degrees(),
@@ -711,8 +712,8 @@ mod tests {
 
     /// The first-quadrant arc tangents are those of the general ones bit for bit where
     /// y ≥ +0 and x > 0: whole and fractional values, both ends of the reduction (y = 0,
-    /// y = x, y ≫ x, y ≪ x), tiny, subnormal and huge ones, a pair beyond the probe's
-    /// threshold and an infinite y, mixed in one call and one by one.
+    /// y = x, y ≫ x, y ≪ x), tiny, subnormal and huge ones (1e300, on the fast path) and an
+    /// infinite y (sent to `f64::atan2` by the probe), mixed in one call and one by one.
     #[test]
     fn first_quadrant_lanes_equal_general_lanes() {
         let ys = [

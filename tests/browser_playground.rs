@@ -662,11 +662,15 @@ async fn small_search_runs_to_the_end(b: &Browser, s: &Server) {
 /// and the job both say cancelled.
 async fn full_search_is_cancelled(b: &Browser, s: &Server) {
     open(b, s, "optimise-two-lane").await;
-    // a 0.6 m sweep instead of 2 m (the refinement, 0.5 m, must stay below the step): over
-    // three times the layouts, so that the search still runs when the cancel arrives
+    // a 0.05 m sweep instead of 2 m, refined to 0.01 m (the refinement must stay below the
+    // step): forty times the layouts, so that the search still runs when the cancel arrives
+    // in a release build too (the cancel stops it, so a debug build does not wait for them)
+    let refine = "input[data-path='spacing.max.refine']";
+    b.clear(refine).await;
+    b.type_text(refine, "0.01").await;
     let step = "input[data-path='spacing.max.step']";
     b.clear(step).await;
-    b.type_text(step, "0.6").await;
+    b.type_text(step, "0.05").await;
     b.click("#optimise").await;
     b.wait_until(
         "document.getElementById('optimise-run').dataset.state === 'running' && document.getElementById('optimise-run').dataset.job",

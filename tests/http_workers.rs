@@ -80,18 +80,24 @@ fn optimisation(top_k: u64) -> Value {
         "tilt": {"min": 0.0, "max": 15.0, "step": 1.0},
         "flux_factor": {"min": 1.5, "max": 2.5, "step": 0.125}
     });
-    r["spacing"] = json!({"max": {"min": 20.0, "max": 50.0, "step": 5.0}});
+    // A release build scores layouts far faster than a debug one: there its units ended
+    // before both workers held one, or before a worker was killed. A finer spacing sweep
+    // keeps them running; the combinations (`total`, `done`) are the same.
+    let step = if cfg!(debug_assertions) { 5.0 } else { 0.25 };
+    r["spacing"] = json!({"max": {"min": 20.0, "max": 50.0, "step": step}});
     r["top_k"] = json!(top_k);
     r
 }
 
 /// [`optimisation`] with units that run far longer than a worker takes to see a cancel (its
-/// lease renewal, every 250 ms): the spacing swept in 0.5 m steps instead of 5 m. Units of the
-/// plain one end within ≈ 0.25 s, so one could end normally between both workers taking a
-/// unit and the cancel arriving, and never log that it stopped.
+/// lease renewal, every 250 ms): the spacing swept in 0.05 m steps instead of 5 m, a hundred
+/// times the layouts. Units of the plain one end within ≈ 0.25 s in a debug build, and those
+/// of 0.5 m steps ended before the cancel in a release build, so one could end normally
+/// between both workers taking a unit and the cancel arriving, and never log that it
+/// stopped. The cancel stops them, so no build waits for their full length.
 fn long_optimisation() -> Value {
     let mut r = optimisation(6);
-    r["spacing"]["max"]["step"] = json!(0.5);
+    r["spacing"]["max"]["step"] = json!(0.05);
     r
 }
 

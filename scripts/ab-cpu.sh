@@ -6,10 +6,12 @@
 #
 # BIN_A and BIN_B are binaries of `benches/instructions.rs` (`cargo bench --bench
 # instructions --no-run` prints the path; copy it away before building the other side).
-# Each round runs `BIN evaluate N` on one thread under time(1) for A, then for B, and takes
-# (user + system) / N: the set-up (parsing the photometry, building the scheme) is included,
-# and time(1)'s 10 ms resolution is 2 µs per evaluation at N = 5 000. Prints, per build, the
-# minimum, first quartile and median over the rounds, then the median and quartiles of the
+# Each round runs `BIN evaluate N` on one thread for both builds, A then B in odd rounds and
+# B then A in even ones (so that neither always runs first), and takes the child's user +
+# system CPU time from getrusage (microsecond resolution; time(1)'s 10 ms steps would be
+# 2 µs per evaluation at N = 5 000) divided by N: the set-up (parsing the photometry,
+# building the scheme, ≈ 0.5 % of the instructions at N = 5 000) is included. Prints, per build, the minimum,
+# first quartile and median over the rounds, then the median and quartiles of the
 # per-round ratios B/A: two runs a second apart see the same state of the host, so the
 # ratio varies far less than either time.
 set -euo pipefail
@@ -20,23 +22,36 @@ n=${4:-5000}
 for bin in "$a" "$b"; do
   [ -x "$bin" ] || { echo "ab-cpu: $bin is not an executable" >&2; exit 2; }
 done
-command -v /usr/bin/time >/dev/null || { echo "ab-cpu: needs /usr/bin/time (Debian: time)" >&2; exit 2; }
+case "$rounds$n" in
+  *[!0-9]*) echo "ab-cpu: ROUNDS and N must be whole numbers" >&2; exit 2 ;;
+esac
+[ "$rounds" -ge 1 ] && [ "$n" -ge 1 ] || { echo "ab-cpu: ROUNDS and N must be at least 1" >&2; exit 2; }
+command -v python3 >/dev/null || { echo "ab-cpu: needs python3 (for getrusage)" >&2; exit 2; }
 
-# CPU µs per evaluation of one run of BIN.
+# CPU µs per evaluation of one run of BIN (user + system of the child, from getrusage).
 cpu_per_evaluation() {
-  { RAYON_NUM_THREADS=1 /usr/bin/time -f '%U %S' "$1" evaluate "$n" >/dev/null; } 2>&1 \
-    | tail -1 | awk -v n="$n" '{printf "%.2f\n", ($1 + $2) * 1e6 / n}'
+  RAYON_NUM_THREADS=1 python3 - "$1" "$n" <<'PY'
+import resource, subprocess, sys
+subprocess.run([sys.argv[1], "evaluate", sys.argv[2]], stdout=subprocess.DEVNULL, check=True)
+r = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(f"{(r.ru_utime + r.ru_stime) * 1e6 / int(sys.argv[2]):.3f}")
+PY
 }
 
 ta=()
 tb=()
-for _ in $(seq "$rounds"); do
-  ta+=("$(cpu_per_evaluation "$a")")
-  tb+=("$(cpu_per_evaluation "$b")")
+for i in $(seq "$rounds"); do
+  if [ $((i % 2)) -eq 1 ]; then
+    ta+=("$(cpu_per_evaluation "$a")")
+    tb+=("$(cpu_per_evaluation "$b")")
+  else
+    tb+=("$(cpu_per_evaluation "$b")")
+    ta+=("$(cpu_per_evaluation "$a")")
+  fi
 done
 
-# min, q1 and median of the numbers on stdin
-summary() { sort -n | awk '{v[NR] = $1} END {printf "min %.1f q1 %.1f median %.1f", v[1], v[int(NR / 4) + 1], v[int(NR / 2) + 1]}'; }
+# min, q1 and median (the upper one for an even count) of the numbers on stdin
+summary() { sort -n | awk '{v[NR] = $1} END {printf "min %.2f q1 %.2f median %.2f", v[1], v[int(NR / 4) + 1], v[int(NR / 2) + 1]}'; }
 echo "A $(printf '%s\n' "${ta[@]}" | summary) µs per evaluation ($a)"
 echo "B $(printf '%s\n' "${tb[@]}" | summary) µs per evaluation ($b)"
 paste -d' ' <(printf '%s\n' "${ta[@]}") <(printf '%s\n' "${tb[@]}") \

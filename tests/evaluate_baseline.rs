@@ -54,14 +54,17 @@ fn compare(path: &str, got: &Value, want: &Value) -> Result<(), String> {
             }
             Ok(())
         }
-        (Value::String(g), Value::String(w)) => compare_text(path, g, w),
+        (Value::String(g), Value::String(w)) if path.contains(".notes[") => {
+            compare_text(path, g, w)
+        }
         _ if got == want => Ok(()),
         _ => Err(format!("{path}: {got} vs {want}")),
     }
 }
 
-/// Two texts (notes quote numbers at full precision) word by word: equal words, or two
-/// numbers within [`close`] (a word's trailing punctuation compared as text).
+/// Two notes (they quote numbers at full precision) word by word: equal words, or two
+/// numbers within [`close`] (a word's trailing punctuation compared as text). Every other
+/// text (ids, echoed photometry files) must be equal.
 fn compare_text(path: &str, got: &str, want: &str) -> Result<(), String> {
     let differ = || Err(format!("{path}: {got:?} vs {want:?}"));
     let (g, w): (Vec<&str>, Vec<&str>) = (got.split(' ').collect(), want.split(' ').collect());
@@ -120,26 +123,45 @@ fn every_example_and_scene_gives_the_committed_numbers() {
     }
 }
 
-/// A word as a number and its trailing punctuation.
+/// A word written as a decimal number (digits, sign, point, exponent: not `inf` or `NaN`)
+/// and its trailing punctuation.
 fn number(word: &str) -> Option<(f64, &str)> {
     let body = word.trim_end_matches([',', ';', ':', ')', '.']);
+    let decimal = body.starts_with(|c: char| c.is_ascii_digit() || c == '-')
+        && body
+            .chars()
+            .all(|c| c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E'));
+    if !decimal {
+        return None;
+    }
     body.parse::<f64>().ok().map(|v| (v, &word[body.len()..]))
 }
 
-/// Numbers quoted in a text are compared as numbers: 1e-13 apart pass, 1e-11 or another
-/// word do not.
+/// Numbers quoted in a note are compared as numbers: 1e-13 apart pass; 1e-11 apart, another
+/// word, other punctuation after a number, another word count or `inf` against a number do
+/// not; outside notes a text must be equal.
 #[test]
-fn numbers_in_texts_are_compared_as_numbers() {
-    let want = Value::from("Eav = 7.880762051270407 lx <= 7.5 fails");
-    let near = Value::from("Eav = 7.880762051270408 lx <= 7.5 fails");
-    let far = Value::from(format!(
-        "Eav = {} lx <= 7.5 fails",
-        7.880762051270407 * (1.0 + 1e-11)
-    ));
-    let other = Value::from("Eav = 7.880762051270407 lx <= 7.5 passes");
+fn numbers_in_notes_are_compared_as_numbers() {
+    let note = |t: String| serde_json::json!({ "notes": [t] });
+    let text = |v: f64, tail: &str| format!("Eav = {v}; <= 7.5 {tail}");
+    let want = note(text(7.880762051270407, "fails"));
+    let near = note(text(7.880762051270407 * (1.0 + 1e-13), "fails"));
+    assert_ne!(near, want, "the near case must differ in its text");
     assert!(compare("$", &near, &want).is_ok());
-    assert!(compare("$", &far, &want).is_err());
-    assert!(compare("$", &other, &want).is_err());
+    for got in [
+        note(text(7.880762051270407 * (1.0 + 1e-11), "fails")),
+        note(text(7.880762051270407, "passes")),
+        note("Eav = 7.880762051270407, <= 7.5 fails".into()),
+        note("Eav = 7.880762051270407; <= 7.5".into()),
+        note("Eav = inf; <= 7.5 fails".into()),
+    ] {
+        assert!(compare("$", &got, &want).is_err(), "{got}");
+    }
+    let (a, b) = (
+        serde_json::json!({ "id": "7.880762051270407" }),
+        serde_json::json!({ "id": "7.880762051270408" }),
+    );
+    assert!(compare("$", &a, &b).is_err(), "a text outside notes");
 }
 
 /// The comparison can fail: a number moved by 1e-11 relative is caught, 1e-13 is not.

@@ -90,11 +90,11 @@ fn optimisation(top_k: u64) -> Value {
 }
 
 /// [`optimisation`] with units that run far longer than a worker takes to see a cancel (its
-/// lease renewal, every 250 ms): the spacing swept in 0.05 m steps instead of 5 m, a hundred
-/// times the layouts. Units of the plain one end within ≈ 0.25 s in a debug build, and those
-/// of 0.5 m steps ended before the cancel in a release build, so one could end normally
-/// between both workers taking a unit and the cancel arriving, and never log that it
-/// stopped. The cancel stops them, so no build waits for their full length.
+/// lease renewal, every 250 ms): the spacing swept in 0.05 m steps, 601 spacings against
+/// [`optimisation`]'s 7 (debug) or 121 (release). Units of the plain one end within ≈ 0.25 s
+/// in a debug build, and those of 0.5 m steps ended before the cancel in a release build, so
+/// one could end normally between both workers taking a unit and the cancel arriving, and
+/// never log that it stopped. The cancel stops them, so no build waits for their full length.
 fn long_optimisation() -> Value {
     let mut r = optimisation(6);
     r["spacing"]["max"]["step"] = json!(0.05);

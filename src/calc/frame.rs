@@ -113,7 +113,8 @@ pub fn atan2_deg(y: f64, x: f64) -> f64 {
 /// atan2(yₗ, xₗ) in degrees, (−180°, 180°], for N independent lanes at once. With
 /// a = min(|x|, |y|), b = max(|x|, |y|) and s = a/b in [0, 1]: atan(s) = s + s·t·P(t),
 /// t = s², P the polynomial of [`ATAN_POLY`] in Estrin's scheme; then the octant and the
-/// quadrant. Within 2 ulp of `f64::atan` on [0, 1] (10⁸ samples; tested on 10⁶).
+/// quadrant. Within 2 ulp of `f64::atan` on [0, 1] (the unit test checks 10⁶ samples; a
+/// one-off run of 10⁸ found none worse).
 ///
 /// Why this form: on this hot path the cost is the latency of the chain, not the number
 /// of operations. One division and a polynomial of degree 18 in t (its powers t², t⁴, t⁸,
@@ -130,9 +131,10 @@ pub fn atan2_deg(y: f64, x: f64) -> f64 {
 /// infinite or NaN comes out NaN in a probe built from its result and b·0, and only such
 /// lanes are then replaced by `f64::atan2` (so the test is one vector compare per call, and
 /// a lane's value still does not depend on its neighbours). Finite pairs of any size keep
-/// the fast path (s ≤ 1 and t ≤ 1: nothing overflows), and so do pairs whose larger
-/// magnitude is subnormal (below 2.2e-308 m; no validated geometry comes near), whose
-/// arguments carry fewer bits (within 1e-13 for (1e-310, 3e-310), tested).
+/// the fast path (s ≤ 1 and t ≤ 1: nothing overflows), subnormal ones included (a/b is
+/// correctly rounded for them too; tested). Where some power of t is subnormal (s around
+/// 1e-10, a direction about 1e-8° from an axis) the multiplications may take the
+/// processor's slow path for subnormals: slower, the same numbers.
 #[inline(always)]
 pub fn atan2_deg_lanes<const N: usize>(y: [f64; N], x: [f64; N]) -> [f64; N] {
     atan2_deg_lanes_in::<N, true>(y, x)
@@ -175,13 +177,14 @@ fn atan2_deg_lanes_in<const N: usize, const ANY_QUADRANT: bool>(
     }
     // The probe: NaN when r is (0/0 for a zero pair, ∞/∞ for two infinities, a NaN
     // argument) or when b = ∞ (0·∞ = NaN; s = 0 there, and `f64::atan2` gives the exact
-    // limits). Zero (or −0) otherwise.
+    // limits). Otherwise r itself, a finite number in [0, π/4].
     let mut probe = [0.0; N];
     for l in 0..N {
         probe[l] = r[l] + b[l] * 0.0;
     }
-    // the probes summed pairwise, halves first (whole-vector additions): ±0s give ±0, a NaN
-    // gives NaN (no probe is infinite), so one test covers every lane
+    // the probes summed pairwise, halves first (whole-vector additions): finite probes give
+    // a finite sum (at most N·π/4), a NaN gives NaN (no probe is infinite), so one test
+    // covers every lane
     let mut w = N;
     while w > 1 {
         let half = w / 2;
@@ -682,12 +685,14 @@ mod tests {
                 "atan2({y}, {x})"
             );
         }
-        // subnormal pairs: their arguments carry fewer bits (documented; within 1e-13)
-        let (got, want) = (
-            atan2_deg(1e-310, 3e-310),
-            1e-310f64.atan2(3e-310).to_degrees(),
-        );
-        assert!((got - want).abs() <= 1e-13 * want.abs(), "{got} vs {want}");
+        // subnormal pairs: a/b is correctly rounded for them too
+        for (y, x) in [(1e-310, 3e-310), (-3e-310, 1e-310), (5e-324, -1e-323)] {
+            let (got, want) = (atan2_deg(y, x), y.atan2(x).to_degrees());
+            assert!(
+                (got - want).abs() <= 4.0 * f64::EPSILON * want.abs(),
+                "atan2({y}, {x}): {got} vs {want}"
+            );
+        }
     }
 
     /// A lane's value is the same whatever the number of lanes and the other lanes' values

@@ -8,8 +8,8 @@
 # instructions --no-run` prints the path; copy it away before building the other side).
 # Each round runs `BIN evaluate N` on one thread for both builds, A then B in odd rounds and
 # B then A in even ones (so that neither always runs first), and takes the child's user +
-# system CPU time from getrusage (microsecond resolution; time(1)'s 10 ms steps would be
-# 2 µs per evaluation at N = 5 000) divided by N: the set-up (parsing the photometry,
+# system CPU time from the shell's `times` (1 ms resolution, 0.2 µs per evaluation at
+# N = 5 000; time(1)'s 10 ms steps would be 2 µs) divided by N: the set-up (parsing the photometry,
 # building the scheme, ≈ 0.5 % of the instructions at N = 5 000) is included. Prints, per build, the minimum,
 # first quartile and median over the rounds, then the median and quartiles of the
 # per-round ratios B/A: two runs a second apart see the same state of the host, so the
@@ -26,16 +26,17 @@ case "$rounds$n" in
   *[!0-9]*) echo "ab-cpu: ROUNDS and N must be whole numbers" >&2; exit 2 ;;
 esac
 [ "$rounds" -ge 1 ] && [ "$n" -ge 1 ] || { echo "ab-cpu: ROUNDS and N must be at least 1" >&2; exit 2; }
-command -v python3 >/dev/null || { echo "ab-cpu: needs python3 (for getrusage)" >&2; exit 2; }
 
-# CPU µs per evaluation of one run of BIN (user + system of the child, from getrusage).
+# CPU µs per evaluation of one run of BIN: user + system of the child, from the shell's
+# `times` (millisecond resolution) in a subshell that has run nothing else.
 cpu_per_evaluation() {
-  RAYON_NUM_THREADS=1 python3 - "$1" "$n" <<'PY'
-import resource, subprocess, sys
-subprocess.run([sys.argv[1], "evaluate", sys.argv[2]], stdout=subprocess.DEVNULL, check=True)
-r = resource.getrusage(resource.RUSAGE_CHILDREN)
-print(f"{(r.ru_utime + r.ru_stime) * 1e6 / int(sys.argv[2]):.3f}")
-PY
+  (
+    RAYON_NUM_THREADS=1 "$1" evaluate "$n" >/dev/null
+    times
+  ) | tail -1 | awk -v n="$n" '
+    # "0m0.170s 0m0.004s": minutes and seconds of user and system time
+    function sec(t) { split(t, p, /[ms]/); return p[1] * 60 + p[2] }
+    {printf "%.3f\n", (sec($1) + sec($2)) * 1e6 / n}'
 }
 
 ta=()

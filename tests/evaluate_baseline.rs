@@ -123,18 +123,12 @@ fn every_example_and_scene_gives_the_committed_numbers() {
     }
 }
 
-/// A word written as a decimal number (digits, sign, point, exponent: not `inf` or `NaN`)
-/// and its trailing punctuation.
+/// A word as a finite number (not `inf` or `NaN`, which [`close`] would let equal anything
+/// infinite) and its trailing punctuation.
 fn number(word: &str) -> Option<(f64, &str)> {
     let body = word.trim_end_matches([',', ';', ':', ')', '.']);
-    let decimal = body.starts_with(|c: char| c.is_ascii_digit() || c == '-')
-        && body
-            .chars()
-            .all(|c| c.is_ascii_digit() || matches!(c, '-' | '+' | '.' | 'e' | 'E'));
-    if !decimal {
-        return None;
-    }
-    body.parse::<f64>().ok().map(|v| (v, &word[body.len()..]))
+    let v = body.parse::<f64>().ok().filter(|v| v.is_finite())?;
+    Some((v, &word[body.len()..]))
 }
 
 /// Numbers quoted in a note are compared as numbers: 1e-13 apart pass; 1e-11 apart, another

@@ -6,10 +6,10 @@ use crate::calc::Isa;
 use crate::calc::frame::{atan2_deg_lanes, atan2_deg_lanes_first_quadrant};
 use crate::calc::isa::on_isa;
 use crate::calc::quantities::{BLOCK_MAX, Calculator, Observer, RowCalc, lanes4};
+use crate::scheme::{Screening, State, TiRules};
 
 /// Luminaires per block of the TI kernel: the lanes of the other kernels' blocks.
 const B: usize = BLOCK_MAX;
-use crate::scheme::{Screening, State, TiRules};
 
 /// Age factor of the veiling-luminance formula: 9.86·(1 + (A/66.4)⁴) (STANDARDS.md §5, [H]);
 /// 10.0019 at the default age of 23 years.
